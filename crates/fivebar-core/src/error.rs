@@ -1,0 +1,135 @@
+//! The crate's one error type.
+
+use core::fmt;
+
+/// Which singularity a configuration is too close to (conventions.md, "Singularities").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SingularityKind {
+    /// Type I (serial) in the right chain: link 2 stretched or folded on link 1, `sin θ2 = 0`.
+    TypeIRight,
+    /// Type I (serial) in the left chain: link 4 stretched or folded on link 3, `sin θ4 = 0`.
+    TypeILeft,
+    /// Type II (parallel): links 2 and 4 aligned, `sin((θ3+θ4)-(θ1+θ2)) = 0`.
+    TypeII,
+}
+
+impl fmt::Display for SingularityKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::TypeIRight => "type I (right chain, |sin theta2|)",
+            Self::TypeILeft => "type I (left chain, |sin theta4|)",
+            Self::TypeII => "type II (links 2 and 4 aligned, |sin(phi4 - phi2)|)",
+        })
+    }
+}
+
+/// Why a trajectory was refused before it started (see [`crate::JointTrajectory::new`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum PathCause {
+    /// The point lies outside the workspace of the working mode.
+    Unreachable,
+    /// A singularity measure fell below the path's margin.
+    Singular {
+        /// Which singularity.
+        kind: SingularityKind,
+        /// The measure at the offending time (dimensionless).
+        measure: f64,
+        /// The margin it fell below.
+        margin: f64,
+    },
+    /// The assembly mode at this time differs from the one at the start: the path would
+    /// need to pass through a type II singularity.
+    AssemblyChange,
+    /// The trajectory produced a non-finite point.
+    NonFinite,
+}
+
+/// Everything that can go wrong in `fivebar-core`. Numerical failure is a value, never a panic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// An input (angle, velocity, point, torque, time) was NaN or infinite.
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// A parameter is outside its valid range (conventions.md, "Valid values").
+    InvalidParameter {
+        /// Which parameter, e.g. `"l1"`, `"m3"`, `"margin"`.
+        name: &'static str,
+        /// What the valid range is, e.g. `"> 0"`.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The link lengths can never close the loop, whatever the motor angles.
+    ImpossibleGeometry,
+    /// The point is outside the workspace (inverse kinematics), or the two chains cannot
+    /// meet for these motor angles (forward kinematics).
+    Unreachable,
+    /// The configuration is closer to a singularity than the margin allows.
+    Singular {
+        /// Which singularity.
+        kind: SingularityKind,
+        /// The measure (dimensionless, in `[0, 1]`).
+        measure: f64,
+        /// The margin it fell below.
+        margin: f64,
+    },
+    /// A trajectory was refused up front: the first time at which it fails, and why.
+    PathRefused {
+        /// The first offending time in seconds from the start of the trajectory.
+        time: f64,
+        /// What is wrong at that time.
+        cause: PathCause,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NonFinite { what } => write!(f, "{what} is not finite (NaN or infinite)"),
+            Self::InvalidParameter {
+                name,
+                expected,
+                value,
+            } => write!(
+                f,
+                "parameter {name} = {value} is invalid: expected {expected}"
+            ),
+            Self::ImpossibleGeometry => f.write_str(
+                "impossible geometry: the two chains can never meet for any motor angles",
+            ),
+            Self::Unreachable => f.write_str("point is outside the workspace (unreachable)"),
+            Self::Singular {
+                kind,
+                measure,
+                margin,
+            } => write!(
+                f,
+                "configuration is singular: {kind} measure {measure:.3e} is below the margin {margin:.3e}"
+            ),
+            Self::PathRefused { time, cause } => {
+                write!(f, "trajectory refused at t = {time:.4} s: ")?;
+                match cause {
+                    PathCause::Unreachable => f.write_str("the point is unreachable"),
+                    PathCause::Singular {
+                        kind,
+                        measure,
+                        margin,
+                    } => write!(
+                        f,
+                        "{kind} measure {measure:.3e} is below the margin {margin:.3e}"
+                    ),
+                    PathCause::AssemblyChange => f.write_str(
+                        "the assembly mode changes (the path crosses a type II singularity)",
+                    ),
+                    PathCause::NonFinite => f.write_str("the trajectory is not finite"),
+                }
+            }
+        }
+    }
+}
+
+impl core::error::Error for Error {}

@@ -1,0 +1,76 @@
+//! Small numeric helpers shared by the modules.
+
+use nalgebra::{RealField, Vector2};
+
+use crate::Error;
+
+/// An f64 constant in the working precision.
+#[inline(always)]
+pub(crate) fn c<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert::<f64, T>(x)
+}
+
+/// A value in f64 for error reports (NaN if it does not convert, which cannot happen for
+/// f32 and f64).
+pub(crate) fn to_f64<T: RealField + Copy>(x: T) -> f64 {
+    x.to_subset().unwrap_or(f64::NAN)
+}
+
+/// z component of the planar cross product.
+#[inline(always)]
+pub(crate) fn cross<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
+    a.x * b.y - a.y * b.x
+}
+
+/// `a` turned a quarter turn counter-clockwise: the derivative direction of a unit vector.
+#[inline(always)]
+pub(crate) fn perp<T: RealField + Copy>(a: &Vector2<T>) -> Vector2<T> {
+    Vector2::new(-a.y, a.x)
+}
+
+/// Unit vector at angle `a`.
+#[inline(always)]
+pub(crate) fn unit<T: RealField + Copy>(a: T) -> Vector2<T> {
+    let (s, co) = a.sin_cos();
+    Vector2::new(co, s)
+}
+
+/// Wraps an angle to (-pi, pi].
+pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
+    let two_pi = T::two_pi();
+    let pi = T::pi();
+    let mut x = a - two_pi * ((a + pi) / two_pi).floor();
+    // The floor form gives [-pi, pi); move the closed end to +pi as conventions.md asks.
+    if x <= -pi {
+        x += two_pi;
+    }
+    if x > pi {
+        x -= two_pi;
+    }
+    x
+}
+
+/// `Ok(())` when both components are finite.
+#[inline(always)]
+pub(crate) fn finite2<T: RealField + Copy>(
+    v: &Vector2<T>,
+    what: &'static str,
+) -> Result<(), Error> {
+    if v.x.is_finite() && v.y.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::NonFinite { what })
+    }
+}
+
+/// The sign of `x` as -1, 0 or +1 (0 at 0, unlike `signum`).
+#[inline(always)]
+pub(crate) fn sign0<T: RealField + Copy>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
+    } else {
+        T::zero()
+    }
+}

@@ -1,0 +1,1 @@
+//! Python bindings (module `fivebar._native`).

@@ -1,0 +1,86 @@
+//! The crate's error type.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// Everything that can go wrong in a simulation run.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The core refused something (a parameter, a trajectory, a controller setting).
+    Core(fivebar_core::Error),
+    /// A scenario setting outside its valid range.
+    InvalidScenario {
+        /// Which setting, e.g. `"control_rate"`.
+        name: &'static str,
+        /// What it must be.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The log file could not be created or written.
+    Log {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A log being read is not one this crate wrote, or is damaged beyond its last
+    /// complete chunk.
+    LogFormat {
+        /// What is wrong.
+        message: String,
+    },
+    /// The plant left the model's validity: its loop opened or its state is not finite.
+    PlantDiverged {
+        /// Simulated time, s.
+        time: f64,
+        /// Loop-closure gap at P at that time, m.
+        gap: f64,
+    },
+    /// The run was stopped by its progress callback; a log, if any, was closed cleanly.
+    Aborted {
+        /// Simulated time reached, s.
+        time: f64,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Core(e) => write!(f, "{e}"),
+            Self::InvalidScenario {
+                name,
+                expected,
+                value,
+            } => write!(
+                f,
+                "scenario setting {name} = {value} is invalid: expected {expected}"
+            ),
+            Self::Log { path, message } => {
+                write!(f, "MCAP log {}: {message}", path.display())
+            }
+            Self::LogFormat { message } => write!(f, "unreadable MCAP log: {message}"),
+            Self::PlantDiverged { time, gap } => write!(
+                f,
+                "the plant diverged at t = {time:.4} s (loop gap at P {gap:.3e} m)"
+            ),
+            Self::Aborted { time } => write!(f, "run aborted at t = {time:.4} s"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Core(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<fivebar_core::Error> for SimError {
+    fn from(e: fivebar_core::Error) -> Self {
+        Self::Core(e)
+    }
+}

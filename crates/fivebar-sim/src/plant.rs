@@ -1,0 +1,336 @@
+//! The physical plant: the 5-bar as a rapier2d rigid-body linkage that knows nothing of the
+//! core's model.
+//!
+//! Four dynamic bodies, one per link, each with its frame at the link's proximal joint (the
+//! link along its local +x) and exactly the given mass, centre of mass and inertia (no
+//! colliders). Revolute impulse joints at A, B, C and D, and one more at P joining the tips
+//! of links 2 and 4: that joint closes the loop, so the engine, not a kinematic formula,
+//! keeps the chains together. The motors are pure torques on links 1 and 3 (reacting on the
+//! fixed ground), held between [`Plant::set_torque`] calls; friction at A and C is applied on
+//! every physics step from the current rates.
+
+use fivebar_core::{Assembly, FiveBar, Params, wrap_angle};
+use nalgebra::{Vector2, Vector4};
+use rapier2d::prelude::*;
+
+use crate::SimError;
+
+/// Physics settings of a [`Plant`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantConfig {
+    /// Physics step, s: torques and friction are updated once a step. Default 0.5 ms
+    /// (2 kHz), the runner's default.
+    pub dt: f64,
+    /// rapier's solver iterations per step. rapier 0.36 integrates each iteration as a
+    /// substep of `dt / solver_iterations`, so the error against an exact model is first
+    /// order in `dt / solver_iterations`, and so is the cost. Default 2 (4 kHz integration
+    /// at the default step).
+    pub solver_iterations: usize,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        Self {
+            dt: 1.0 / 2000.0,
+            solver_iterations: 2,
+        }
+    }
+}
+
+/// The plant's state as its sensors (and an all-seeing observer) would read it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantState {
+    /// Simulated time, s.
+    pub time: f64,
+    /// `[θ1, θ3, θ2, θ4]`, rad: the active angles unwrapped (continuous over turns), the
+    /// passive angles wrapped to (-π, π].
+    pub theta: Vector4<f64>,
+    /// `[θ̇1, θ̇3, θ̇2, θ̇4]`, rad/s.
+    pub omega: Vector4<f64>,
+    /// P, m: the midpoint of the tips of links 2 and 4.
+    pub p: Vector2<f64>,
+    /// Loop-closure gap: the distance between the tips of links 2 and 4, m.
+    pub gap: f64,
+}
+
+/// The 5-bar in rapier2d (f32).
+pub struct Plant {
+    params: Params<f64>,
+    gravity: Vector,
+    ip: IntegrationParameters,
+    pipeline: PhysicsPipeline,
+    islands: IslandManager,
+    broad_phase: DefaultBroadPhase,
+    narrow_phase: NarrowPhase,
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+    links: [RigidBodyHandle; 4],
+    torque: Vector2<f64>,
+    time: f64,
+    steps: u64,
+    // Unwrapped active angles, to count whole turns.
+    unwrapped: Vector2<f64>,
+}
+
+impl std::fmt::Debug for Plant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Plant")
+            .field("params", &self.params)
+            .field("dt", &self.ip.dt)
+            .field("time", &self.time)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Mass properties of a link in its proximal joint frame, with an optional point mass at
+/// distance `tip` along it and an extra inertia `rotor` (a motor's rotor on the joint axis:
+/// a pure inertia, so it adds the same about the centre of mass as about the axis).
+fn link_mass(m: f64, com: f64, inertia: f64, point: f64, tip: f64, rotor: f64) -> MassProperties {
+    let total = m + point;
+    let x = (m * com + point * tip) / total;
+    let j = inertia + m * (com - x).powi(2) + point * (tip - x).powi(2) + rotor;
+    MassProperties::new(Vector::new(x as f32, 0.0), total as f32, j as f32)
+}
+
+impl Plant {
+    /// Builds the plant at rest at active angles `theta_a = [θ1, θ3]` (rad) in `assembly`.
+    ///
+    /// Errors: invalid parameters, a configuration that does not assemble, a non-positive
+    /// or non-finite step, zero solver iterations.
+    pub fn new(
+        params: &Params<f64>,
+        theta_a: Vector2<f64>,
+        assembly: Assembly,
+        config: PlantConfig,
+    ) -> Result<Self, SimError> {
+        let rig = FiveBar::new(*params)?;
+        if !(config.dt.is_finite() && config.dt > 0.0) {
+            return Err(SimError::InvalidScenario {
+                name: "dt",
+                expected: "a finite value > 0",
+                value: config.dt,
+            });
+        }
+        if config.solver_iterations == 0 {
+            return Err(SimError::InvalidScenario {
+                name: "solver_iterations",
+                expected: "an integer >= 1",
+                value: 0.0,
+            });
+        }
+        let q = rig.forward_kinematics(theta_a, assembly)?;
+        let th = q.theta();
+        let p = params;
+        let (pay_r, pay_l) = match p.payload_chain {
+            fivebar_core::Chain::Right => (p.payload, 0.0),
+            fivebar_core::Chain::Left => (0.0, p.payload),
+        };
+        let [k1, k2, k3, k4] = p.links;
+        let v = |x: Vector2<f64>| Vector::new(x.x as f32, x.y as f32);
+        let (a, c) = (rig.a(), rig.c());
+        // Each body: origin at the proximal joint, rotated to the link's absolute angle.
+        let specs = [
+            (
+                a,
+                th[0],
+                link_mass(k1.mass, k1.com, k1.inertia, 0.0, 0.0, p.rotor.x),
+            ),
+            (
+                q.b,
+                th[0] + th[2],
+                link_mass(k2.mass, k2.com, k2.inertia, pay_r, p.l2, 0.0),
+            ),
+            (
+                c,
+                th[1],
+                link_mass(k3.mass, k3.com, k3.inertia, 0.0, 0.0, p.rotor.y),
+            ),
+            (
+                q.d,
+                th[1] + th[3],
+                link_mass(k4.mass, k4.com, k4.inertia, pay_l, p.l4, 0.0),
+            ),
+        ];
+        let mut bodies = RigidBodySet::new();
+        let ground = bodies.insert(RigidBodyBuilder::fixed().build());
+        let links = specs.map(|(origin, angle, mass)| {
+            bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(v(origin))
+                    .rotation(angle as f32)
+                    .can_sleep(false)
+                    .additional_mass_properties(mass)
+                    .build(),
+            )
+        });
+        let mut impulse_joints = ImpulseJointSet::new();
+        let pin = |p1: Vector2<f64>, p2: Vector2<f64>| {
+            RevoluteJointBuilder::new()
+                .local_anchor1(v(p1))
+                .local_anchor2(v(p2))
+                .contacts_enabled(false)
+                .build()
+        };
+        let z = Vector2::zeros();
+        let along = |l: f64| Vector2::new(l, 0.0);
+        let [h1, h2, h3, h4] = links;
+        impulse_joints.insert(ground, h1, pin(a, z), true);
+        impulse_joints.insert(h1, h2, pin(along(p.l1), z), true);
+        impulse_joints.insert(ground, h3, pin(c, z), true);
+        impulse_joints.insert(h3, h4, pin(along(p.l3), z), true);
+        impulse_joints.insert(h2, h4, pin(along(p.l2), along(p.l4)), true);
+
+        let ip = IntegrationParameters {
+            dt: config.dt as f32,
+            num_solver_iterations: config.solver_iterations,
+            ..IntegrationParameters::default()
+        };
+        Ok(Self {
+            params: *params,
+            gravity: v(p.gravity),
+            ip,
+            pipeline: PhysicsPipeline::new(),
+            islands: IslandManager::new(),
+            broad_phase: DefaultBroadPhase::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders: ColliderSet::new(),
+            impulse_joints,
+            multibody_joints: MultibodyJointSet::new(),
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+            links,
+            torque: Vector2::zeros(),
+            time: 0.0,
+            steps: 0,
+            unwrapped: theta_a,
+        })
+    }
+
+    /// The parameters the plant was built from.
+    pub fn params(&self) -> &Params<f64> {
+        &self.params
+    }
+
+    /// The physics step, s (as rapier holds it, in f32).
+    pub fn dt(&self) -> f64 {
+        f64::from(self.ip.dt)
+    }
+
+    /// Sets the motor torques at A and C, N m; they are held until the next call.
+    pub fn set_torque(&mut self, tau: Vector2<f64>) {
+        self.torque = tau;
+    }
+
+    /// The motor torques in force, N m.
+    pub fn torque(&self) -> Vector2<f64> {
+        self.torque
+    }
+
+    /// Advances one physics step: motor torque minus friction
+    /// (`b ω + f sign ω` at A and C, from the rates at the start of the step), then rapier's
+    /// solver.
+    pub fn step(&mut self) {
+        let pr = &self.params;
+        for (i, h) in [(0usize, self.links[0]), (1, self.links[2])] {
+            let Some(rb) = self.bodies.get_mut(h) else {
+                continue;
+            };
+            let w = f64::from(rb.angvel());
+            let (b, f) = if i == 0 {
+                (pr.viscous.x, pr.coulomb.x)
+            } else {
+                (pr.viscous.y, pr.coulomb.y)
+            };
+            let sign = if w > 0.0 {
+                1.0
+            } else if w < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            let tau = self.torque[i] - b * w - f * sign;
+            rb.reset_torques(false);
+            rb.add_torque(tau as f32, true);
+        }
+        self.pipeline.step(
+            self.gravity,
+            &self.ip,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+        self.steps += 1;
+        // Counting steps keeps the clock exact over long runs.
+        self.time = self.steps as f64 * self.dt();
+        let a = self.body_angles();
+        for k in 0..2 {
+            self.unwrapped[k] += wrap_angle(a[2 * k] - self.unwrapped[k]);
+        }
+    }
+
+    /// Runs `n` physics steps with the torque held.
+    pub fn advance(&mut self, n: u32) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Absolute angles of the four bodies, rad, in link order 1..4.
+    fn body_angles(&self) -> [f64; 4] {
+        self.links.map(|h| {
+            self.bodies
+                .get(h)
+                .map_or(0.0, |b| f64::from(b.rotation().angle()))
+        })
+    }
+
+    fn tip(&self, link: usize, length: f64) -> Vector2<f64> {
+        self.bodies
+            .get(self.links[link])
+            .map_or(Vector2::zeros(), |b| {
+                let t = b
+                    .position()
+                    .transform_point(Vector::new(length as f32, 0.0));
+                Vector2::new(f64::from(t.x), f64::from(t.y))
+            })
+    }
+
+    /// The current state.
+    pub fn state(&self) -> PlantState {
+        let a = self.body_angles();
+        let w = self
+            .links
+            .map(|h| self.bodies.get(h).map_or(0.0, |b| f64::from(b.angvel())));
+        let (t2, t4) = (self.tip(1, self.params.l2), self.tip(3, self.params.l4));
+        PlantState {
+            time: self.time,
+            theta: Vector4::new(
+                self.unwrapped.x,
+                self.unwrapped.y,
+                wrap_angle(a[1] - a[0]),
+                wrap_angle(a[3] - a[2]),
+            ),
+            omega: Vector4::new(w[0], w[2], w[1] - w[0], w[3] - w[2]),
+            p: (t2 + t4) * 0.5,
+            gap: (t2 - t4).norm(),
+        }
+    }
+}

@@ -1,0 +1,341 @@
+//! What a run simulates: the plant, the controller's model of it, the path, the controller
+//! and its gains, the sensors and the rates.
+
+use fivebar_core::{Circle, Params, PointToPoint, WorkingMode};
+use nalgebra::Vector2;
+
+use crate::SimError;
+
+/// The path P is asked to follow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrajectorySpec {
+    /// A circle traced counter-clockwise, ramped up from rest (see [`Circle`]).
+    Circle(Circle<f64>),
+    /// A straight move with quintic time scaling, from rest to rest.
+    PointToPoint(PointToPoint<f64>),
+}
+
+/// The control law and its gains. Both saturate at [`Scenario::torque_limit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControllerSpec {
+    /// Joint-independent PD(+I), `τ = Kp e + Kd ė + Ki ∫e` per motor (no model).
+    Pd {
+        /// Stiffness, N m/rad. Tuned default: see [`ControllerSpec::PD`].
+        kp: f64,
+        /// Damping, N m s/rad.
+        kd: f64,
+        /// Integral gain, N m/(rad s); 0 for plain PD.
+        ki: f64,
+    },
+    /// The paper's computed-torque law through W with a critically damped (for
+    /// `damping = 1`) outer loop `Kp = ωn²`, `Kd = 2 ζ ωn`, using the scenario's `model`.
+    ComputedTorque {
+        /// Outer-loop natural frequency ωn, rad/s. Tuned default: see
+        /// [`ControllerSpec::COMPUTED_TORQUE`].
+        natural_frequency: f64,
+        /// Damping ratio ζ (1 = critical).
+        damping: f64,
+    },
+}
+
+impl ControllerSpec {
+    /// PD as tuned on the default rig's plant for the paper's circle (crate docs, "Gains"):
+    /// Kp = 900 N m/rad, Kd = 3.5 N m s/rad, no integral term.
+    pub const PD: Self = Self::Pd {
+        kp: 900.0,
+        kd: 3.5,
+        ki: 0.0,
+    };
+
+    /// PD with an integral term, tuned on its own (crate docs, "Gains"):
+    /// Kp = 800 N m/rad, Kd = 3 N m s/rad, Ki = 20,000 N m/(rad s).
+    pub const PID: Self = Self::Pd {
+        kp: 800.0,
+        kd: 3.0,
+        ki: 20_000.0,
+    };
+
+    /// Computed torque as tuned on the default rig's plant (crate docs, "Gains"):
+    /// ωn = 50 rad/s, ζ = 1.
+    pub const COMPUTED_TORQUE: Self = Self::ComputedTorque {
+        natural_frequency: 50.0,
+        damping: 1.0,
+    };
+
+    /// A short name for tables and logs: `"PD"`, `"PID"` or `"CT"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Pd { ki, .. } if *ki > 0.0 => "PID",
+            Self::Pd { .. } => "PD",
+            Self::ComputedTorque { .. } => "CT",
+        }
+    }
+}
+
+/// How the controller gets the active joint rates from the encoders.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VelocityEstimate {
+    /// An alpha-beta-gamma tracking observer on the encoder angles
+    /// ([`fivebar_core::TrackingObserver`]), triple pole at `bandwidth_hz`.
+    Observer {
+        /// Pole location, Hz.
+        bandwidth_hz: f64,
+    },
+    /// Backward difference of successive encoder angles (lags half a sample).
+    Difference,
+    /// The plant's true rates (an ideal sensor, for reference).
+    Exact,
+}
+
+impl VelocityEstimate {
+    /// The estimate each law does best with on the default rig (crate docs, "Gains"): PD
+    /// (stiff, so a filter's lag destabilises it) takes the backward difference; computed
+    /// torque a 100 Hz tracking observer.
+    pub fn tuned_for(controller: &ControllerSpec) -> Self {
+        match controller {
+            ControllerSpec::Pd { .. } => Self::Difference,
+            ControllerSpec::ComputedTorque { .. } => Self::Observer {
+                bandwidth_hz: 100.0,
+            },
+        }
+    }
+}
+
+/// The time interval over which the summary figures are taken, s. Where it holds no tick
+/// of the run (a run cut shorter than its start), the whole run is scored instead;
+/// [`crate::Summary::window`] tells which.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoreWindow {
+    /// First scored time, s (inclusive).
+    pub start: f64,
+    /// Last scored time, s (inclusive).
+    pub end: f64,
+}
+
+impl ScoreWindow {
+    /// The window for a circle: from one full turn after the speed ramp has ended to the
+    /// start of the ramp down, so neither the start from rest nor the settling after it
+    /// counts.
+    pub fn for_circle(circle: &Circle<f64>) -> Self {
+        let period = std::f64::consts::TAU / circle.rate();
+        Self {
+            start: circle.ramp + period,
+            end: circle.duration - circle.ramp,
+        }
+    }
+}
+
+/// A closed-loop run: everything it needs, in SI units.
+///
+/// Start from [`Scenario::paper`] and change fields; [`crate::run`] validates it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scenario {
+    /// The real rig the physics engine simulates: geometry, masses, rotor inertia, payload,
+    /// gravity and friction (the friction acts on the plant only through the physics).
+    pub plant: Params<f64>,
+    /// The controller's model of the rig (computed torque uses it; PD ignores it). Equal to
+    /// `plant` for an exact model; differ to study mismatch.
+    pub model: Params<f64>,
+    /// The path of P. It is checked up front on the model and the plant: it must stay in the
+    /// workspace of `mode`, clear of singularities by `path_margin`.
+    pub trajectory: TrajectorySpec,
+    /// Working mode the rig runs in (elbow signs). The usual one: elbows outward.
+    pub mode: WorkingMode,
+    /// Smallest singularity measure the path may reach (dimensionless). Default 0.05.
+    pub path_margin: f64,
+    /// The control law and its gains.
+    pub controller: ControllerSpec,
+    /// Motor torque limit, N m, both motors. The paper: 1.
+    pub torque_limit: f64,
+    /// Control rate, Hz; the torque is held between ticks. The paper: 400.
+    pub control_rate: f64,
+    /// Physics steps per control tick (>= 1); the physics rate is `control_rate * substeps`
+    /// and must be at least 2 kHz. Default 5 (2 kHz at 400 Hz control).
+    pub substeps: u32,
+    /// rapier solver iterations per physics step, each a substep of the integration (see
+    /// [`crate::PlantConfig::solver_iterations`]). Default 2, so the plant integrates at
+    /// 4 kHz: with real encoders the figures do not change beyond 2, but with exact rates
+    /// computed torque's error is first order in the integration step (20 um at 2 kHz,
+    /// 10 um at 4 kHz, 4 um at 16 kHz).
+    pub solver_iterations: usize,
+    /// Encoder counts per revolution; 0 reads the plant's angles exactly. The paper: 32,000.
+    pub encoder_counts: u32,
+    /// How the controller gets the joint rates.
+    pub velocity: VelocityEstimate,
+    /// The desired acceleration (the feed-forward) is taken this fraction of a control period
+    /// ahead of the tick, at the middle of the interval the torque is held over when 0.5.
+    /// Default 0.5.
+    pub feedforward_lead: f64,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Where the summary figures are taken.
+    pub score: ScoreWindow,
+}
+
+impl Scenario {
+    /// Number of full-speed turns [`Scenario::paper`] scores.
+    pub const PAPER_SCORED_TURNS: u32 = 3;
+
+    /// The paper's experiment on the project's default rig with an exact model: the 0.1 m
+    /// circle at 0.3142 m/s about (0, 0.25) m, 400 Hz control, 1 N m limit, 32,000-count
+    /// encoders, the rate estimate [`VelocityEstimate::tuned_for`] the controller; 0.5 s ramp
+    /// up, one settling turn,
+    /// [`Scenario::PAPER_SCORED_TURNS`] scored turns, 0.5 s ramp down.
+    pub fn paper(controller: ControllerSpec) -> Self {
+        Self::circle(controller, Self::PAPER_SCORED_TURNS)
+    }
+
+    /// As [`Scenario::paper`] with `scored_turns` scored turns of the circle (at least 1).
+    pub fn circle(controller: ControllerSpec, scored_turns: u32) -> Self {
+        let mut circle = Circle::paper(0.0);
+        let period = std::f64::consts::TAU / circle.rate();
+        circle.duration = 2.0 * circle.ramp + period * f64::from(1 + scored_turns.max(1));
+        let rig = Params::default_rig();
+        Self {
+            plant: rig,
+            model: rig,
+            trajectory: TrajectorySpec::Circle(circle),
+            mode: WorkingMode::OUTWARD,
+            path_margin: 0.05,
+            controller,
+            torque_limit: 1.0,
+            control_rate: 400.0,
+            substeps: 5,
+            solver_iterations: 2,
+            encoder_counts: 32_000,
+            velocity: VelocityEstimate::tuned_for(&controller),
+            feedforward_lead: 0.5,
+            duration: circle.duration,
+            score: ScoreWindow::for_circle(&circle),
+        }
+    }
+
+    /// A point-to-point move of P from `start` to `end` (m) in `move_time` seconds on the
+    /// default rig, followed by `hold` seconds at rest at the end; the whole run is scored.
+    pub fn point_to_point(
+        controller: ControllerSpec,
+        start: Vector2<f64>,
+        end: Vector2<f64>,
+        move_time: f64,
+        hold: f64,
+    ) -> Self {
+        let mut s = Self::paper(controller);
+        s.trajectory = TrajectorySpec::PointToPoint(PointToPoint {
+            start,
+            end,
+            duration: move_time,
+        });
+        s.duration = move_time + hold;
+        s.score = ScoreWindow {
+            start: 0.0,
+            end: s.duration,
+        };
+        s
+    }
+
+    /// Control period, s.
+    pub fn control_period(&self) -> f64 {
+        1.0 / self.control_rate
+    }
+
+    /// Physics step, s.
+    pub fn physics_step(&self) -> f64 {
+        1.0 / (self.control_rate * f64::from(self.substeps))
+    }
+
+    /// Number of control ticks the run takes (one sample of every series each).
+    pub fn steps(&self) -> usize {
+        // One sample at t = 0 and one per tick up to the duration.
+        (self.duration * self.control_rate + 1e-9).floor() as usize + 1
+    }
+
+    /// Checks the settings that need no model (the rigs and the path are checked by
+    /// [`crate::run`] through the core).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |name, expected, value| {
+            Err(SimError::InvalidScenario {
+                name,
+                expected,
+                value,
+            })
+        };
+        let pos = "a finite value > 0";
+        if !(self.control_rate.is_finite() && self.control_rate > 0.0) {
+            return bad("control_rate", pos, self.control_rate);
+        }
+        if self.substeps == 0 {
+            return bad("substeps", "an integer >= 1", 0.0);
+        }
+        if self.control_rate * f64::from(self.substeps) < 2000.0 - 1e-9 {
+            return bad(
+                "substeps",
+                "control_rate * substeps >= 2000 Hz",
+                f64::from(self.substeps),
+            );
+        }
+        if self.solver_iterations == 0 {
+            return bad("solver_iterations", "an integer >= 1", 0.0);
+        }
+        if !(self.torque_limit.is_finite() && self.torque_limit > 0.0) {
+            return bad("torque_limit", pos, self.torque_limit);
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return bad("duration", pos, self.duration);
+        }
+        if !(self.feedforward_lead.is_finite() && (0.0..=1.0).contains(&self.feedforward_lead)) {
+            return bad(
+                "feedforward_lead",
+                "a value in [0, 1]",
+                self.feedforward_lead,
+            );
+        }
+        if !(self.path_margin.is_finite() && self.path_margin > 0.0 && self.path_margin < 1.0) {
+            return bad("path_margin", "a value in (0, 1)", self.path_margin);
+        }
+        if !(self.score.start.is_finite()
+            && self.score.end.is_finite()
+            && self.score.start >= 0.0
+            && self.score.end >= self.score.start)
+        {
+            return bad("score", "finite, 0 <= start <= end", self.score.start);
+        }
+        match self.velocity {
+            VelocityEstimate::Observer { bandwidth_hz } => {
+                if !(bandwidth_hz.is_finite() && bandwidth_hz > 0.0) {
+                    return bad("velocity.bandwidth_hz", pos, bandwidth_hz);
+                }
+            }
+            VelocityEstimate::Difference | VelocityEstimate::Exact => {}
+        }
+        match self.controller {
+            ControllerSpec::Pd { kp, kd, ki } => {
+                for (name, v) in [("kp", kp), ("kd", kd), ("ki", ki)] {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return bad(name, "a finite value >= 0", v);
+                    }
+                }
+            }
+            ControllerSpec::ComputedTorque {
+                natural_frequency,
+                damping,
+            } => {
+                for (name, v) in [
+                    ("natural_frequency", natural_frequency),
+                    ("damping", damping),
+                ] {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return bad(name, "a finite value >= 0", v);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Scenario {
+    /// [`Scenario::paper`] with computed torque.
+    fn default() -> Self {
+        Self::paper(ControllerSpec::COMPUTED_TORQUE)
+    }
+}

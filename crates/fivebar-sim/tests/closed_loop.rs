@@ -1,0 +1,204 @@
+//! The closed loop on the paper's experiment, and the runner's contract.
+
+use std::ops::ControlFlow;
+
+use fivebar_sim::{
+    ControllerSpec, Scenario, SimError, TrajectorySpec, VelocityEstimate, run, run_with,
+};
+use nalgebra::Vector2;
+
+/// Default rig, exact model, the paper's circle, equal 1 N m limits: computed torque tracks
+/// several times better than the tuned PD. Measured: CT 0.0087 mm RMS, PD 0.0387 mm (4.5x);
+/// the bounds leave room for the few per cent that any change of rounding moves them, and
+/// fail for a naive rate estimate (CT 0.097 mm) or a broken model.
+#[test]
+fn computed_torque_beats_tuned_pd_on_the_paper_circle() {
+    let pd = run(&Scenario::paper(ControllerSpec::PD), None).expect("PD run");
+    let ct = run(&Scenario::paper(ControllerSpec::COMPUTED_TORQUE), None).expect("CT run");
+    let (p, c) = (pd.summary, ct.summary);
+    eprintln!("PD {p:?}\nCT {c:?}");
+    assert!(c.rms_error_mm < 0.015, "CT RMS {:.4} mm", c.rms_error_mm);
+    assert!(c.max_error_mm < 0.05, "CT max {:.4} mm", c.max_error_mm);
+    assert!(p.rms_error_mm < 0.07, "PD RMS {:.4} mm", p.rms_error_mm);
+    let ratio = p.rms_error_mm / c.rms_error_mm;
+    assert!(ratio > 3.0, "PD / CT RMS = {ratio:.2}");
+    assert!(c.saturation_fraction == 0.0 && c.peak_torque < 1.0);
+    assert!(c.degraded_fraction == 0.0);
+    // 1200 ticks: three full turns at 400 Hz.
+    assert_eq!(c.scored_steps, 1200);
+    assert!(
+        p.max_gap < 1e-6 && c.max_gap < 1e-6,
+        "gaps {:.2e} {:.2e}",
+        p.max_gap,
+        c.max_gap
+    );
+}
+
+/// A point-to-point move with computed torque ends at rest at its target.
+#[test]
+fn point_to_point_move_arrives() {
+    let s = Scenario::point_to_point(
+        ControllerSpec::COMPUTED_TORQUE,
+        Vector2::new(-0.04, 0.22),
+        Vector2::new(0.05, 0.28),
+        0.5,
+        0.25,
+    );
+    let r = run(&s, None).expect("run");
+    let last = r.series.error.last().copied().unwrap_or(f64::NAN);
+    assert!(last < 0.02e-3, "final error {:.4} mm", last * 1e3);
+    assert!(
+        r.summary.max_error_mm < 0.1,
+        "max {:.4} mm",
+        r.summary.max_error_mm
+    );
+}
+
+/// One sample per tick, at t = k / rate, with the first at rest at the path's start.
+#[test]
+fn series_has_one_sample_per_tick() {
+    let mut s = Scenario::paper(ControllerSpec::PD);
+    s.duration = 0.5;
+    let r = run(&s, None).expect("run");
+    assert_eq!(r.series.len(), 201);
+    assert_eq!(r.summary.steps, 201);
+    for (k, t) in r.series.t.iter().enumerate() {
+        assert!((t - k as f64 / 400.0).abs() < 1e-12);
+    }
+    assert!(r.series.error[0] < 1e-6, "starts on the path");
+    assert_eq!(r.series.omega1[0], 0.0);
+    for v in [&r.series.tau1, &r.series.tau3] {
+        assert!(v.iter().all(|x| x.abs() <= 1.0));
+    }
+}
+
+/// Settings out of range are refused before anything runs.
+#[test]
+fn bad_settings_are_refused() {
+    let base = Scenario::paper(ControllerSpec::PD);
+    let cases: Vec<(&str, Scenario)> = vec![
+        (
+            "substeps",
+            Scenario {
+                substeps: 4,
+                ..base
+            },
+        ),
+        (
+            "substeps",
+            Scenario {
+                substeps: 0,
+                ..base
+            },
+        ),
+        (
+            "control_rate",
+            Scenario {
+                control_rate: f64::NAN,
+                ..base
+            },
+        ),
+        (
+            "torque_limit",
+            Scenario {
+                torque_limit: 0.0,
+                ..base
+            },
+        ),
+        (
+            "duration",
+            Scenario {
+                duration: -1.0,
+                ..base
+            },
+        ),
+        (
+            "feedforward_lead",
+            Scenario {
+                feedforward_lead: 2.0,
+                ..base
+            },
+        ),
+        (
+            "velocity.bandwidth_hz",
+            Scenario {
+                velocity: VelocityEstimate::Observer { bandwidth_hz: 0.0 },
+                ..base
+            },
+        ),
+        (
+            "kp",
+            Scenario {
+                controller: ControllerSpec::Pd {
+                    kp: -1.0,
+                    kd: 1.0,
+                    ki: 0.0,
+                },
+                ..base
+            },
+        ),
+    ];
+    for (name, s) in cases {
+        match run(&s, None) {
+            Err(SimError::InvalidScenario { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: expected InvalidScenario, got {other:?}"),
+        }
+    }
+    // A bad rig is the core's error.
+    let mut s = base;
+    s.plant.l1 = -0.1;
+    assert!(matches!(run(&s, None), Err(SimError::Core(_))));
+}
+
+/// A circle that leaves the workspace is refused up front with its first bad time, and no
+/// tick runs.
+#[test]
+fn unreachable_path_is_refused_before_the_run() {
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    if let TrajectorySpec::Circle(c) = &mut s.trajectory {
+        c.center = Vector2::new(0.0, 0.40);
+    }
+    let mut ticks = 0;
+    let r = run_with(&s, None, &mut |_| {
+        ticks += 1;
+        ControlFlow::Continue(())
+    });
+    match r {
+        Err(SimError::Core(fivebar_core::Error::PathRefused { time, .. })) => {
+            assert!(time >= 0.0);
+        }
+        other => panic!("expected PathRefused, got {other:?}"),
+    }
+    assert_eq!(ticks, 0);
+}
+
+/// The progress callback sees every tick and can stop the run.
+#[test]
+fn progress_reports_and_aborts() {
+    let mut s = Scenario::paper(ControllerSpec::PD);
+    s.duration = 1.0;
+    let mut seen = Vec::new();
+    let r = run_with(&s, None, &mut |p| {
+        seen.push(p.step);
+        if p.step == 100 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    match r {
+        Err(SimError::Aborted { time }) => assert!((time - 99.0 / 400.0).abs() < 1e-12),
+        other => panic!("expected Aborted, got {other:?}"),
+    }
+    assert_eq!(seen, (1..=100).collect::<Vec<_>>());
+}
+
+/// The same scenario gives the same run, bit for bit.
+#[test]
+fn runs_are_deterministic() {
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 0.5;
+    let a = run(&s, None).expect("run");
+    let b = run(&s, None).expect("run");
+    assert_eq!(a, b);
+}

@@ -1,0 +1,405 @@
+//! MCAP logs: what a run writes reads back with the `mcap` crate's own readers, message for
+//! message equal to the runner's series, every message valid against its channel's JSON
+//! Schema; a log cut short still gives back every completed chunk.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+
+use fivebar_sim::log::{METADATA_NAME, TOPICS, read_log};
+use fivebar_sim::{ControllerSpec, RunResult, Scenario, SimError, run};
+use mcap::read::{MessageStream, Options};
+use serde_json::Value;
+
+/// A fresh path in the target's temporary directory.
+fn temp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("fivebar-sim-mcap");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+/// 2.5 s of the paper's circle with computed torque, logged.
+fn logged_run(name: &str) -> (PathBuf, RunResult, Vec<u8>) {
+    let path = temp(name);
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 2.5;
+    let r = run(&s, Some(&path)).expect("run");
+    let bytes = std::fs::read(&path).expect("log written");
+    (path, r, bytes)
+}
+
+/// A minimal JSON Schema check covering what the schemas here use: type, properties,
+/// required, items, minItems/maxItems, minimum/maximum, oneOf with const.
+fn validate(schema: &Value, v: &Value, at: &str) -> Result<(), String> {
+    if let Some(alts) = schema.get("oneOf").and_then(Value::as_array)
+        && !alts.iter().any(|a| validate(a, v, at).is_ok())
+    {
+        return Err(format!("{at}: {v} matches none of oneOf"));
+    }
+    if let Some(c) = schema.get("const")
+        && c != v
+    {
+        return Err(format!("{at}: {v} != const {c}"));
+    }
+    if let Some(t) = schema.get("type").and_then(Value::as_str) {
+        let ok = match t {
+            "object" => v.is_object(),
+            "array" => v.is_array(),
+            "number" => v.is_number(),
+            "integer" => v.is_u64() || v.is_i64(),
+            "boolean" => v.is_boolean(),
+            "string" => v.is_string(),
+            _ => true,
+        };
+        if !ok {
+            return Err(format!("{at}: {v} is not {t}"));
+        }
+    }
+    let number = |key: &str| schema.get(key).and_then(Value::as_f64);
+    if let (Some(min), Some(x)) = (number("minimum"), v.as_f64())
+        && x < min
+    {
+        return Err(format!("{at}: {x} < minimum {min}"));
+    }
+    if let (Some(max), Some(x)) = (number("maximum"), v.as_f64())
+        && x > max
+    {
+        return Err(format!("{at}: {x} > maximum {max}"));
+    }
+    if let Some(obj) = v.as_object() {
+        for r in schema
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let key = r.as_str().unwrap_or_default();
+            if !obj.contains_key(key) {
+                return Err(format!("{at}: required field {key} missing"));
+            }
+        }
+        if let Some(props) = schema.get("properties").and_then(Value::as_object) {
+            for (k, sub) in props {
+                if let Some(x) = obj.get(k) {
+                    validate(sub, x, &format!("{at}.{k}"))?;
+                }
+            }
+        }
+    }
+    if let Some(a) = v.as_array() {
+        let n = a.len() as u64;
+        if schema
+            .get("minItems")
+            .and_then(Value::as_u64)
+            .is_some_and(|m| n < m)
+            || schema
+                .get("maxItems")
+                .and_then(Value::as_u64)
+                .is_some_and(|m| n > m)
+        {
+            return Err(format!("{at}: {n} items out of range"));
+        }
+        if let Some(items) = schema.get("items") {
+            for (i, x) in a.iter().enumerate() {
+                validate(items, x, &format!("{at}[{i}]"))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Channels, counts, order, schemas, metadata and values of a whole log, read with the
+/// `mcap` crate's summary and message readers.
+#[test]
+fn log_reads_back_equal_to_the_series() {
+    let (_, r, bytes) = logged_run("whole.mcap");
+    let steps = r.series.len();
+    assert_eq!(steps, 1001);
+
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary parses")
+        .expect("finished log has a summary");
+    let stats = summary.stats.as_ref().expect("statistics");
+    assert_eq!(stats.message_count, 4 * steps as u64);
+    let topics: BTreeSet<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
+    assert_eq!(topics, TOPICS.iter().map(|t| t.to_string()).collect());
+    for c in summary.channels.values() {
+        assert_eq!(c.message_encoding, "json");
+        let schema = c.schema.as_ref().expect("every channel has a schema");
+        assert_eq!(schema.encoding, "jsonschema");
+        let parsed: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
+        assert_eq!(
+            parsed["title"],
+            Value::String(schema.name.clone()),
+            "name = title"
+        );
+        assert_eq!(
+            stats.channel_message_counts[&c.id], steps as u64,
+            "{}",
+            c.topic
+        );
+    }
+    assert_eq!(
+        summary
+            .channels
+            .values()
+            .find(|c| c.topic == "/scene")
+            .and_then(|c| c.schema.as_ref())
+            .map(|s| s.name.as_str()),
+        Some("foxglove.SceneUpdate")
+    );
+    // Chunked and compressed: a first chunk with the schemas and channels only, then one
+    // closed every simulated second (ticks 0..399, 400..799, 800..1000).
+    assert_eq!(summary.chunk_indexes.len(), 4);
+    let spans: Vec<(u64, u64)> = summary.chunk_indexes[1..]
+        .iter()
+        .map(|c| (c.message_start_time, c.message_end_time))
+        .collect();
+    assert_eq!(
+        spans,
+        [
+            (0, 997_500_000),
+            (1_000_000_000, 1_997_500_000),
+            (2_000_000_000, 2_500_000_000)
+        ]
+    );
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd")
+    );
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compressed_size < c.uncompressed_size / 3)
+    );
+    assert_eq!(summary.metadata_indexes.len(), 1);
+
+    // Every message in log-time order, valid against its schema, one per tick per channel,
+    // log time equal to the tick's simulated time.
+    let mut schemas: BTreeMap<String, Value> = BTreeMap::new();
+    let mut per_topic: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    let mut last = 0u64;
+    for m in MessageStream::new(&bytes).expect("stream") {
+        let m = m.expect("message");
+        assert!(m.log_time >= last, "log time goes back");
+        last = m.log_time;
+        assert_eq!(m.publish_time, m.log_time);
+        let schema = schemas.entry(m.channel.topic.clone()).or_insert_with(|| {
+            serde_json::from_slice(&m.channel.schema.as_ref().expect("schema").data).expect("JSON")
+        });
+        let v: Value = serde_json::from_slice(&m.data).expect("message is JSON");
+        validate(schema, &v, &m.channel.topic).unwrap_or_else(|e| panic!("{e}"));
+        let k = per_topic.get(&m.channel.topic).map_or(0, Vec::len);
+        assert_eq!(m.log_time, (r.series.t[k] * 1e9).round() as u64);
+        assert_eq!(m.sequence as usize, k);
+        per_topic
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push(v);
+    }
+    for t in TOPICS {
+        assert_eq!(per_topic[t].len(), steps, "{t}");
+    }
+    let js = &per_topic["/joint_state"];
+    let ee = &per_topic["/end_effector"];
+    let st = &per_topic["/controller_status"];
+    let s = &r.series;
+    for k in 0..steps {
+        let f = |v: &Value| v.as_f64().expect("number");
+        assert_eq!(f(&js[k]["t"]), s.t[k]);
+        assert_eq!(f(&js[k]["theta"][0]), s.theta1[k]);
+        assert_eq!(f(&js[k]["theta"][1]), s.theta3[k]);
+        assert_eq!(f(&js[k]["theta"][2]), s.theta2[k]);
+        assert_eq!(f(&js[k]["theta"][3]), s.theta4[k]);
+        assert_eq!(f(&js[k]["omega"][1]), s.omega3[k]);
+        assert_eq!(f(&js[k]["omega_estimate"][0]), s.omega1_est[k]);
+        assert_eq!(f(&js[k]["torque_commanded"][0]), s.tau1_cmd[k]);
+        assert_eq!(f(&js[k]["torque_applied"][1]), s.tau3[k]);
+        assert_eq!(f(&ee[k]["desired"]["x"]), s.pd_x[k]);
+        assert_eq!(f(&ee[k]["actual"]["y"]), s.p_y[k]);
+        assert_eq!(f(&ee[k]["error"]), s.error[k]);
+        assert_eq!(st[k]["degraded"].as_bool(), Some(s.degraded[k]));
+        assert_eq!(st[k]["saturated"][0].as_bool(), Some(s.saturated1[k]));
+        assert_eq!(f(&st[k]["loop_gap"]), s.gap[k]);
+    }
+    // The scene draws the linkage every tick and the path at the start of each chunk.
+    let scene = &per_topic["/scene"];
+    assert_eq!(scene[0]["entities"].as_array().map(Vec::len), Some(2));
+    assert_eq!(scene[1]["entities"].as_array().map(Vec::len), Some(1));
+    assert_eq!(scene[400]["entities"].as_array().map(Vec::len), Some(2));
+
+    // The crate's own reader gives back the series exactly, and the metadata.
+    let back = read_log(&bytes).expect("reads");
+    assert!(back.complete);
+    assert_eq!(back.series, r.series);
+    let md = &back.metadata;
+    for key in [
+        "crate_version",
+        "scenario",
+        "plant",
+        "model",
+        "controller",
+        "control_rate",
+        "physics_rate",
+    ] {
+        assert!(md.contains_key(key), "metadata lacks {key}");
+    }
+    assert_eq!(md["crate_version"], env!("CARGO_PKG_VERSION"));
+    let scenario: Value = serde_json::from_str(&md["scenario"]).expect("scenario JSON");
+    assert_eq!(scenario["controller"]["kind"], "computed_torque");
+    assert_eq!(scenario["control_rate"], 400.0);
+    let _ = METADATA_NAME;
+}
+
+/// A log cut off part way (no summary, no footer, a torn last chunk) still gives back
+/// every tick of its completed chunks, equal to the run's series (and possibly some of the
+/// torn chunk's, which zstd streams out).
+#[test]
+fn log_cut_short_reads_back_its_complete_chunks() {
+    let (_, r, bytes) = logged_run("cut.mcap");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("parses")
+        .expect("summary");
+    // chunks[0] holds the schemas and channels, chunks[1..] one simulated second each.
+    let chunks = &summary.chunk_indexes;
+    for (seconds, cut) in [
+        // Half way through the second second's chunk: the first second survives.
+        (1, chunks[2].chunk_start_offset + chunks[2].chunk_length / 2),
+        // Just after the second one: two seconds survive.
+        (2, chunks[2].chunk_start_offset + chunks[2].chunk_length + 3),
+    ] {
+        let torn = &bytes[..cut as usize];
+        assert!(!matches!(mcap::Summary::read(torn), Ok(Some(_))));
+        let n = MessageStream::new_with_options(torn, Options::IgnoreEndMagic.into())
+            .expect("stream")
+            .take_while(Result::is_ok)
+            .count();
+        assert!(
+            n >= 4 * 400 * seconds,
+            "{n} messages, {seconds} s of complete chunks"
+        );
+        let back = read_log(torn).expect("a torn log still reads");
+        assert!(!back.complete);
+        let k = back.series.len();
+        assert!(
+            (400 * seconds..400 * (seconds + 1)).contains(&k),
+            "{k} ticks"
+        );
+        assert!(back.message_counts["/scene"] >= 400 * seconds);
+        assert!(
+            back.metadata.contains_key("scenario"),
+            "metadata precedes the chunks"
+        );
+        assert_eq!(back.series.t[..], r.series.t[..k]);
+        assert_eq!(back.series.error[..], r.series.error[..k]);
+        assert_eq!(back.series.tau1[..], r.series.tau1[..k]);
+    }
+}
+
+const CHILD: &str = "FIVEBAR_SIM_KILLED_RUN";
+
+/// Not a test on its own: the child process of `killed_run_leaves_its_complete_chunks`,
+/// which dies by `abort` (no destructors, no `finish`, as SIGKILL) at tick 1000.
+#[test]
+fn killed_run_child() {
+    let Ok(path) = std::env::var(CHILD) else {
+        return;
+    };
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 2.5;
+    let _ = fivebar_sim::run_with(&s, Some(std::path::Path::new(&path)), &mut |p| {
+        if p.step == 1000 {
+            std::process::abort();
+        }
+        std::ops::ControlFlow::Continue(())
+    });
+}
+
+/// A run killed part way leaves a log whose flushed seconds read back: the child process
+/// aborts after 1000 ticks (2.5 s); the chunks of the first two seconds are on disk.
+#[test]
+fn killed_run_leaves_its_complete_chunks() {
+    let path = temp("killed.mcap");
+    let status = std::process::Command::new(std::env::current_exe().expect("test binary"))
+        .args([
+            "killed_run_child",
+            "--exact",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(CHILD, &path)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("child runs");
+    assert!(!status.success(), "the child should have died");
+    let bytes = std::fs::read(&path).expect("the log exists");
+    assert!(
+        !matches!(mcap::Summary::read(&bytes), Ok(Some(_))),
+        "no summary"
+    );
+    let back = read_log(&bytes).expect("a killed run's log reads");
+    assert!(!back.complete);
+    assert_eq!(back.series.len(), 800, "two flushed seconds");
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 2.5;
+    let whole = run(&s, None).expect("run");
+    assert_eq!(back.series.p_x[..], whole.series.p_x[..800]);
+}
+
+/// Bytes that are not an MCAP log are an error, not an empty run.
+#[test]
+fn foreign_bytes_are_refused() {
+    assert!(matches!(
+        read_log(b"not a log at all"),
+        Err(SimError::LogFormat { .. })
+    ));
+}
+
+/// A run stopped part way by its caller leaves a finished log of what ran.
+#[test]
+fn aborted_run_leaves_a_finished_log() {
+    let path = temp("aborted.mcap");
+    let mut s = Scenario::paper(ControllerSpec::PD);
+    s.duration = 2.0;
+    let r = fivebar_sim::run_with(&s, Some(&path), &mut |p| {
+        if p.step == 500 {
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
+        }
+    });
+    assert!(matches!(r, Err(SimError::Aborted { .. })));
+    let back = read_log(&std::fs::read(&path).expect("log")).expect("reads");
+    assert!(back.complete);
+    assert_eq!(back.series.len(), 500);
+}
+
+/// A path that cannot be written is an error before the first tick.
+#[test]
+fn unwritable_log_path_fails_before_the_run() {
+    let bad = temp("no-such-dir").join("run.mcap");
+    let mut ticks = 0;
+    let r = fivebar_sim::run_with(
+        &Scenario::paper(ControllerSpec::PD),
+        Some(&bad),
+        &mut |_| {
+            ticks += 1;
+            std::ops::ControlFlow::Continue(())
+        },
+    );
+    match r {
+        Err(SimError::Log { path, message }) => {
+            assert_eq!(path, bad);
+            assert!(!message.is_empty());
+            let text = SimError::Log { path, message }.to_string();
+            assert!(text.contains("run.mcap"), "{text}");
+        }
+        other => panic!("expected a log error, got {other:?}"),
+    }
+    assert_eq!(ticks, 0);
+}

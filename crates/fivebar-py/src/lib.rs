@@ -1,1 +1,62 @@
-//! Python bindings (module `fivebar._native`).
+//! Python bindings (module `fivebar._native`, re-exported by the `fivebar` package).
+//!
+//! A thin layer: numpy arrays in, numpy arrays out, every batch looped in Rust with the GIL
+//! released, and the core's errors turned into exceptions in one place (`errors`).
+
+mod control;
+mod convert;
+mod errors;
+mod rig;
+mod sim;
+mod traj;
+
+use pyo3::prelude::*;
+
+/// Wraps angles to (-pi, pi].
+#[pyfunction]
+fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let a = convert::scalars(angle, "angle")?;
+    let n = convert::common_len(&[convert::len_of("angle", &a)])?;
+    let out = convert::first(convert::run_batch::<1, _, _>(
+        py,
+        n,
+        &[&[]],
+        |i| {
+            let x = a.at(i);
+            if x.is_finite() {
+                Ok([fivebar_core::wrap_angle(x)])
+            } else {
+                Err(fivebar_core::Error::NonFinite { what: "angle" })
+            }
+        },
+        |i| ("wrap_angle", format!("angle = {}", a.at(i.unwrap_or(0)))),
+    )?)?;
+    if n.is_none() {
+        out.call_method0("item")
+    } else {
+        Ok(out)
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<rig::PyFiveBar>()?;
+    m.add_class::<traj::PyCircle>()?;
+    m.add_class::<traj::PyPointToPoint>()?;
+    m.add_class::<traj::PyJointTrajectory>()?;
+    m.add_class::<control::PyPd>()?;
+    m.add_class::<control::PyComputedTorque>()?;
+    m.add_class::<control::PyControlOutput>()?;
+    m.add_class::<control::PyEncoder>()?;
+    m.add_class::<control::PyTrackingObserver>()?;
+    m.add_class::<sim::PyScenario>()?;
+    m.add_class::<sim::PyPdGains>()?;
+    m.add_class::<sim::PyCtGains>()?;
+    m.add_function(wrap_pyfunction!(sim::_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
+    m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,823 @@
+"""Type stubs and documentation of the compiled module ``fivebar._native``.
+
+Everything here is re-exported by ``fivebar``; import it from there. Units are SI (m, rad,
+kg, s, N m). Frames, angles and modes follow the project's ``conventions.md``.
+
+Batch convention: an argument documented as ``_Vec2`` takes one point (shape (2,), e.g. a
+tuple or a list of two numbers) or a batch (shape (N, 2)); when any argument is a batch, the
+others of shape (2,) are broadcast and every output gains a leading N axis. Batches run in
+Rust with the GIL released. The first failing point stops the call: its exception names the
+point in the message and in its ``index`` attribute (``None`` for a single call).
+"""
+
+from os import PathLike
+from typing import Any, Dict, Optional, Sequence, Tuple, Union, final
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+"""Version of the library."""
+
+__all__ = [
+    "FiveBarError",
+    "NonFiniteError",
+    "InvalidParameterError",
+    "ImpossibleGeometryError",
+    "UnreachableError",
+    "SingularError",
+    "PathRefusedError",
+    "SimulationError",
+    "FiveBar",
+    "Circle",
+    "PointToPoint",
+    "JointTrajectory",
+    "Pd",
+    "ComputedTorque",
+    "ControlOutput",
+    "Encoder",
+    "TrackingObserver",
+    "Scenario",
+    "PdGains",
+    "ComputedTorqueGains",
+    "_simulate",
+    "_scenario_from_kwargs",
+    "wrap_angle",
+    "_fivebar_from_kwargs",
+    "__version__",
+]
+
+_ArrayLike = npt.ArrayLike
+_Vec2 = npt.ArrayLike
+"""One pair, shape (2,), or a batch of pairs, shape (N, 2)."""
+_Mode = Tuple[int, int]
+"""A working mode: the elbow signs (right, left), each -1 or +1."""
+_Pair = Union[float, Tuple[float, float], Sequence[float]]
+"""A number for both joints, or one per joint (A, C)."""
+_FloatArray = npt.NDArray[np.float64]
+
+# ----------------------------------------------------------------------------- errors
+
+class FiveBarError(ValueError):
+    """Base class of every error of the 5-bar model (a ``ValueError``).
+
+    Attributes common to all: ``index`` (the failing point of a batch, or ``None``).
+    """
+
+    index: Optional[int]
+
+class NonFiniteError(FiveBarError):
+    """An input (angle, rate, point, torque, time) was NaN or infinite.
+
+    ``what`` names the input, e.g. ``"theta_a"``.
+    """
+
+    what: str
+
+class InvalidParameterError(FiveBarError):
+    """A parameter or setting is outside its valid range.
+
+    ``name`` is the parameter (e.g. ``"l1"``, ``"m3"``, ``"margin"``), ``expected`` its valid
+    range (e.g. ``"a finite value > 0"``) and ``value`` the value given.
+    """
+
+    name: str
+    expected: str
+    value: float
+
+class ImpossibleGeometryError(InvalidParameterError):
+    """The link lengths can never close the loop, whatever the motor angles."""
+
+class UnreachableError(FiveBarError):
+    """The point is outside the workspace of the working mode (inverse kinematics), or the
+    two chains cannot meet for these motor angles (forward kinematics)."""
+
+class SingularError(FiveBarError):
+    """The configuration is closer to a singularity than the margin allows.
+
+    ``kind`` is ``"type1_right"`` (|sin theta2|), ``"type1_left"`` (|sin theta4|) or
+    ``"type2"`` (|sin(phi4 - phi2)|, links 2 and 4 aligned); ``measure`` is the measure and
+    ``margin`` the limit it fell below.
+    """
+
+    kind: str
+    measure: float
+    margin: float
+
+class PathRefusedError(FiveBarError):
+    """A trajectory was refused before it started.
+
+    ``time`` is the first offending time (s from the start); ``cause`` is
+    ``"unreachable"``, ``"singular"`` (then ``kind``, ``measure``, ``margin`` are set),
+    ``"assembly_change"`` (the path would cross a type II singularity) or ``"non_finite"``.
+    """
+
+    time: float
+    cause: str
+    kind: Optional[str]
+    measure: Optional[float]
+    margin: Optional[float]
+
+class SimulationError(FiveBarError):
+    """A simulation could not be set up or run: the MCAP log could not be written (``path``
+    is set; raised before the run starts when the file cannot be created), or the plant
+    diverged (``time`` and ``gap`` are set)."""
+
+# ----------------------------------------------------------------------------- the rig
+
+@final
+class FiveBar:
+    """The rig: geometry and dynamic parameters, validated on construction.
+
+    Immutable, hashable, picklable; two rigs compare equal when all parameters are equal.
+
+    Parameters (conventions.md, "Dynamic parameters"):
+
+    - ``l1, l2, l3, l4``: link lengths, m (> 0): A-B, B-P, C-D, D-P.
+    - ``d``: distance between the motor axes A and C, m (>= 0; 0 is coaxial motors).
+    - ``m``: masses of links 1..4, kg (> 0).
+    - ``c``: centre-of-mass distance of each link from its proximal joint, m (any finite
+      value; negative is a counterweight). Default: mid-link, ``l_i / 2``.
+    - ``J``: inertia of each link about its centre of mass, kg m^2 (>= 0). Default: slender
+      bars, ``m_i l_i^2 / 12``.
+    - ``rotor``: rotor inertia of the motors at A and C, kg m^2 (>= 0). Default (0, 0), as
+      for ``gravity``, ``viscous`` and ``coulomb``.
+    - ``payload``: point mass at P, kg (>= 0).
+    - ``gravity``: in-plane gravity acceleration, m/s^2, e.g. ``(0, -9.81)`` upright.
+    - ``viscous``, ``coulomb``: friction at A and C, N m s/rad and N m (>= 0).
+    - ``margin``: singularity margin in (0, 1); functions that blow up at a singularity
+      refuse configurations whose measure is below it.
+
+    Raises :class:`InvalidParameterError` naming the first bad parameter,
+    :class:`ImpossibleGeometryError` for lengths that can never close the loop,
+    ``ValueError`` for a tuple of the wrong length, ``TypeError`` for non-numbers.
+    """
+
+    def __new__(
+        cls,
+        l1: float,
+        l2: float,
+        l3: float,
+        l4: float,
+        d: float,
+        *,
+        m: Sequence[float],
+        c: Optional[Sequence[float]] = None,
+        J: Optional[Sequence[float]] = None,
+        rotor: Optional[Sequence[float]] = None,
+        payload: float = 0.0,
+        gravity: Optional[Sequence[float]] = None,
+        viscous: Optional[Sequence[float]] = None,
+        coulomb: Optional[Sequence[float]] = None,
+        margin: float = 1e-6,
+    ) -> "FiveBar": ...
+    @staticmethod
+    def default() -> "FiveBar":
+        """The project's default rig: d = 0.15 m, l = (0.20, 0.25, 0.20, 0.25) m, links of
+        0.3/0.2 kg with the centre of mass mid-link and J = m l^2 / 12, rotor inertia
+        1e-4 kg m^2, horizontal, frictionless, margin 1e-6."""
+    def replace(self, **changes: Any) -> "FiveBar":
+        """A copy with some constructor arguments changed, e.g. ``fb.replace(payload=0.2)``.
+
+        The others keep their values: ``c`` and ``J`` are not recomputed from a new ``m`` or
+        length. Unknown names raise ``TypeError``.
+        """
+    def as_dict(self) -> Dict[str, Any]:
+        """The constructor's keyword arguments for this rig (``FiveBar(**fb.as_dict())``
+        rebuilds it)."""
+    @property
+    def l1(self) -> float:
+        """Length of link 1 (A to B), m."""
+    @property
+    def l2(self) -> float:
+        """Length of link 2 (B to P), m."""
+    @property
+    def l3(self) -> float:
+        """Length of link 3 (C to D), m."""
+    @property
+    def l4(self) -> float:
+        """Length of link 4 (D to P), m."""
+    @property
+    def d(self) -> float:
+        """Distance between the motor axes, m."""
+    @property
+    def m(self) -> Tuple[float, float, float, float]:
+        """Link masses, kg."""
+    @property
+    def c(self) -> Tuple[float, float, float, float]:
+        """Centre-of-mass distances from the proximal joints, m."""
+    @property
+    def J(self) -> Tuple[float, float, float, float]:
+        """Link inertias about their centres of mass, kg m^2."""
+    @property
+    def rotor(self) -> Tuple[float, float]:
+        """Rotor inertias at A and C, kg m^2."""
+    @property
+    def payload(self) -> float:
+        """Point mass at P, kg."""
+    @property
+    def gravity(self) -> Tuple[float, float]:
+        """In-plane gravity, m/s^2."""
+    @property
+    def viscous(self) -> Tuple[float, float]:
+        """Viscous friction at A and C, N m s/rad."""
+    @property
+    def coulomb(self) -> Tuple[float, float]:
+        """Coulomb friction at A and C, N m."""
+    @property
+    def margin(self) -> float:
+        """Singularity margin (dimensionless)."""
+    @property
+    def a(self) -> Tuple[float, float]:
+        """Motor axis A = (d/2, 0), m."""
+    @property
+    def C(self) -> Tuple[float, float]:
+        """Motor axis C = (-d/2, 0), m."""
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def forward_kinematics(
+        self, theta_a: _Vec2, assembly: int = -1
+    ) -> Tuple[_FloatArray, _FloatArray]:
+        """Forward kinematics: ``(p, theta_p)`` for active angles ``theta_a = [theta1, theta3]``
+        (rad) in the assembly mode (-1 or +1).
+
+        ``p`` is P (m) and ``theta_p = [theta2, theta4]`` the passive angles (rad, wrapped to
+        (-pi, pi]); shapes (2,), (2,), or (N, 2), (N, 2) for a batch.
+        Raises :class:`UnreachableError` when the chains cannot meet, :class:`NonFiniteError`.
+        """
+    def inverse_kinematics(self, p: _Vec2, mode: _Mode = (1, -1)) -> _FloatArray:
+        """Inverse kinematics: the active angles ``[theta1, theta3]`` (rad, wrapped to
+        (-pi, pi]) that put P at ``p`` (m) in the working mode ``(right, left)``.
+
+        Shape (2,) or (N, 2). Raises :class:`UnreachableError` for a point out of reach,
+        :class:`NonFiniteError`.
+        """
+    def reachable(
+        self, p: _Vec2, mode: _Mode = (1, -1)
+    ) -> Union[bool, npt.NDArray[np.bool_]]:
+        """Whether P can reach ``p`` in the working mode: a bool, or a bool mask of shape
+        (N,) for a batch. The one mask-style query: unreachable points are ``False``, not
+        errors (non-finite points still raise :class:`NonFiniteError`)."""
+    def jacobian(self, theta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """The Jacobian J (2x2, m/rad) by the paper's orthogonality method (eqs. 8-10):
+        ``pdot = J @ theta_a_dot``. Shape (2, 2) or (N, 2, 2).
+        Raises :class:`SingularError` (type II) below the margin, :class:`UnreachableError`.
+        """
+    def inverse_jacobian(self, theta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """The inverse Jacobian (rad/m): ``theta_a_dot = inverse_jacobian @ pdot``.
+        Shape (2, 2) or (N, 2, 2). Raises :class:`SingularError` (type I) below the margin.
+        """
+    def passive_jacobian(self, theta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """The passive Jacobian ``G = d theta_p / d theta_a`` (2x2).
+        Shape (2, 2) or (N, 2, 2). Raises :class:`SingularError` (type II) below the margin.
+        """
+    def w_matrix(self, theta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """``W = [I; G]`` (4x2, eq. 12): ``theta_dot = W @ theta_a_dot`` in the joint order
+        ``[theta1, theta3, theta2, theta4]``. Shape (4, 2) or (N, 4, 2).
+        Raises :class:`SingularError` (type II) below the margin.
+        """
+    def w_bias(self, theta_a: _Vec2, dtheta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """The bias term ``Wdot @ theta_a_dot`` (rad/s^2, first two entries zero), so that
+        ``theta_ddot = W @ ddtheta_a + w_bias``. Shape (4,) or (N, 4)."""
+    def jacobian_bias(self, theta_a: _Vec2, dtheta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """``Jdot @ theta_a_dot``: the acceleration of P (m/s^2) when ``ddtheta_a = 0``.
+        Shape (2,) or (N, 2)."""
+    def inverse_dynamics(
+        self, theta_a: _Vec2, dtheta_a: _Vec2, ddtheta_a: _Vec2, assembly: int = -1
+    ) -> _FloatArray:
+        """Closed-chain inverse dynamics: the motor torques (N m) for active angles, rates
+        and accelerations, ``tau_a = W^T (M0 theta_ddot + V0 + G0) + friction``, rotor and
+        payload included. Shape (2,) or (N, 2).
+        Raises :class:`SingularError` (type II) below the margin, :class:`NonFiniteError`.
+        """
+    def forward_dynamics(
+        self, theta_a: _Vec2, dtheta_a: _Vec2, tau_a: _Vec2, assembly: int = -1
+    ) -> _FloatArray:
+        """Closed-chain forward dynamics from the reduced model: the active accelerations
+        (rad/s^2) under motor torques ``tau_a``, ``M_a^-1 (tau_a - h_a - friction)``.
+        Shape (2,) or (N, 2). Raises :class:`SingularError` (type II) below the margin.
+        """
+    def reduced_model(
+        self, theta_a: _Vec2, dtheta_a: _Vec2, assembly: int = -1
+    ) -> Tuple[_FloatArray, _FloatArray]:
+        """The reduced model ``(M_a, h_a)``: ``M_a = W^T M0 W`` (2x2, kg m^2, symmetric
+        positive definite) and ``h_a = W^T (M0 Wdot theta_a_dot + V0 + G0)`` (N m), so that
+        ``M_a @ ddtheta_a + h_a + friction = tau_a``. Shapes (2, 2), (2,) or batched."""
+    def friction(self, dtheta_a: _Vec2) -> _FloatArray:
+        """Friction torque at the active joints, ``viscous * omega + coulomb * sign(omega)``
+        (N m). Shape (2,) or (N, 2)."""
+    def singularity(self, theta_a: _Vec2, assembly: int = -1) -> _FloatArray:
+        """The singularity measures ``[type1_right, type1_left, type2]`` =
+        ``[|sin theta2|, |sin theta4|, |sin(phi4 - phi2)|]`` (each in [0, 1]) of the
+        configuration at ``theta_a``. Shape (3,) or (N, 3)."""
+    def singularity_at(self, p: _Vec2, mode: _Mode = (1, -1)) -> _FloatArray:
+        """The singularity measures (as :meth:`singularity`) of the configuration that puts
+        P at ``p`` in the working mode. Shape (3,) or (N, 3).
+        Raises :class:`UnreachableError`."""
+    def assembly_at(self, p: _Vec2, mode: _Mode = (1, -1)) -> Union[int, npt.NDArray[np.int64]]:
+        """The assembly mode (-1 or +1) of the configuration that puts P at ``p`` in the
+        working mode: an int, or an int64 array (N,). With it, forward kinematics of the
+        inverse kinematics gives ``p`` back."""
+    def working_mode(
+        self, theta_a: _Vec2, assembly: int = -1
+    ) -> Union[_Mode, npt.NDArray[np.int64]]:
+        """The working mode ``(right, left)`` of the configuration at ``theta_a``: a tuple,
+        or an int64 array (N, 2)."""
+
+# ----------------------------------------------------------------------------- trajectories
+
+@final
+class Circle:
+    """The paper's circle: centre (m), diameter (m), tangential speed once ramped up (m/s),
+    total duration (s), phase of the start point from +x (rad; counter-clockwise travel;
+    default -pi/2, the bottom)
+    and the time to ramp the speed up from rest and down at the end (s; quintic, so the
+    acceleration has no step). Immutable, hashable, picklable.
+
+    Raises :class:`InvalidParameterError` for a non-positive diameter or duration, a
+    negative ramp, or non-finite values.
+    """
+
+    def __new__(
+        cls,
+        center: Sequence[float],
+        diameter: float,
+        speed: float,
+        duration: float,
+        start_phase: Optional[float] = None,
+        ramp: float = 0.5,
+    ) -> "Circle": ...
+    @staticmethod
+    def paper(duration: float) -> "Circle":
+        """The paper's experiment on the default rig: 0.1 m circle about (0, 0.25) m at
+        0.3142 m/s (one turn a second), starting at the bottom, 0.5 s ramps."""
+    @property
+    def center(self) -> Tuple[float, float]:
+        """Centre, m."""
+    @property
+    def diameter(self) -> float:
+        """Diameter, m."""
+    @property
+    def speed(self) -> float:
+        """Tangential speed once ramped up, m/s."""
+    @property
+    def duration(self) -> float:
+        """Total time, ramps included, s."""
+    @property
+    def start_phase(self) -> float:
+        """Phase of the start point from +x, rad."""
+    @property
+    def ramp(self) -> float:
+        """Ramp time, s."""
+    @property
+    def rate(self) -> float:
+        """Angular rate of the phase once ramped up, rad/s."""
+    def sample(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Position (m), velocity (m/s) and acceleration (m/s^2) of P at time ``t`` (s):
+        shapes (2,) each, or (N, 2) for an array of N times. Times outside
+        [0, duration] hold the end points."""
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+
+@final
+class PointToPoint:
+    """A straight move of P from ``start`` to ``end`` (m) in ``duration`` seconds with
+    quintic time scaling: at rest at both ends. Immutable, hashable, picklable."""
+
+    def __new__(cls, start: Sequence[float], end: Sequence[float], duration: float) -> "PointToPoint": ...
+    @property
+    def start(self) -> Tuple[float, float]:
+        """Start point, m."""
+    @property
+    def end(self) -> Tuple[float, float]:
+        """End point, m."""
+    @property
+    def duration(self) -> float:
+        """Duration, s."""
+    def sample(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Position, velocity and acceleration of P at time(s) ``t`` (as :meth:`Circle.sample`)."""
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+
+@final
+class JointTrajectory:
+    """A task path checked on a rig and turned into joint space for one working mode.
+
+    The constructor walks the whole path every ``step`` seconds and refuses it with
+    :class:`PathRefusedError` (first offending time and cause) if it leaves the workspace,
+    comes closer to a singularity than ``margin`` (dimensionless; the rig's own margin is
+    the floor), or would need another assembly mode than at its start: an accepted path
+    never jumps between branches. Picklable; equal when rig, path, mode, margin and step are.
+    """
+
+    def __new__(
+        cls,
+        rig: FiveBar,
+        path: Union[Circle, PointToPoint],
+        mode: _Mode = (1, -1),
+        margin: float = 0.05,
+        step: float = 1e-3,
+    ) -> "JointTrajectory": ...
+    def sample(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Desired active angles (rad), rates (rad/s) and accelerations (rad/s^2) at time(s)
+        ``t`` (s), through inverse kinematics, ``J^-1`` and its derivative: shapes (2,) each,
+        or (N, 2) for N times. ``ctrl.step(theta, omega, *traj.sample(t))`` feeds a
+        controller."""
+    def task(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The task-space point (p, v, a) at time(s) ``t``."""
+    @property
+    def duration(self) -> float:
+        """The path's duration, s."""
+    @property
+    def mode(self) -> _Mode:
+        """The working mode the path keeps."""
+    @property
+    def assembly(self) -> int:
+        """The assembly mode the path keeps (that of its start), -1 or +1."""
+    @property
+    def rig(self) -> FiveBar:
+        """The rig it was checked on."""
+    @property
+    def path(self) -> Union[Circle, PointToPoint]:
+        """The task-space path."""
+    @property
+    def margin(self) -> float:
+        """The singularity margin the path was checked against."""
+    @property
+    def step(self) -> float:
+        """The check's time step, s."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+# ----------------------------------------------------------------------------- control
+
+@final
+class ControlOutput:
+    """What a control step returns."""
+
+    @property
+    def torque(self) -> _FloatArray:
+        """Torques to apply at A and C, N m, within the limits (2,)."""
+    @property
+    def demanded(self) -> _FloatArray:
+        """The law's torques before saturation, N m (2,)."""
+    @property
+    def saturated(self) -> Tuple[bool, bool]:
+        """Whether each motor hit its limit."""
+    @property
+    def degraded(self) -> bool:
+        """The law could not use its full model here (too close to a singularity) and fell
+        back to a safe degraded form. Always False for PD."""
+
+@final
+class Pd:
+    """Joint-independent PD with an optional integral term:
+    ``tau = kp (theta_d - theta) + kd (omega_d - omega) + ki * integral``, saturated at
+    ``limit``. The integrator only runs while neither motor saturates.
+
+    _Gains and limits are a number (both joints) or a pair (A, C): ``kp`` N m/rad, ``kd``
+    N m s/rad, ``ki`` N m/(rad s) (default 0), ``limit`` N m (default 1), ``dt`` the control
+    period in s (default 1/400). Raises :class:`InvalidParameterError` for negative gains, a
+    non-positive limit or period.
+
+    Pickling and equality cover the settings; the integrator state starts from zero in a
+    copy.
+    """
+
+    def __new__(
+        cls,
+        kp: _Pair,
+        kd: _Pair,
+        ki: Optional[_Pair] = None,
+        limit: Optional[_Pair] = None,
+        dt: float = 0.0025,
+    ) -> "Pd": ...
+    @property
+    def kp(self) -> Tuple[float, float]:
+        """Stiffness per joint, N m/rad."""
+    @property
+    def kd(self) -> Tuple[float, float]:
+        """Damping per joint, N m s/rad."""
+    @property
+    def ki(self) -> Tuple[float, float]:
+        """Integral gain per joint, N m/(rad s)."""
+    @property
+    def limit(self) -> Tuple[float, float]:
+        """Torque limit per motor, N m."""
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+    def step(
+        self,
+        theta: _ArrayLike,
+        omega: _ArrayLike,
+        theta_d: _ArrayLike,
+        omega_d: Optional[_ArrayLike] = None,
+        alpha_d: Optional[_ArrayLike] = None,
+    ) -> ControlOutput:
+        """One control step: measured active angles (rad) and rates (rad/s), desired angles,
+        rates and accelerations (shape (2,) each; omitted rates and accelerations are zero)
+        in, saturated torques out. Never returns NaN or a torque past the limit.
+        Raises :class:`NonFiniteError`; ``ValueError`` for a batch."""
+    def reset(self) -> None:
+        """Clears the integrator."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+@final
+class ComputedTorque:
+    """The paper's computed-torque law through W (eqs. 16-19):
+    ``u = alpha_d + kd (omega_d - omega) + kp (theta_d - theta)`` lifted through W and fed
+    through the model, ``tau = M_a u + h_a + friction``, saturated at ``limit``.
+
+    ``model`` is the controller's model of the rig (it may differ from the real one);
+    ``kp`` (1/s^2) and ``kd`` (1/s) a number or a pair (defaults 2500 and 100: critically
+    damped at 50 rad/s); ``limit`` N m (default 1); ``assembly`` the mode the rig runs in;
+    ``guard`` the singularity measure below which the law degrades (default 0.02): it then
+    evaluates the model at the desired configuration, or scales the outer loop by an inertia
+    bound, and reports ``degraded``. Picklable; equal when all settings are.
+    """
+
+    def __new__(
+        cls,
+        model: FiveBar,
+        kp: Optional[_Pair] = None,
+        kd: Optional[_Pair] = None,
+        limit: Optional[_Pair] = None,
+        assembly: int = -1,
+        guard: float = 0.02,
+    ) -> "ComputedTorque": ...
+    @staticmethod
+    def critically_damped(
+        model: FiveBar,
+        natural_frequency: float,
+        damping: float = 1.0,
+        limit: float = 1.0,
+        assembly: int = -1,
+        guard: float = 0.02,
+    ) -> "ComputedTorque":
+        """An outer loop with ``kp = wn^2`` and ``kd = 2 damping wn`` (critically damped for
+        ``damping = 1``), ``wn`` = ``natural_frequency`` in rad/s."""
+    @property
+    def model(self) -> FiveBar:
+        """The controller's model of the rig."""
+    @property
+    def kp(self) -> Tuple[float, float]:
+        """Outer-loop stiffness per joint, 1/s^2."""
+    @property
+    def kd(self) -> Tuple[float, float]:
+        """Outer-loop damping per joint, 1/s."""
+    @property
+    def limit(self) -> Tuple[float, float]:
+        """Torque limit per motor, N m."""
+    @property
+    def assembly(self) -> int:
+        """Assembly mode the rig runs in."""
+    @property
+    def guard(self) -> float:
+        """Singularity measure below which the law degrades."""
+    def step(
+        self,
+        theta: _ArrayLike,
+        omega: _ArrayLike,
+        theta_d: _ArrayLike,
+        omega_d: Optional[_ArrayLike] = None,
+        alpha_d: Optional[_ArrayLike] = None,
+    ) -> ControlOutput:
+        """One control step (as :meth:`Pd.step`). Near a singularity the torque stays finite
+        and within the limits and ``degraded`` is set."""
+    def reset(self) -> None:
+        """Clears internal state (the law keeps none)."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+@final
+class Encoder:
+    """An incremental encoder: angles quantized to the nearest of ``counts_per_rev`` counts
+    a turn (default None: 32,000, the paper's motors). Immutable, hashable, picklable."""
+
+    def __new__(cls, counts_per_rev: Optional[int] = None) -> "Encoder": ...
+    @property
+    def counts_per_rev(self) -> int:
+        """Counts per revolution."""
+    @property
+    def resolution(self) -> float:
+        """One count, rad."""
+    def counts(self, angle: Union[float, _ArrayLike]) -> Union[int, npt.NDArray[np.int64]]:
+        """The count an angle (rad) reads as: an int, or an int64 array for an array."""
+    def angle(self, counts: Union[int, _ArrayLike]) -> Union[float, _FloatArray]:
+        """The angle (rad) a count stands for: a float, or an array for an array."""
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+
+@final
+class TrackingObserver:
+    """An alpha-beta-gamma tracking observer per joint (constant-acceleration model, triple
+    pole at ``bandwidth_hz``) sampled every ``dt`` seconds: angle and rate estimates from
+    quantized angles, with no steady-state lag on ramps and parabolas."""
+
+    def __new__(cls, dt: float = 0.0025, bandwidth_hz: float = 50.0) -> "TrackingObserver": ...
+    def update(self, theta: _ArrayLike) -> Tuple[_FloatArray, _FloatArray]:
+        """Feeds one measured angle pair (rad, unwrapped) and returns the filtered
+        ``(theta, omega)``. The first call starts the observer at rest there."""
+    def reset_to(self, theta: _ArrayLike, omega: _ArrayLike) -> None:
+        """Starts the observer at a known state."""
+    @property
+    def acceleration(self) -> _FloatArray:
+        """The current acceleration estimate, rad/s^2."""
+
+def wrap_angle(angle: Union[float, _ArrayLike]) -> Union[float, _FloatArray]:
+    """Wraps angle(s) to (-pi, pi]."""
+
+# ----------------------------------------------------------------------------- simulation
+
+@final
+class PdGains:
+    """PD gains for a :class:`Scenario`, equal on both joints: ``kp`` N m/rad, ``kd``
+    N m s/rad, ``ki`` N m/(rad s). Defaults: the simulator's gains tuned for the paper's
+    circle on the default rig."""
+
+    def __new__(
+        cls, kp: Optional[float] = None, kd: Optional[float] = None, ki: Optional[float] = None
+    ) -> "PdGains": ...
+    @property
+    def kp(self) -> float:
+        """Stiffness, N m/rad."""
+    @property
+    def kd(self) -> float:
+        """Damping, N m s/rad."""
+    @property
+    def ki(self) -> float:
+        """Integral gain, N m/(rad s)."""
+    @property
+    def name(self) -> str:
+        """``"PD"``."""
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+
+@final
+class ComputedTorqueGains:
+    """Computed-torque gains for a :class:`Scenario`: outer-loop natural frequency (rad/s)
+    and damping ratio, ``kp = wn^2``, ``kd = 2 damping wn``. Defaults: the simulator's
+    tuned values."""
+
+    def __new__(
+        cls, natural_frequency: Optional[float] = None, damping: Optional[float] = None
+    ) -> "ComputedTorqueGains": ...
+    @property
+    def natural_frequency(self) -> float:
+        """Natural frequency, rad/s."""
+    @property
+    def damping(self) -> float:
+        """Damping ratio."""
+    @property
+    def kp(self) -> float:
+        """``natural_frequency**2``, 1/s^2."""
+    @property
+    def kd(self) -> float:
+        """``2 * damping * natural_frequency``, 1/s."""
+    @property
+    def name(self) -> str:
+        """``"CT"``."""
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+
+_Gains = Union[PdGains, ComputedTorqueGains, str]
+
+@final
+class Scenario:
+    """A closed-loop run on the rapier plant: everything it needs, in SI units.
+
+    Every argument is optional; the defaults are the paper's experiment on the default rig
+    with an exact model and computed torque (:meth:`paper`):
+
+    - ``plant``: the real rig the physics engine simulates (``FiveBar``).
+    - ``model``: the controller's model (default: the plant, an exact model); give another
+      rig to study mismatch.
+    - ``trajectory``: a :class:`Circle` or :class:`PointToPoint`.
+    - ``mode``: working mode; ``path_margin``: smallest singularity measure the path may
+      reach.
+    - ``controller``: :class:`PdGains`, :class:`ComputedTorqueGains`, or ``"pd"`` /
+      ``"computed_torque"`` for the tuned gains.
+    - ``torque_limit`` (N m), ``control_rate`` (Hz), ``substeps`` (physics steps a tick;
+      the physics rate must be at least 2 kHz), ``solver_iterations``.
+    - ``encoder_counts`` (0: exact angles), ``velocity`` (``"observer"``,
+      ``"difference"`` or ``"exact"``), ``observer_bandwidth_hz``.
+    - ``feedforward_lead``: fraction of a period the feed-forward is taken ahead.
+    - ``duration`` (s; default the trajectory's) and ``score``: the window (start, end)
+      of the summary figures (default: for a circle, after one settling turn to the ramp
+      down; for a move, the whole run).
+
+    Raises :class:`InvalidParameterError` naming a bad setting. Immutable, picklable,
+    equal when every setting is (not hashable).
+    """
+
+    def __new__(
+        cls,
+        *,
+        plant: Optional[FiveBar] = None,
+        model: Optional[FiveBar] = None,
+        trajectory: Optional[Union[Circle, PointToPoint]] = None,
+        mode: Optional[_Mode] = None,
+        path_margin: Optional[float] = None,
+        controller: Optional[_Gains] = None,
+        torque_limit: Optional[float] = None,
+        control_rate: Optional[float] = None,
+        substeps: Optional[int] = None,
+        solver_iterations: Optional[int] = None,
+        encoder_counts: Optional[int] = None,
+        velocity: Optional[str] = None,
+        observer_bandwidth_hz: Optional[float] = None,
+        feedforward_lead: Optional[float] = None,
+        duration: Optional[float] = None,
+        score: Optional[Tuple[float, float]] = None,
+    ) -> "Scenario": ...
+    @staticmethod
+    def paper(controller: Optional[_Gains] = None) -> "Scenario":
+        """The paper's experiment: the 0.1 m circle at 0.3142 m/s on the default rig, 400 Hz
+        control, 1 N m limit, 32,000-count encoders, three scored turns."""
+    @staticmethod
+    def circle(controller: Optional[_Gains] = None, scored_turns: Optional[int] = None) -> "Scenario":
+        """As :meth:`paper` with ``scored_turns`` scored turns (default None: three)."""
+    @staticmethod
+    def point_to_point(
+        start: Sequence[float],
+        end: Sequence[float],
+        move_time: float,
+        hold: float = 0.5,
+        controller: Optional[_Gains] = None,
+    ) -> "Scenario":
+        """A move of P from ``start`` to ``end`` (m) in ``move_time`` s on the default rig,
+        then ``hold`` s at rest; the whole run is scored."""
+    def replace(self, **changes: Any) -> "Scenario":
+        """A copy with some settings changed, e.g. ``sc.replace(plant=rig.replace(payload=0.2))``
+        (the model stays: a mismatch study). A new trajectory without a new duration or score
+        takes its own defaults for them."""
+    def as_dict(self) -> Dict[str, Any]:
+        """The constructor's keyword arguments for this scenario."""
+    @property
+    def plant(self) -> FiveBar:
+        """The real rig the physics engine simulates."""
+    @property
+    def model(self) -> FiveBar:
+        """The controller's model of the rig."""
+    @property
+    def trajectory(self) -> Union[Circle, PointToPoint]:
+        """The path of P."""
+    @property
+    def mode(self) -> _Mode:
+        """Working mode."""
+    @property
+    def path_margin(self) -> float:
+        """Smallest singularity measure the path may reach."""
+    @property
+    def controller(self) -> Union[PdGains, ComputedTorqueGains]:
+        """The control law and its gains."""
+    @property
+    def torque_limit(self) -> float:
+        """Motor torque limit, N m."""
+    @property
+    def control_rate(self) -> float:
+        """Control rate, Hz."""
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+    @property
+    def solver_iterations(self) -> int:
+        """rapier solver iterations per physics step."""
+    @property
+    def encoder_counts(self) -> int:
+        """Encoder counts per revolution (0: exact angles)."""
+    @property
+    def velocity(self) -> str:
+        """``"observer"``, ``"difference"`` or ``"exact"``."""
+    @property
+    def observer_bandwidth_hz(self) -> Optional[float]:
+        """Bandwidth of the tracking observer, Hz (None unless ``velocity`` is observer)."""
+    @property
+    def feedforward_lead(self) -> float:
+        """Fraction of a control period the feed-forward is taken ahead."""
+    @property
+    def duration(self) -> float:
+        """Simulated time, s."""
+    @property
+    def score(self) -> Tuple[float, float]:
+        """Scoring window (start, end), s."""
+    @property
+    def control_period(self) -> float:
+        """Control period, s."""
+    @property
+    def physics_step(self) -> float:
+        """Physics step, s."""
+    @property
+    def steps(self) -> int:
+        """Number of control ticks (samples of every series)."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+def _simulate(
+    scenario: Scenario, log: Optional[Union[str, PathLike[str]]] = None
+) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
+    """Runs a scenario; use :func:`fivebar.simulate`."""
+
+def _fivebar_from_kwargs(kwargs: Dict[str, Any]) -> FiveBar:
+    """Rebuilds a rig from its keyword arguments (used by pickle)."""
+
+def _scenario_from_kwargs(kwargs: Dict[str, Any]) -> Scenario:
+    """Rebuilds a scenario from its keyword arguments (used by pickle)."""

@@ -1,0 +1,587 @@
+//! Controllers (PD and computed torque, one `step` per control tick) and sensor helpers.
+
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{
+    ComputedTorque, ControlOutput, Controller, Encoder, JointPoint, JointState, Pd,
+    TrackingObserver,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::convert::{Batch, assembly as parse_assembly, pair_or_scalar, pairs, run_batch};
+use crate::errors::{invalid, simple};
+use crate::rig::PyFiveBar;
+use crate::traj::hash_floats;
+
+/// One state pair (shape (2,)); batches make no sense for a stateful step.
+fn one_pair(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector2<f64>> {
+    let Some(obj) = obj else {
+        return Ok(Vector2::zeros());
+    };
+    match pairs(obj, name)? {
+        Batch::One(v) => Ok(v),
+        Batch::Many(_) => Err(PyValueError::new_err(format!(
+            "{name} must have shape (2,): a control step takes one state"
+        ))),
+    }
+}
+
+fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
+    (v.x, v.y)
+}
+
+/// What a control step returns: saturated torques and the step's status.
+#[pyclass(module = "fivebar._native", name = "ControlOutput", frozen)]
+pub(crate) struct PyControlOutput {
+    inner: ControlOutput<f64>,
+}
+
+#[pymethods]
+impl PyControlOutput {
+    /// Torques to apply at A and C, N m, within the limits.
+    #[getter]
+    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        crate::convert::array2(py, &self.inner.torque)
+    }
+    /// The law's torques before saturation, N m.
+    #[getter]
+    fn demanded<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        crate::convert::array2(py, &self.inner.demanded)
+    }
+    /// Whether each motor hit its limit.
+    #[getter]
+    fn saturated(&self) -> (bool, bool) {
+        (self.inner.saturated[0], self.inner.saturated[1])
+    }
+    /// The law fell back to its degraded form near a singularity.
+    #[getter]
+    fn degraded(&self) -> bool {
+        self.inner.degraded
+    }
+
+    fn __repr__(&self) -> String {
+        let o = &self.inner;
+        format!(
+            "ControlOutput(torque=[{}, {}], demanded=[{}, {}], saturated=({}, {}), degraded={})",
+            o.torque.x,
+            o.torque.y,
+            o.demanded.x,
+            o.demanded.y,
+            py_bool(o.saturated[0]),
+            py_bool(o.saturated[1]),
+            py_bool(o.degraded)
+        )
+    }
+}
+
+fn py_bool(b: bool) -> &'static str {
+    if b { "True" } else { "False" }
+}
+
+/// Runs one step of any controller.
+#[allow(clippy::too_many_arguments)]
+fn step<C: Controller<f64>>(
+    py: Python<'_>,
+    c: &mut C,
+    func: &str,
+    theta: &Bound<'_, PyAny>,
+    omega: &Bound<'_, PyAny>,
+    theta_d: &Bound<'_, PyAny>,
+    omega_d: Option<&Bound<'_, PyAny>>,
+    alpha_d: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyControlOutput> {
+    let measured = JointState {
+        theta: one_pair(Some(theta), "theta")?,
+        omega: one_pair(Some(omega), "omega")?,
+    };
+    let desired = JointPoint {
+        theta: one_pair(Some(theta_d), "theta_d")?,
+        omega: one_pair(omega_d, "omega_d")?,
+        alpha: one_pair(alpha_d, "alpha_d")?,
+    };
+    c.step(&measured, &desired)
+        .map(|inner| PyControlOutput { inner })
+        .map_err(|e| simple(py, e, func))
+}
+
+/// Joint-independent PD with an optional integral term.
+#[pyclass(module = "fivebar._native", name = "Pd")]
+pub(crate) struct PyPd {
+    pub(crate) inner: Pd<f64>,
+}
+
+#[pymethods]
+impl PyPd {
+    #[new]
+    #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = 0.0025))]
+    fn new(
+        py: Python<'_>,
+        kp: &Bound<'_, PyAny>,
+        kd: &Bound<'_, PyAny>,
+        ki: Option<&Bound<'_, PyAny>>,
+        limit: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+    ) -> PyResult<Self> {
+        let kp = pair_or_scalar(kp, "kp")?;
+        let kd = pair_or_scalar(kd, "kd")?;
+        let ki = ki.map(|k| pair_or_scalar(k, "ki")).transpose()?;
+        let limit = limit.map(|l| pair_or_scalar(l, "limit")).transpose()?;
+        Pd::with_gains(
+            kp,
+            kd,
+            ki.unwrap_or_else(Vector2::zeros),
+            limit.unwrap_or_else(|| Vector2::repeat(1.0)),
+            dt,
+        )
+        .map(|inner| Self { inner })
+        .map_err(|e| simple(py, e, "Pd"))
+    }
+
+    /// Stiffness per joint, N m/rad.
+    #[getter]
+    fn kp(&self) -> (f64, f64) {
+        tuple2(&self.inner.kp)
+    }
+    /// Damping per joint, N m s/rad.
+    #[getter]
+    fn kd(&self) -> (f64, f64) {
+        tuple2(&self.inner.kd)
+    }
+    /// Integral gain per joint, N m/(rad s).
+    #[getter]
+    fn ki(&self) -> (f64, f64) {
+        tuple2(&self.inner.ki)
+    }
+    /// Torque limit per motor, N m.
+    #[getter]
+    fn limit(&self) -> (f64, f64) {
+        tuple2(&self.inner.limit)
+    }
+    /// Control period, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+
+    /// One control step from the measured state to saturated torques.
+    #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        theta: &Bound<'_, PyAny>,
+        omega: &Bound<'_, PyAny>,
+        theta_d: &Bound<'_, PyAny>,
+        omega_d: Option<&Bound<'_, PyAny>>,
+        alpha_d: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyControlOutput> {
+        step(
+            py,
+            &mut self.inner,
+            "Pd.step",
+            theta,
+            omega,
+            theta_d,
+            omega_d,
+            alpha_d,
+        )
+    }
+
+    /// Clears the integrator.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.config() == other.config()
+    }
+
+    fn __repr__(&self) -> String {
+        let (kp, kd, ki, limit, dt) = self.config();
+        format!("Pd(kp={kp:?}, kd={kd:?}, ki={ki:?}, limit={limit:?}, dt={dt})")
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (
+        Bound<'py, PyAny>,
+        ((f64, f64), (f64, f64), (f64, f64), (f64, f64), f64),
+    ) {
+        (slf.get_type().into_any(), slf.borrow().config())
+    }
+}
+
+impl PyPd {
+    /// The settings (gains, limit, period); the integrator state is not part of them.
+    #[allow(clippy::type_complexity)]
+    fn config(&self) -> ((f64, f64), (f64, f64), (f64, f64), (f64, f64), f64) {
+        let p = &self.inner;
+        (
+            tuple2(&p.kp),
+            tuple2(&p.kd),
+            tuple2(&p.ki),
+            tuple2(&p.limit),
+            p.dt,
+        )
+    }
+}
+
+/// The paper's computed-torque law through W.
+#[pyclass(module = "fivebar._native", name = "ComputedTorque")]
+pub(crate) struct PyComputedTorque {
+    pub(crate) inner: ComputedTorque<f64>,
+}
+
+fn check_guard(py: Python<'_>, func: &str, guard: f64) -> PyResult<f64> {
+    if guard.is_finite() && (0.0..1.0).contains(&guard) {
+        Ok(guard)
+    } else {
+        Err(invalid(py, func, "guard", "a value in [0, 1)", guard))
+    }
+}
+
+#[pymethods]
+impl PyComputedTorque {
+    #[new]
+    #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = 0.02), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
+    fn new(
+        py: Python<'_>,
+        model: PyRef<'_, PyFiveBar>,
+        kp: Option<&Bound<'_, PyAny>>,
+        kd: Option<&Bound<'_, PyAny>>,
+        limit: Option<&Bound<'_, PyAny>>,
+        assembly: Option<&Bound<'_, PyAny>>,
+        guard: f64,
+    ) -> PyResult<Self> {
+        let f = "ComputedTorque";
+        // Defaults: a critically damped outer loop at 50 rad/s (Kp = 50^2, Kd = 2 * 50).
+        let kp = kp
+            .map(|k| pair_or_scalar(k, "kp"))
+            .transpose()?
+            .unwrap_or_else(|| Vector2::repeat(2500.0));
+        let kd = kd
+            .map(|k| pair_or_scalar(k, "kd"))
+            .transpose()?
+            .unwrap_or_else(|| Vector2::repeat(100.0));
+        let limit = limit
+            .map(|l| pair_or_scalar(l, "limit"))
+            .transpose()?
+            .unwrap_or_else(|| Vector2::repeat(1.0));
+        let guard = check_guard(py, f, guard)?;
+        let mut inner =
+            ComputedTorque::with_gains(model.inner, parse_assembly(assembly)?.0, kp, kd, limit)
+                .map_err(|e| simple(py, e, f))?;
+        inner.guard = guard;
+        Ok(Self { inner })
+    }
+
+    /// A critically damped (for damping = 1) outer loop: Kp = wn^2, Kd = 2 damping wn.
+    #[staticmethod]
+    #[pyo3(signature = (model, natural_frequency, damping = 1.0, limit = 1.0, assembly = None, guard = 0.02), text_signature = "(model, natural_frequency, damping=1.0, limit=1.0, assembly=-1, guard=0.02)")]
+    fn critically_damped(
+        py: Python<'_>,
+        model: PyRef<'_, PyFiveBar>,
+        natural_frequency: f64,
+        damping: f64,
+        limit: f64,
+        assembly: Option<&Bound<'_, PyAny>>,
+        guard: f64,
+    ) -> PyResult<Self> {
+        let f = "ComputedTorque.critically_damped";
+        for (name, v) in [
+            ("natural_frequency", natural_frequency),
+            ("damping", damping),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(py, f, name, "a finite value >= 0", v));
+            }
+        }
+        let guard = check_guard(py, f, guard)?;
+        let mut inner = ComputedTorque::new(
+            model.inner,
+            parse_assembly(assembly)?.0,
+            natural_frequency,
+            damping,
+            limit,
+        )
+        .map_err(|e| simple(py, e, f))?;
+        inner.guard = guard;
+        Ok(Self { inner })
+    }
+
+    /// The controller's model of the rig.
+    #[getter]
+    fn model(&self) -> PyFiveBar {
+        PyFiveBar {
+            inner: self.inner.model,
+        }
+    }
+    /// Outer-loop stiffness per joint, 1/s^2.
+    #[getter]
+    fn kp(&self) -> (f64, f64) {
+        tuple2(&self.inner.kp)
+    }
+    /// Outer-loop damping per joint, 1/s.
+    #[getter]
+    fn kd(&self) -> (f64, f64) {
+        tuple2(&self.inner.kd)
+    }
+    /// Torque limit per motor, N m.
+    #[getter]
+    fn limit(&self) -> (f64, f64) {
+        tuple2(&self.inner.limit)
+    }
+    /// Assembly mode the rig runs in.
+    #[getter]
+    fn assembly(&self) -> i8 {
+        self.inner.assembly.sign().as_i8()
+    }
+    /// Singularity measure below which the law degrades.
+    #[getter]
+    fn guard(&self) -> f64 {
+        self.inner.guard
+    }
+
+    /// One control step from the measured state to saturated torques.
+    #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        theta: &Bound<'_, PyAny>,
+        omega: &Bound<'_, PyAny>,
+        theta_d: &Bound<'_, PyAny>,
+        omega_d: Option<&Bound<'_, PyAny>>,
+        alpha_d: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyControlOutput> {
+        step(
+            py,
+            &mut self.inner,
+            "ComputedTorque.step",
+            theta,
+            omega,
+            theta_d,
+            omega_d,
+            alpha_d,
+        )
+    }
+
+    /// Clears internal state (the law has none; kept for symmetry with Pd).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.inner;
+        format!(
+            "ComputedTorque(<model>, kp={:?}, kd={:?}, limit={:?}, assembly={}, guard={})",
+            tuple2(&c.kp),
+            tuple2(&c.kd),
+            tuple2(&c.limit),
+            c.assembly.sign().as_i8(),
+            c.guard
+        )
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (
+        Bound<'py, PyAny>,
+        (PyFiveBar, (f64, f64), (f64, f64), (f64, f64), i8, f64),
+    ) {
+        let me = slf.borrow();
+        (
+            slf.get_type().into_any(),
+            (
+                me.model(),
+                me.kp(),
+                me.kd(),
+                me.limit(),
+                me.assembly(),
+                me.guard(),
+            ),
+        )
+    }
+}
+
+/// An incremental encoder: angles quantized to counts.
+#[pyclass(module = "fivebar._native", name = "Encoder", frozen)]
+pub(crate) struct PyEncoder {
+    pub(crate) inner: Encoder,
+}
+
+#[pymethods]
+impl PyEncoder {
+    #[new]
+    #[pyo3(signature = (counts_per_rev = None))]
+    fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let f = "Encoder";
+        let n: i64 = match counts_per_rev {
+            Some(n) => crate::convert::integer(n, "counts_per_rev", "an integer in [1, 2^32)")?,
+            None => i64::from(Encoder::default().counts_per_rev),
+        };
+        let n = u32::try_from(n)
+            .map_err(|_| invalid(py, f, "counts_per_rev", "an integer in [1, 2^32)", n as f64))?;
+        Encoder::new(n)
+            .map(|inner| Self { inner })
+            .map_err(|e| simple(py, e, f))
+    }
+
+    /// Counts per revolution.
+    #[getter]
+    fn counts_per_rev(&self) -> u32 {
+        self.inner.counts_per_rev
+    }
+    /// One count in radians.
+    #[getter]
+    fn resolution(&self) -> f64 {
+        self.inner.resolution()
+    }
+
+    /// The count(s) an angle (or array of angles) reads as.
+    fn counts<'py>(
+        &self,
+        py: Python<'py>,
+        angle: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let a = crate::convert::scalars(angle, "angle")?;
+        let n = crate::convert::common_len(&[crate::convert::len_of("angle", &a)])?;
+        let enc = self.inner;
+        let out = crate::convert::first(run_batch::<1, _, _>(
+            py,
+            n,
+            &[&[]],
+            |i| enc.counts(a.at(i)).map(|c| [c as f64]),
+            |i| {
+                (
+                    "Encoder.counts",
+                    format!("angle = {}", a.at(i.unwrap_or(0))),
+                )
+            },
+        )?)?;
+        let ints = out.call_method1("astype", ("int64",))?;
+        if n.is_none() {
+            ints.call_method0("item")
+        } else {
+            Ok(ints)
+        }
+    }
+
+    /// The angle(s) in radians that count(s) stand for.
+    fn angle<'py>(
+        &self,
+        py: Python<'py>,
+        counts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = crate::convert::scalars(counts, "counts")?;
+        let n = crate::convert::common_len(&[crate::convert::len_of("counts", &c)])?;
+        let enc = self.inner;
+        let out = crate::convert::first(run_batch::<1, _, _>(
+            py,
+            n,
+            &[&[]],
+            |i| {
+                let k = c.at(i);
+                if k.is_finite() && k.fract() == 0.0 {
+                    Ok([enc.angle::<f64>(k as i64)])
+                } else {
+                    Err(fivebar_core::Error::InvalidParameter {
+                        name: "counts",
+                        expected: "whole numbers",
+                        value: k,
+                    })
+                }
+            },
+            |i| {
+                (
+                    "Encoder.angle",
+                    format!("counts = {}", c.at(i.unwrap_or(0))),
+                )
+            },
+        )?)?;
+        if n.is_none() {
+            out.call_method0("item")
+        } else {
+            Ok(out)
+        }
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+    fn __hash__(&self) -> u64 {
+        hash_floats(&[f64::from(self.inner.counts_per_rev)])
+    }
+    fn __repr__(&self) -> String {
+        format!("Encoder(counts_per_rev={})", self.inner.counts_per_rev)
+    }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (u32,)) {
+        (slf.get_type().into_any(), (slf.get().inner.counts_per_rev,))
+    }
+}
+
+/// An alpha-beta-gamma tracking observer: angle and rate from quantized angles.
+#[pyclass(module = "fivebar._native", name = "TrackingObserver")]
+pub(crate) struct PyTrackingObserver {
+    inner: TrackingObserver<f64>,
+}
+
+#[pymethods]
+impl PyTrackingObserver {
+    #[new]
+    #[pyo3(signature = (dt = 0.0025, bandwidth_hz = 50.0))]
+    fn new(py: Python<'_>, dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
+        TrackingObserver::new(dt, bandwidth_hz)
+            .map(|inner| Self { inner })
+            .map_err(|e| simple(py, e, "TrackingObserver"))
+    }
+
+    /// Feeds one measured angle pair; returns the filtered (theta, omega).
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let th = one_pair(Some(theta), "theta")?;
+        let s = self
+            .inner
+            .update(th)
+            .map_err(|e| simple(py, e, "TrackingObserver.update"))?;
+        Ok((
+            crate::convert::array2(py, &s.theta),
+            crate::convert::array2(py, &s.omega),
+        ))
+    }
+
+    /// Starts the observer at a known state.
+    fn reset_to(
+        &mut self,
+        py: Python<'_>,
+        theta: &Bound<'_, PyAny>,
+        omega: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let th = one_pair(Some(theta), "theta")?;
+        let om = one_pair(Some(omega), "omega")?;
+        if !th.iter().chain(om.iter()).all(|x| x.is_finite()) {
+            return Err(simple(
+                py,
+                fivebar_core::Error::NonFinite {
+                    what: "theta or omega",
+                },
+                "TrackingObserver.reset_to",
+            ));
+        }
+        self.inner.reset_to(th, om);
+        Ok(())
+    }
+
+    /// The current acceleration estimate, rad/s^2.
+    #[getter]
+    fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        crate::convert::array2(py, &self.inner.acceleration())
+    }
+}

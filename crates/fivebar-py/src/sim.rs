@@ -1,0 +1,701 @@
+//! Closed-loop runs on the rapier plant: scenarios, and `simulate` with its MCAP log.
+
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+
+use fivebar_core::FiveBar;
+use fivebar_core::nalgebra::Vector2;
+use fivebar_sim::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+use numpy::IntoPyArray;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::{integer, mode as parse_mode, mode_tuple, numbers};
+use crate::errors::{invalid, sim_error};
+use crate::rig::PyFiveBar;
+use crate::traj::{Path, hash_floats};
+
+/// Gains of the joint-independent PD law in a scenario (both joints alike).
+#[pyclass(module = "fivebar._native", name = "PdGains", frozen)]
+#[derive(Clone, Copy)]
+pub(crate) struct PyPdGains {
+    kp: f64,
+    kd: f64,
+    ki: f64,
+}
+
+/// The simulator's tuned PD gains (its README, "Gains").
+fn pd_default() -> (f64, f64, f64) {
+    match ControllerSpec::PD {
+        ControllerSpec::Pd { kp, kd, ki } => (kp, kd, ki),
+        ControllerSpec::ComputedTorque { .. } => (300.0, 3.0, 0.0),
+    }
+}
+
+/// The simulator's tuned computed-torque outer loop.
+fn ct_default() -> (f64, f64) {
+    match ControllerSpec::COMPUTED_TORQUE {
+        ControllerSpec::ComputedTorque {
+            natural_frequency,
+            damping,
+        } => (natural_frequency, damping),
+        ControllerSpec::Pd { .. } => (50.0, 1.0),
+    }
+}
+
+#[pymethods]
+impl PyPdGains {
+    #[new]
+    #[pyo3(signature = (kp = None, kd = None, ki = None))]
+    fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
+        let (dp, dd, di) = pd_default();
+        let g = Self {
+            kp: kp.unwrap_or(dp),
+            kd: kd.unwrap_or(dd),
+            ki: ki.unwrap_or(di),
+        };
+        for (name, v) in [("kp", g.kp), ("kd", g.kd), ("ki", g.ki)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(py, "PdGains", name, "a finite value >= 0", v));
+            }
+        }
+        Ok(g)
+    }
+    /// Stiffness, N m/rad.
+    #[getter]
+    fn kp(&self) -> f64 {
+        self.kp
+    }
+    /// Damping, N m s/rad.
+    #[getter]
+    fn kd(&self) -> f64 {
+        self.kd
+    }
+    /// Integral gain, N m/(rad s).
+    #[getter]
+    fn ki(&self) -> f64 {
+        self.ki
+    }
+    /// "PD".
+    #[getter]
+    fn name(&self) -> &'static str {
+        "PD"
+    }
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        (self.kp, self.kd, self.ki) == (other.kp, other.kd, other.ki)
+    }
+    fn __hash__(&self) -> u64 {
+        hash_floats(&[self.kp, self.kd, self.ki])
+    }
+    fn __repr__(&self) -> String {
+        format!("PdGains(kp={}, kd={}, ki={})", self.kp, self.kd, self.ki)
+    }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f64, f64, f64)) {
+        let g = slf.get();
+        (slf.get_type().into_any(), (g.kp, g.kd, g.ki))
+    }
+}
+
+/// Gains of the computed-torque law in a scenario: Kp = wn^2, Kd = 2 damping wn.
+#[pyclass(module = "fivebar._native", name = "ComputedTorqueGains", frozen)]
+#[derive(Clone, Copy)]
+pub(crate) struct PyCtGains {
+    natural_frequency: f64,
+    damping: f64,
+}
+
+#[pymethods]
+impl PyCtGains {
+    #[new]
+    #[pyo3(signature = (natural_frequency = None, damping = None))]
+    fn new(py: Python<'_>, natural_frequency: Option<f64>, damping: Option<f64>) -> PyResult<Self> {
+        let (dw, dz) = ct_default();
+        let g = Self {
+            natural_frequency: natural_frequency.unwrap_or(dw),
+            damping: damping.unwrap_or(dz),
+        };
+        for (name, v) in [
+            ("natural_frequency", g.natural_frequency),
+            ("damping", g.damping),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(
+                    py,
+                    "ComputedTorqueGains",
+                    name,
+                    "a finite value >= 0",
+                    v,
+                ));
+            }
+        }
+        Ok(g)
+    }
+    /// Outer-loop natural frequency, rad/s.
+    #[getter]
+    fn natural_frequency(&self) -> f64 {
+        self.natural_frequency
+    }
+    /// Damping ratio (1 = critical).
+    #[getter]
+    fn damping(&self) -> f64 {
+        self.damping
+    }
+    /// Outer-loop stiffness wn^2, 1/s^2.
+    #[getter]
+    fn kp(&self) -> f64 {
+        self.natural_frequency * self.natural_frequency
+    }
+    /// Outer-loop damping 2 damping wn, 1/s.
+    #[getter]
+    fn kd(&self) -> f64 {
+        2.0 * self.damping * self.natural_frequency
+    }
+    /// "CT".
+    #[getter]
+    fn name(&self) -> &'static str {
+        "CT"
+    }
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        (self.natural_frequency, self.damping) == (other.natural_frequency, other.damping)
+    }
+    fn __hash__(&self) -> u64 {
+        hash_floats(&[self.natural_frequency, self.damping])
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "ComputedTorqueGains(natural_frequency={}, damping={})",
+            self.natural_frequency, self.damping
+        )
+    }
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f64, f64)) {
+        let g = slf.get();
+        (slf.get_type().into_any(), (g.natural_frequency, g.damping))
+    }
+}
+
+fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
+    let Some(obj) = obj else {
+        return Ok(ControllerSpec::COMPUTED_TORQUE);
+    };
+    if let Ok(g) = obj.cast::<PyPdGains>() {
+        let g = g.get();
+        return Ok(ControllerSpec::Pd {
+            kp: g.kp,
+            kd: g.kd,
+            ki: g.ki,
+        });
+    }
+    if let Ok(g) = obj.cast::<PyCtGains>() {
+        let g = g.get();
+        return Ok(ControllerSpec::ComputedTorque {
+            natural_frequency: g.natural_frequency,
+            damping: g.damping,
+        });
+    }
+    if let Ok(s) = obj.extract::<String>() {
+        return match s.to_ascii_lowercase().as_str() {
+            "pd" => Ok(ControllerSpec::PD),
+            "ct" | "computed_torque" => Ok(ControllerSpec::COMPUTED_TORQUE),
+            _ => Err(PyValueError::new_err(format!(
+                "controller must be \"pd\", \"computed_torque\", a PdGains or a \
+                 ComputedTorqueGains, got {s:?}"
+            ))),
+        };
+    }
+    Err(PyTypeError::new_err(format!(
+        "controller must be a PdGains or a ComputedTorqueGains (or \"pd\" / \
+         \"computed_torque\"), got {}",
+        obj.get_type().name()?
+    )))
+}
+
+fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match c {
+        ControllerSpec::Pd { kp, kd, ki } => Bound::new(py, PyPdGains { kp, kd, ki })?.into_any(),
+        ControllerSpec::ComputedTorque {
+            natural_frequency,
+            damping,
+        } => Bound::new(
+            py,
+            PyCtGains {
+                natural_frequency,
+                damping,
+            },
+        )?
+        .into_any(),
+    })
+}
+
+fn to_spec(p: Path) -> TrajectorySpec {
+    match p {
+        Path::Circle(c) => TrajectorySpec::Circle(c),
+        Path::PointToPoint(p) => TrajectorySpec::PointToPoint(p),
+    }
+}
+
+fn from_spec(t: TrajectorySpec) -> Path {
+    match t {
+        TrajectorySpec::Circle(c) => Path::Circle(c),
+        TrajectorySpec::PointToPoint(p) => Path::PointToPoint(p),
+    }
+}
+
+/// The default scoring window of a path over a run of `duration` seconds.
+fn default_score(t: &TrajectorySpec, duration: f64) -> ScoreWindow {
+    match t {
+        TrajectorySpec::Circle(c) => {
+            let w = ScoreWindow::for_circle(c);
+            ScoreWindow {
+                start: w.start.min(duration),
+                end: w.end.min(duration).max(w.start.min(duration)),
+            }
+        }
+        TrajectorySpec::PointToPoint(_) => ScoreWindow {
+            start: 0.0,
+            end: duration,
+        },
+    }
+}
+
+/// A closed-loop run on the rapier plant: rig, model, path, controller, sensors and rates.
+#[pyclass(module = "fivebar._native", name = "Scenario", frozen)]
+#[derive(Clone, Copy)]
+pub(crate) struct PyScenario {
+    pub(crate) inner: Scenario,
+}
+
+#[pymethods]
+impl PyScenario {
+    #[new]
+    #[pyo3(signature = (*, plant = None, model = None, trajectory = None, mode = None,
+        path_margin = None, controller = None, torque_limit = None, control_rate = None,
+        substeps = None, solver_iterations = None, encoder_counts = None, velocity = None,
+        observer_bandwidth_hz = None, feedforward_lead = None, duration = None, score = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        plant: Option<PyRef<'_, PyFiveBar>>,
+        model: Option<PyRef<'_, PyFiveBar>>,
+        trajectory: Option<&Bound<'_, PyAny>>,
+        mode: Option<&Bound<'_, PyAny>>,
+        path_margin: Option<f64>,
+        controller: Option<&Bound<'_, PyAny>>,
+        torque_limit: Option<f64>,
+        control_rate: Option<f64>,
+        substeps: Option<&Bound<'_, PyAny>>,
+        solver_iterations: Option<&Bound<'_, PyAny>>,
+        encoder_counts: Option<&Bound<'_, PyAny>>,
+        velocity: Option<&str>,
+        observer_bandwidth_hz: Option<f64>,
+        feedforward_lead: Option<f64>,
+        duration: Option<f64>,
+        score: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let f = "Scenario";
+        let mut s = Scenario::paper(controller_spec(controller)?);
+        if let Some(p) = &plant {
+            s.plant = *p.inner.params();
+            s.model = s.plant;
+        }
+        if let Some(m) = &model {
+            s.model = *m.inner.params();
+        }
+        if let Some(t) = trajectory {
+            s.trajectory = to_spec(Path::from_py(t)?);
+            s.duration = match s.trajectory {
+                TrajectorySpec::Circle(c) => c.duration,
+                TrajectorySpec::PointToPoint(p) => p.duration,
+            };
+        }
+        if let Some(d) = duration {
+            s.duration = d;
+        }
+        s.score = default_score(&s.trajectory, s.duration);
+        if let Some(w) = score {
+            let [start, end] = numbers::<2>(w, "score")?;
+            s.score = ScoreWindow { start, end };
+        }
+        if let Some(m) = mode {
+            s.mode = parse_mode(m)?;
+        }
+        let count = |v: &Bound<'_, PyAny>, name: &'static str| -> PyResult<u32> {
+            let v: i64 = integer(v, name, "an integer in [0, 2^32)")?;
+            u32::try_from(v).map_err(|_| invalid(py, f, name, "an integer in [0, 2^32)", v as f64))
+        };
+        if let Some(v) = path_margin {
+            s.path_margin = v;
+        }
+        if let Some(v) = torque_limit {
+            s.torque_limit = v;
+        }
+        if let Some(v) = control_rate {
+            s.control_rate = v;
+        }
+        if let Some(v) = substeps {
+            s.substeps = count(v, "substeps")?;
+        }
+        if let Some(v) = solver_iterations {
+            s.solver_iterations = count(v, "solver_iterations")? as usize;
+        }
+        if let Some(v) = encoder_counts {
+            s.encoder_counts = count(v, "encoder_counts")?;
+        }
+        let bandwidth = match s.velocity {
+            VelocityEstimate::Observer { bandwidth_hz } => bandwidth_hz,
+            _ => 50.0,
+        };
+        let bandwidth = observer_bandwidth_hz.unwrap_or(bandwidth);
+        s.velocity = match velocity {
+            None => match s.velocity {
+                VelocityEstimate::Observer { .. } => VelocityEstimate::Observer {
+                    bandwidth_hz: bandwidth,
+                },
+                other => other,
+            },
+            Some("observer") => VelocityEstimate::Observer {
+                bandwidth_hz: bandwidth,
+            },
+            Some("difference") => VelocityEstimate::Difference,
+            Some("exact") => VelocityEstimate::Exact,
+            Some(other) => {
+                return Err(PyValueError::new_err(format!(
+                    "velocity must be \"observer\", \"difference\" or \"exact\", got {other:?}"
+                )));
+            }
+        };
+        if let Some(v) = feedforward_lead {
+            s.feedforward_lead = v;
+        }
+        s.validate().map_err(|e| sim_error(py, e, f))?;
+        Ok(Self { inner: s })
+    }
+
+    /// The paper's experiment on the default rig (exact model, 3 scored turns).
+    #[staticmethod]
+    #[pyo3(signature = (controller = None))]
+    fn paper(controller: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scenario::paper(controller_spec(controller)?),
+        })
+    }
+
+    /// The paper's circle with `scored_turns` scored turns (at least 1).
+    #[staticmethod]
+    #[pyo3(signature = (controller = None, scored_turns = None))]
+    fn circle(
+        controller: Option<&Bound<'_, PyAny>>,
+        scored_turns: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let turns: u32 = match scored_turns {
+            Some(n) => integer(n, "scored_turns", "an integer in [1, 2^32)")?,
+            None => Scenario::PAPER_SCORED_TURNS,
+        };
+        Ok(Self {
+            inner: Scenario::circle(controller_spec(controller)?, turns),
+        })
+    }
+
+    /// A point-to-point move on the default rig, then `hold` seconds at rest.
+    #[staticmethod]
+    #[pyo3(signature = (start, end, move_time, hold = 0.5, controller = None))]
+    fn point_to_point(
+        py: Python<'_>,
+        start: &Bound<'_, PyAny>,
+        end: &Bound<'_, PyAny>,
+        move_time: f64,
+        hold: f64,
+        controller: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let [sx, sy] = numbers::<2>(start, "start")?;
+        let [ex, ey] = numbers::<2>(end, "end")?;
+        let s = Scenario::point_to_point(
+            controller_spec(controller)?,
+            Vector2::new(sx, sy),
+            Vector2::new(ex, ey),
+            move_time,
+            hold,
+        );
+        s.validate()
+            .map_err(|e| sim_error(py, e, "Scenario.point_to_point"))?;
+        Ok(Self { inner: s })
+    }
+
+    /// A copy with some constructor arguments changed. A new trajectory without a new
+    /// duration or score takes its own defaults for them.
+    #[pyo3(signature = (**changes))]
+    fn replace<'py>(
+        slf: &Bound<'py, Self>,
+        changes: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = slf.py();
+        let kw = slf.get().kwargs(py)?;
+        if let Some(ch) = changes {
+            for key in ch.keys() {
+                if !kw.contains(&key)? {
+                    return Err(PyTypeError::new_err(format!(
+                        "Scenario.replace: unknown setting {key}"
+                    )));
+                }
+            }
+            if ch.contains("trajectory")? {
+                for k in ["duration", "score"] {
+                    if !ch.contains(k)? {
+                        kw.del_item(k)?;
+                    }
+                }
+            }
+            kw.update(ch.as_mapping())?;
+        }
+        slf.get_type().call(PyTuple::empty(py), Some(&kw))
+    }
+
+    /// The constructor's keyword arguments for this scenario.
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.kwargs(py)
+    }
+
+    /// The real rig the physics engine simulates.
+    #[getter]
+    fn plant(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
+        rig(py, &self.inner.plant)
+    }
+    /// The controller's model of the rig.
+    #[getter]
+    fn model(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
+        rig(py, &self.inner.model)
+    }
+    /// The path of P (a Circle or a PointToPoint).
+    #[getter]
+    fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        from_spec(self.inner.trajectory).to_py(py)
+    }
+    /// Working mode (right, left).
+    #[getter]
+    fn mode(&self) -> (i8, i8) {
+        mode_tuple(self.inner.mode)
+    }
+    /// Smallest singularity measure the path may reach.
+    #[getter]
+    fn path_margin(&self) -> f64 {
+        self.inner.path_margin
+    }
+    /// The control law and its gains.
+    #[getter]
+    fn controller<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        controller_py(py, self.inner.controller)
+    }
+    /// Motor torque limit, N m.
+    #[getter]
+    fn torque_limit(&self) -> f64 {
+        self.inner.torque_limit
+    }
+    /// Control rate, Hz.
+    #[getter]
+    fn control_rate(&self) -> f64 {
+        self.inner.control_rate
+    }
+    /// Physics steps per control tick.
+    #[getter]
+    fn substeps(&self) -> u32 {
+        self.inner.substeps
+    }
+    /// rapier solver iterations per physics step.
+    #[getter]
+    fn solver_iterations(&self) -> usize {
+        self.inner.solver_iterations
+    }
+    /// Encoder counts per revolution (0: exact angles).
+    #[getter]
+    fn encoder_counts(&self) -> u32 {
+        self.inner.encoder_counts
+    }
+    /// How the controller gets the joint rates: "observer", "difference" or "exact".
+    #[getter]
+    fn velocity(&self) -> &'static str {
+        match self.inner.velocity {
+            VelocityEstimate::Observer { .. } => "observer",
+            VelocityEstimate::Difference => "difference",
+            VelocityEstimate::Exact => "exact",
+        }
+    }
+    /// Bandwidth of the tracking observer, Hz (None unless velocity is "observer").
+    #[getter]
+    fn observer_bandwidth_hz(&self) -> Option<f64> {
+        match self.inner.velocity {
+            VelocityEstimate::Observer { bandwidth_hz } => Some(bandwidth_hz),
+            _ => None,
+        }
+    }
+    /// Fraction of a control period the feed-forward is taken ahead.
+    #[getter]
+    fn feedforward_lead(&self) -> f64 {
+        self.inner.feedforward_lead
+    }
+    /// Simulated time, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+    /// Scoring window (start, end), s.
+    #[getter]
+    fn score(&self) -> (f64, f64) {
+        (self.inner.score.start, self.inner.score.end)
+    }
+    /// Control period, s.
+    #[getter]
+    fn control_period(&self) -> f64 {
+        self.inner.control_period()
+    }
+    /// Physics step, s.
+    #[getter]
+    fn physics_step(&self) -> f64 {
+        self.inner.physics_step()
+    }
+    /// Number of control ticks (samples of every series).
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps()
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let kw = self.kwargs(py)?;
+        let mut parts = Vec::new();
+        for (k, v) in kw.iter() {
+            parts.push(format!("{}={}", k.str()?, v.repr()?));
+        }
+        Ok(format!("Scenario({})", parts.join(", ")))
+    }
+
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let rebuild = py
+            .import("fivebar._native")?
+            .getattr("_scenario_from_kwargs")?;
+        Ok((rebuild, (self.kwargs(py)?,)))
+    }
+}
+
+fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
+    FiveBar::new(*p)
+        .map(|inner| PyFiveBar { inner })
+        .map_err(|e| crate::errors::simple(py, e, "Scenario"))
+}
+
+impl PyScenario {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner;
+        let d = PyDict::new(py);
+        d.set_item("plant", rig(py, &s.plant)?)?;
+        d.set_item("model", rig(py, &s.model)?)?;
+        d.set_item("trajectory", from_spec(s.trajectory).to_py(py)?)?;
+        d.set_item("mode", mode_tuple(s.mode))?;
+        d.set_item("path_margin", s.path_margin)?;
+        d.set_item("controller", controller_py(py, s.controller)?)?;
+        d.set_item("torque_limit", s.torque_limit)?;
+        d.set_item("control_rate", s.control_rate)?;
+        d.set_item("substeps", s.substeps)?;
+        d.set_item("solver_iterations", s.solver_iterations)?;
+        d.set_item("encoder_counts", s.encoder_counts)?;
+        d.set_item("velocity", self.velocity())?;
+        d.set_item("observer_bandwidth_hz", self.observer_bandwidth_hz())?;
+        d.set_item("feedforward_lead", s.feedforward_lead)?;
+        d.set_item("duration", s.duration)?;
+        d.set_item("score", (s.score.start, s.score.end))?;
+        Ok(d)
+    }
+}
+
+/// Rebuilds a scenario from its keyword arguments (the pickle path).
+#[pyfunction]
+pub(crate) fn _scenario_from_kwargs<'py>(
+    py: Python<'py>,
+    kwargs: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    py.get_type::<PyScenario>()
+        .call(PyTuple::empty(py), Some(kwargs))
+}
+
+/// Ticks between checks for Ctrl-C during a run (about a quarter second of simulated time).
+const SIGNAL_CHECK_TICKS: usize = 100;
+
+/// Runs a scenario (the GIL released) and returns (series, summary) as dicts.
+#[pyfunction]
+#[pyo3(signature = (scenario, log = None))]
+pub(crate) fn _simulate<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'py, PyScenario>,
+    log: Option<PathBuf>,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let s = scenario.inner;
+    let mut interrupt: Option<PyErr> = None;
+    let result = py.detach(|| {
+        fivebar_sim::run_with(&s, log.as_deref(), &mut |p| {
+            if p.step % SIGNAL_CHECK_TICKS != 0 {
+                return ControlFlow::Continue(());
+            }
+            match Python::attach(|py| py.check_signals()) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    interrupt = Some(e);
+                    ControlFlow::Break(())
+                }
+            }
+        })
+    });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    let r = result.map_err(|e| sim_error(py, e, "simulate"))?;
+    let series = PyDict::new(py);
+    let x = r.series;
+    for (name, v) in [
+        ("t", x.t),
+        ("theta1", x.theta1),
+        ("theta3", x.theta3),
+        ("theta2", x.theta2),
+        ("theta4", x.theta4),
+        ("omega1", x.omega1),
+        ("omega3", x.omega3),
+        ("omega1_est", x.omega1_est),
+        ("omega3_est", x.omega3_est),
+        ("tau1_cmd", x.tau1_cmd),
+        ("tau3_cmd", x.tau3_cmd),
+        ("tau1", x.tau1),
+        ("tau3", x.tau3),
+        ("pd_x", x.pd_x),
+        ("pd_y", x.pd_y),
+        ("p_x", x.p_x),
+        ("p_y", x.p_y),
+        ("error", x.error),
+        ("gap", x.gap),
+    ] {
+        series.set_item(name, v.into_pyarray(py))?;
+    }
+    for (name, v) in [
+        ("degraded", x.degraded),
+        ("saturated1", x.saturated1),
+        ("saturated3", x.saturated3),
+    ] {
+        series.set_item(name, v.into_pyarray(py))?;
+    }
+    let m = r.summary;
+    let summary = PyDict::new(py);
+    summary.set_item("rms_error_mm", m.rms_error_mm)?;
+    summary.set_item("max_error_mm", m.max_error_mm)?;
+    summary.set_item("peak_torque", m.peak_torque)?;
+    summary.set_item("rms_torque", m.rms_torque)?;
+    summary.set_item("saturation_fraction", m.saturation_fraction)?;
+    summary.set_item("degraded_fraction", m.degraded_fraction)?;
+    summary.set_item("max_gap", m.max_gap)?;
+    summary.set_item("window", (m.window.start, m.window.end))?;
+    summary.set_item("scored_steps", m.scored_steps)?;
+    summary.set_item("steps", m.steps)?;
+    Ok((series, summary))
+}

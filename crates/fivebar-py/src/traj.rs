@@ -1,0 +1,516 @@
+//! Trajectories: the paper's circle, point-to-point moves, and their checked joint-space form.
+
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory, WorkingMode};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::convert::{
+    Batch, common_len, fmt_mode, len_of, mode as parse_mode, mode_tuple, numbers, run_batch,
+    scalars,
+};
+use crate::errors::{invalid, simple};
+use crate::rig::PyFiveBar;
+
+/// The task-space paths the binding knows, behind the core's trajectory trait.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Path {
+    Circle(Circle<f64>),
+    PointToPoint(PointToPoint<f64>),
+}
+
+impl TaskTrajectory<f64> for Path {
+    fn duration(&self) -> f64 {
+        match self {
+            Self::Circle(c) => c.duration(),
+            Self::PointToPoint(p) => p.duration(),
+        }
+    }
+
+    fn sample(&self, t: f64) -> TaskPoint<f64> {
+        match self {
+            Self::Circle(c) => c.sample(t),
+            Self::PointToPoint(p) => p.sample(t),
+        }
+    }
+}
+
+impl Path {
+    /// The path as its Python object.
+    pub(crate) fn to_py<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Self::Circle(inner) => Bound::new(py, PyCircle { inner })?.into_any(),
+            Self::PointToPoint(inner) => Bound::new(py, PyPointToPoint { inner })?.into_any(),
+        })
+    }
+
+    /// A Circle or PointToPoint object as a path.
+    pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(c) = obj.cast::<PyCircle>() {
+            return Ok(Self::Circle(c.get().inner));
+        }
+        if let Ok(p) = obj.cast::<PyPointToPoint>() {
+            return Ok(Self::PointToPoint(p.get().inner));
+        }
+        Err(PyTypeError::new_err(format!(
+            "path must be a fivebar.Circle or a fivebar.PointToPoint, got {}",
+            obj.get_type().name()?
+        )))
+    }
+}
+
+fn finite_pair(
+    py: Python<'_>,
+    func: &str,
+    name: &'static str,
+    v: [f64; 2],
+) -> PyResult<Vector2<f64>> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(Vector2::new(v[0], v[1]))
+    } else {
+        let bad = v
+            .iter()
+            .copied()
+            .find(|x| !x.is_finite())
+            .unwrap_or(f64::NAN);
+        Err(invalid(py, func, name, "a pair of finite values", bad))
+    }
+}
+
+fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(py, func, name, "a finite value > 0", v))
+    }
+}
+
+/// Samples a task path at one time or many, as (p, v, a).
+fn sample_task<'py>(
+    py: Python<'py>,
+    path: &Path,
+    t: &Bound<'py, PyAny>,
+    func: &'static str,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let ts = scalars(t, "t")?;
+    let n = common_len(&[len_of("t", &ts)])?;
+    let out = run_batch::<6, _, _>(
+        py,
+        n,
+        &[&[2], &[2], &[2]],
+        |i| {
+            let t = ts.at(i);
+            if !t.is_finite() {
+                return Err(fivebar_core::Error::NonFinite { what: "t" });
+            }
+            let x = path.sample(t);
+            Ok([x.p.x, x.p.y, x.v.x, x.v.y, x.a.x, x.a.y])
+        },
+        |i| (func, format!("t = {}", ts.at(i.unwrap_or(0)))),
+    )?;
+    three(out)
+}
+
+fn three(
+    v: Vec<Bound<'_, PyAny>>,
+) -> PyResult<(Bound<'_, PyAny>, Bound<'_, PyAny>, Bound<'_, PyAny>)> {
+    let mut it = v.into_iter();
+    match (it.next(), it.next(), it.next()) {
+        (Some(a), Some(b), Some(c)) => Ok((a, b, c)),
+        _ => Err(PyValueError::new_err("internal: no output")),
+    }
+}
+
+/// The paper's circle: centre, diameter and speed, ramped in and out of rest.
+#[pyclass(module = "fivebar._native", name = "Circle", frozen)]
+pub(crate) struct PyCircle {
+    pub(crate) inner: Circle<f64>,
+}
+
+#[pymethods]
+impl PyCircle {
+    #[new]
+    #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = 0.5))]
+    fn new(
+        py: Python<'_>,
+        center: &Bound<'_, PyAny>,
+        diameter: f64,
+        speed: f64,
+        duration: f64,
+        start_phase: Option<f64>,
+        ramp: f64,
+    ) -> PyResult<Self> {
+        let f = "Circle";
+        // Default: start at the bottom of the circle, as the paper's experiment does.
+        let start_phase = start_phase.unwrap_or(-std::f64::consts::FRAC_PI_2);
+        let center = finite_pair(py, f, "center", numbers::<2>(center, "center")?)?;
+        positive(py, f, "diameter", diameter)?;
+        positive(py, f, "duration", duration)?;
+        if !speed.is_finite() {
+            return Err(invalid(py, f, "speed", "a finite value", speed));
+        }
+        if !start_phase.is_finite() {
+            return Err(invalid(py, f, "start_phase", "a finite value", start_phase));
+        }
+        if !(ramp.is_finite() && ramp >= 0.0) {
+            return Err(invalid(py, f, "ramp", "a finite value >= 0", ramp));
+        }
+        Ok(Self {
+            inner: Circle {
+                center,
+                diameter,
+                speed,
+                start_phase,
+                ramp,
+                duration,
+            },
+        })
+    }
+
+    /// The paper's experiment on the default rig.
+    #[staticmethod]
+    fn paper(py: Python<'_>, duration: f64) -> PyResult<Self> {
+        positive(py, "Circle.paper", "duration", duration)?;
+        Ok(Self {
+            inner: Circle::paper(duration),
+        })
+    }
+
+    /// Centre, m.
+    #[getter]
+    fn center(&self) -> (f64, f64) {
+        (self.inner.center.x, self.inner.center.y)
+    }
+    /// Diameter, m.
+    #[getter]
+    fn diameter(&self) -> f64 {
+        self.inner.diameter
+    }
+    /// Tangential speed once ramped up, m/s.
+    #[getter]
+    fn speed(&self) -> f64 {
+        self.inner.speed
+    }
+    /// Duration, ramps included, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+    /// Phase of the start point from +x, rad.
+    #[getter]
+    fn start_phase(&self) -> f64 {
+        self.inner.start_phase
+    }
+    /// Ramp time, s.
+    #[getter]
+    fn ramp(&self) -> f64 {
+        self.inner.ramp
+    }
+    /// Angular rate of the phase once ramped up, rad/s.
+    #[getter]
+    fn rate(&self) -> f64 {
+        self.inner.rate()
+    }
+
+    /// Position, velocity and acceleration of P at time(s) t.
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        sample_task(py, &Path::Circle(self.inner), t, "Circle.sample")
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __hash__(&self) -> u64 {
+        let c = &self.inner;
+        hash_floats(&[
+            c.center.x,
+            c.center.y,
+            c.diameter,
+            c.speed,
+            c.start_phase,
+            c.ramp,
+            c.duration,
+        ])
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.inner;
+        format!(
+            "Circle(center=({}, {}), diameter={}, speed={}, duration={}, start_phase={}, ramp={})",
+            c.center.x, c.center.y, c.diameter, c.speed, c.duration, c.start_phase, c.ramp
+        )
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, PyAny>, ((f64, f64), f64, f64, f64, f64, f64)) {
+        let c = &slf.get().inner;
+        (
+            slf.get_type().into_any(),
+            (
+                (c.center.x, c.center.y),
+                c.diameter,
+                c.speed,
+                c.duration,
+                c.start_phase,
+                c.ramp,
+            ),
+        )
+    }
+}
+
+/// Hash of floats that agrees with their equality (-0.0 and 0.0 alike).
+pub(crate) fn hash_floats(v: &[f64]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for x in v {
+        (x + 0.0).to_bits().hash(&mut h);
+    }
+    h.finish()
+}
+
+/// A straight move with quintic time scaling (at rest at both ends).
+#[pyclass(module = "fivebar._native", name = "PointToPoint", frozen)]
+pub(crate) struct PyPointToPoint {
+    pub(crate) inner: PointToPoint<f64>,
+}
+
+#[pymethods]
+impl PyPointToPoint {
+    #[new]
+    fn new(
+        py: Python<'_>,
+        start: &Bound<'_, PyAny>,
+        end: &Bound<'_, PyAny>,
+        duration: f64,
+    ) -> PyResult<Self> {
+        let f = "PointToPoint";
+        let start = finite_pair(py, f, "start", numbers::<2>(start, "start")?)?;
+        let end = finite_pair(py, f, "end", numbers::<2>(end, "end")?)?;
+        positive(py, f, "duration", duration)?;
+        Ok(Self {
+            inner: PointToPoint {
+                start,
+                end,
+                duration,
+            },
+        })
+    }
+
+    /// Start point, m.
+    #[getter]
+    fn start(&self) -> (f64, f64) {
+        (self.inner.start.x, self.inner.start.y)
+    }
+    /// End point, m.
+    #[getter]
+    fn end(&self) -> (f64, f64) {
+        (self.inner.end.x, self.inner.end.y)
+    }
+    /// Duration, ramps included, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+
+    /// Position, velocity and acceleration of P at time(s) t.
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        sample_task(
+            py,
+            &Path::PointToPoint(self.inner),
+            t,
+            "PointToPoint.sample",
+        )
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __hash__(&self) -> u64 {
+        let p = &self.inner;
+        hash_floats(&[p.start.x, p.start.y, p.end.x, p.end.y, p.duration])
+    }
+
+    fn __repr__(&self) -> String {
+        let p = &self.inner;
+        format!(
+            "PointToPoint(start=({}, {}), end=({}, {}), duration={})",
+            p.start.x, p.start.y, p.end.x, p.end.y, p.duration
+        )
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, PyAny>, ((f64, f64), (f64, f64), f64)) {
+        let p = &slf.get().inner;
+        (
+            slf.get_type().into_any(),
+            ((p.start.x, p.start.y), (p.end.x, p.end.y), p.duration),
+        )
+    }
+}
+
+/// A task path checked on a rig and turned into joint space for one working mode.
+#[pyclass(module = "fivebar._native", name = "JointTrajectory", frozen)]
+pub(crate) struct PyJointTrajectory {
+    pub(crate) inner: JointTrajectory<f64, Path>,
+    pub(crate) margin: f64,
+    pub(crate) step: f64,
+}
+
+#[pymethods]
+impl PyJointTrajectory {
+    #[new]
+    #[pyo3(signature = (rig, path, mode = None, margin = 0.05, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
+    fn new(
+        py: Python<'_>,
+        rig: PyRef<'_, PyFiveBar>,
+        path: &Bound<'_, PyAny>,
+        mode: Option<&Bound<'_, PyAny>>,
+        margin: f64,
+        step: f64,
+    ) -> PyResult<Self> {
+        let wm = match mode {
+            Some(m) => parse_mode(m)?,
+            None => WorkingMode::OUTWARD,
+        };
+        let f = "JointTrajectory";
+        if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
+            return Err(invalid(py, f, "margin", "a value in [0, 1)", margin));
+        }
+        let path = Path::from_py(path)?;
+        let rig = rig.inner;
+        // The check walks the whole path: long for long paths, so without the GIL.
+        let inner = py
+            .detach(|| JointTrajectory::new(rig, path, wm, margin, step))
+            .map_err(|e| simple(py, e, f))?;
+        Ok(Self {
+            inner,
+            margin,
+            step,
+        })
+    }
+
+    /// Desired active angles, rates and accelerations at time(s) t.
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let ts: Batch<f64> = scalars(t, "t")?;
+        let n = common_len(&[len_of("t", &ts)])?;
+        let traj = &self.inner;
+        let out = run_batch::<6, _, _>(
+            py,
+            n,
+            &[&[2], &[2], &[2]],
+            |i| {
+                let j = traj.sample(ts.at(i))?;
+                Ok([
+                    j.theta.x, j.theta.y, j.omega.x, j.omega.y, j.alpha.x, j.alpha.y,
+                ])
+            },
+            |i| {
+                (
+                    "JointTrajectory.sample",
+                    format!("t = {}, {}", ts.at(i.unwrap_or(0)), fmt_mode(traj.mode())),
+                )
+            },
+        )?;
+        three(out)
+    }
+
+    /// Position, velocity and acceleration of P at time(s) t.
+    fn task<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        sample_task(py, self.inner.path(), t, "JointTrajectory.task")
+    }
+
+    /// The path's duration, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+    /// The working mode the path keeps (right, left).
+    #[getter]
+    fn mode(&self) -> (i8, i8) {
+        mode_tuple(self.inner.mode())
+    }
+    /// The assembly mode the path keeps (that of its start).
+    #[getter]
+    fn assembly(&self) -> i8 {
+        self.inner.assembly().sign().as_i8()
+    }
+    /// The rig the path was checked on.
+    #[getter]
+    fn rig(&self) -> PyFiveBar {
+        PyFiveBar {
+            inner: *self.inner.rig(),
+        }
+    }
+    /// The task-space path.
+    #[getter]
+    fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.inner.path().to_py(py)
+    }
+    /// The singularity margin the path was checked against.
+    #[getter]
+    fn margin(&self) -> f64 {
+        self.margin
+    }
+    /// The check's time step, s.
+    #[getter]
+    fn step(&self) -> f64 {
+        self.step
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner && self.margin == other.margin && self.step == other.step
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let (r, l) = mode_tuple(self.inner.mode());
+        Ok(format!(
+            "JointTrajectory(<FiveBar>, {}, mode=({r}, {l}), margin={}, step={})",
+            self.inner.path().to_py(py)?.repr()?,
+            self.margin,
+            self.step
+        ))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (PyFiveBar, Bound<'py, PyAny>, (i8, i8), f64, f64),
+    )> {
+        let py = slf.py();
+        let me = slf.get();
+        Ok((
+            slf.get_type().into_any(),
+            (
+                me.rig(),
+                me.inner.path().to_py(py)?,
+                me.mode(),
+                me.margin,
+                me.step,
+            ),
+        ))
+    }
+}

@@ -1,0 +1,56 @@
+"""Long calls release the GIL: another Python thread keeps running during them.
+
+Measured loosely: a ticker thread records the time of each of its iterations; during a
+call that holds the GIL it cannot record anything, during one that releases it, it records
+every few milliseconds. No other timing is asserted.
+"""
+
+import threading
+import time
+
+import numpy as np
+
+import fivebar
+
+
+def ticks_during(call):
+    stamps = []
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            stamps.append(time.perf_counter())
+            time.sleep(0.001)
+
+    th = threading.Thread(target=ticker)
+    th.start()
+    time.sleep(0.02)
+    start = time.perf_counter()
+    call()
+    end = time.perf_counter()
+    stop.set()
+    th.join()
+    # Ignore the edges, where the thread may still be handing over.
+    margin = 0.2 * (end - start)
+    inside = [s for s in stamps if start + margin < s < end - margin]
+    return len(inside), end - start
+
+
+def test_batches_release_the_gil(rig):
+    p = np.tile([0.01, 0.25], (20_000, 1))
+    t0 = time.perf_counter()
+    rig.inverse_kinematics(p)
+    per_point = (time.perf_counter() - t0) / len(p)
+    # About half a second of work, whatever the machine's speed.
+    n = int(min(max(0.5 / max(per_point, 1e-9), 100_000), 5_000_000))
+    big = np.tile([0.01, 0.25], (n, 1))
+    theta = rig.inverse_kinematics(big)
+    ticks, elapsed = ticks_during(lambda: rig.inverse_dynamics(theta, [1.0, 0.5], [2.0, 1.0]))
+    assert elapsed > 0.05
+    assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"
+
+
+def test_simulation_releases_the_gil():
+    sc = fivebar.Scenario.circle(fivebar.PdGains(), scored_turns=10)
+    ticks, elapsed = ticks_during(lambda: fivebar.simulate(sc))
+    assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"

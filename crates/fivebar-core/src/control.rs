@@ -112,9 +112,9 @@ fn angle_error<T: RealField + Copy>(d: &Vector2<T>, m: &Vector2<T>) -> Vector2<T
 /// cannot wind up against the limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pd<T> {
-    /// Stiffness per joint, N m/rad. Default rig: 150.
+    /// Stiffness per joint, N m/rad. Tuned on the default rig's plant: 900.
     pub kp: Vector2<T>,
-    /// Damping per joint, N m s/rad. Default rig: 1.5.
+    /// Damping per joint, N m s/rad. Tuned on the default rig's plant: 3.5.
     pub kd: Vector2<T>,
     /// Integral gain per joint, N m/(rad s); zero for plain PD.
     pub ki: Vector2<T>,

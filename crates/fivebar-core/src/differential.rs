@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix4x2, RealField, Vector2, Vector4};
 
 use crate::kinematics::guard;
-use crate::util::{cross, finite2, perp};
+use crate::util::{cross, finite_result, finite2, perp};
 use crate::{Configuration, Error, FiveBar, SingularityKind};
 
 impl<T: RealField + Copy> FiveBar<T> {
@@ -22,7 +22,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let [_, e2, _, e4] = q.e;
         let k1 = self.p.l1 * q.sin2() / s;
         let k3 = self.p.l3 * q.sin4() / s;
-        Ok(Matrix2::new(k1 * e4.y, -k3 * e2.y, -k1 * e4.x, k3 * e2.x))
+        finite_result(Matrix2::new(k1 * e4.y, -k3 * e2.y, -k1 * e4.x, k3 * e2.x))
     }
 
     /// The inverse Jacobian, `θ̇_a = J⁻¹ Ṗ` (rad/m), from eq. (9) directly:
@@ -34,7 +34,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let [_, e2, _, e4] = q.e;
         let k1 = self.p.l1 * s2;
         let k3 = self.p.l3 * s4;
-        Ok(Matrix2::new(e2.x / k1, e2.y / k1, e4.x / k3, e4.y / k3))
+        finite_result(Matrix2::new(e2.x / k1, e2.y / k1, e4.x / k3, e4.y / k3))
     }
 
     /// The passive Jacobian `G = ∂θ_p/∂θ_a` (2x2), from the loop-closure velocity equation
@@ -47,7 +47,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         // φ̇2 = (l3 S4 θ̇3 - l1 sin(φ4-θ1) θ̇1) / (l2 S); φ̇4 = (l3 sin(φ2-θ3) θ̇3 - l1 S2 θ̇1) / (l4 S)
         let a = pr.l2 * s;
         let b = pr.l4 * s;
-        Ok(Matrix2::new(
+        finite_result(Matrix2::new(
             -pr.l1 * cross(&e1, &e4) / a - T::one(),
             pr.l3 * q.sin4() / a,
             -pr.l1 * q.sin2() / b,
@@ -68,7 +68,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         finite2(&dtheta_a, "dtheta_a")?;
         let g = self.passive_jacobian(q)?;
         let b = self.bias_with(q, &g, &dtheta_a);
-        Ok(Vector4::new(T::zero(), T::zero(), b.x, b.y))
+        finite_result(Vector4::new(T::zero(), T::zero(), b.x, b.y))
     }
 
     /// All four joint rates `θ̇ = W θ̇_a`. Errors: as [`FiveBar::w_matrix`].
@@ -80,7 +80,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         finite2(&dtheta_a, "dtheta_a")?;
         let g = self.passive_jacobian(q)?;
         let dp = g * dtheta_a;
-        Ok(Vector4::new(dtheta_a.x, dtheta_a.y, dp.x, dp.y))
+        finite_result(Vector4::new(dtheta_a.x, dtheta_a.y, dp.x, dp.y))
     }
 
     /// Passive accelerations for zero active acceleration, given G (already guarded).
@@ -117,7 +117,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let [e1, e2, _, _] = q.e;
         let l1 = self.p.l1;
         let l2 = self.p.l2;
-        Ok(-e1 * (l1 * w1 * w1) + perp(&e2) * (l2 * b.x) - e2 * (l2 * w12 * w12))
+        finite_result(-e1 * (l1 * w1 * w1) + perp(&e2) * (l2 * b.x) - e2 * (l2 * w12 * w12))
     }
 }
 

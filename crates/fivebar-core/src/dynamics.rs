@@ -8,7 +8,7 @@
 use nalgebra::{Matrix2, Matrix4, RealField, Vector2, Vector4};
 
 use crate::params::ChainMass;
-use crate::util::{cross, finite2, perp, sign0, to_f64};
+use crate::util::{cross, finite_result, finite2, perp, sign0, to_f64};
 use crate::{Configuration, Error, FiveBar, SingularityKind};
 
 /// The two serial arms' dynamics (eq. 15), in the joint order `[θ1, θ3, θ2, θ4]`.
@@ -115,9 +115,9 @@ impl<T: RealField + Copy> FiveBar<T> {
             z,     l.m12, z,     l.m22,
         );
         Ok(SerialDynamics {
-            m0,
-            v0: Vector4::new(r.v1, l.v1, r.v2, l.v2),
-            g0: Vector4::new(r.g1, l.g1, r.g2, l.g2),
+            m0: finite_result(m0)?,
+            v0: finite_result(Vector4::new(r.v1, l.v1, r.v2, l.v2))?,
+            g0: finite_result(Vector4::new(r.g1, l.g1, r.g2, l.g2))?,
         })
     }
 
@@ -144,7 +144,9 @@ impl<T: RealField + Copy> FiveBar<T> {
         finite2(&dtheta_a, "dtheta_a")?;
         finite2(&ddtheta_a, "ddtheta_a")?;
         let g = self.passive_jacobian(q)?;
-        Ok(self.inverse_dynamics_with(q, &g, &dtheta_a, &ddtheta_a) + self.friction(&dtheta_a))
+        finite_result(
+            self.inverse_dynamics_with(q, &g, &dtheta_a, &ddtheta_a) + self.friction(&dtheta_a),
+        )
     }
 
     /// `Wᵀ (M0 θ̈ + V0 + G0)` for a configuration whose G is already known and guarded.
@@ -175,7 +177,10 @@ impl<T: RealField + Copy> FiveBar<T> {
     ) -> Result<ReducedModel<T>, Error> {
         finite2(&dtheta_a, "dtheta_a")?;
         let g = self.passive_jacobian(q)?;
-        Ok(self.reduced_with(q, &g, &dtheta_a))
+        let m = self.reduced_with(q, &g, &dtheta_a);
+        finite_result(m.ma)?;
+        finite_result(m.ha)?;
+        Ok(m)
     }
 
     pub(crate) fn reduced_with(
@@ -214,12 +219,8 @@ impl<T: RealField + Copy> FiveBar<T> {
         finite2(&tau_a, "tau_a")?;
         let g = self.passive_jacobian(q)?;
         let m = self.reduced_with(q, &g, &dtheta_a);
-        solve_spd2(
-            &m.ma,
-            &(tau_a - m.ha - self.friction(&dtheta_a)),
-            q,
-            self.p.margin,
-        )
+        let rhs = finite_result(tau_a - m.ha - self.friction(&dtheta_a))?;
+        solve_spd2(&m.ma, &rhs, q, self.p.margin)
     }
 }
 
@@ -233,8 +234,8 @@ pub(crate) fn solve_spd2<T: RealField + Copy>(
 ) -> Result<Vector2<T>, Error> {
     let det = m.m11 * m.m22 - m.m12 * m.m21;
     let x = Vector2::new(m.m22 * b.x - m.m12 * b.y, m.m11 * b.y - m.m21 * b.x) / det;
-    if det > T::zero() && m.m11 > T::zero() && x.x.is_finite() && x.y.is_finite() {
-        Ok(x)
+    if det > T::zero() && m.m11 > T::zero() {
+        finite_result(x)
     } else {
         Err(Error::Singular {
             kind: SingularityKind::TypeII,

@@ -274,14 +274,15 @@ pub(crate) fn guard<T: RealField + Copy>(
     measure: T,
     margin: T,
 ) -> Result<(), Error> {
-    if measure < margin {
+    // Written so that a NaN measure (a hand-built configuration) is refused too.
+    if measure >= margin {
+        Ok(())
+    } else {
         Err(Error::Singular {
             kind,
             measure: to_f64(measure),
             margin: to_f64(margin),
         })
-    } else {
-        Ok(())
     }
 }
 
@@ -309,16 +310,16 @@ impl<T: RealField + Copy> FiveBar<T> {
         let (sum, dif) = (pr.l2 + pr.l4, pr.l2 - pr.l4);
         // h² = l2² - a², factored so that it is exact where the circles just touch.
         let h2s2 = (sum * sum - s2) * (s2 - dif * dif);
+        if h2s2 < T::zero() {
+            return Err(Error::Unreachable);
+        }
         if s2 <= T::zero() {
-            // B = D: with l2 = l4 P may sit anywhere on a circle; a type II singularity.
+            // B = D with l2 = l4: P may sit anywhere on a circle, a type II singularity.
             return Err(Error::Singular {
                 kind: SingularityKind::TypeII,
                 measure: 0.0,
                 margin: to_f64(pr.margin),
             });
-        }
-        if h2s2 < T::zero() {
-            return Err(Error::Unreachable);
         }
         let s = s2.sqrt();
         let a = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) / (c::<T>(2.0) * s);

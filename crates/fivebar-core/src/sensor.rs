@@ -72,7 +72,9 @@ pub struct TrackingObserver<T> {
 
 impl<T: RealField + Copy> TrackingObserver<T> {
     /// An observer sampled every `dt` seconds with its triple pole at `bandwidth_hz`
-    /// (z = exp(-2π f dt)); 50 Hz suits 400 Hz control.
+    /// (z = exp(-2π f dt)). At 400 Hz control, 50-100 Hz suits computed torque (the
+    /// simulator's default is 100 Hz); a stiff PD does better on a plain difference, since
+    /// the observer's phase lag eats into its margin.
     ///
     /// For a triple pole at ξ the gains are α = 1-ξ³, β = 1.5 (1-ξ)² (1+ξ), γ = 0.5 (1-ξ)³
     /// (the characteristic polynomial of the update, matched to (z-ξ)³).

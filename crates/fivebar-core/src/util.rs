@@ -1,6 +1,6 @@
 //! Small numeric helpers shared by the modules.
 
-use nalgebra::{RealField, Vector2};
+use nalgebra::{RealField, SMatrix, Vector2};
 
 use crate::Error;
 
@@ -72,5 +72,20 @@ pub(crate) fn sign0<T: RealField + Copy>(x: T) -> T {
         -T::one()
     } else {
         T::zero()
+    }
+}
+
+/// `Ok(m)` when every entry is finite: a result can overflow for finite but absurd inputs
+/// (rates of 1e154 rad/s square to infinity), and the crate never returns NaN.
+#[inline(always)]
+pub(crate) fn finite_result<T: RealField + Copy, const R: usize, const C: usize>(
+    m: SMatrix<T, R, C>,
+) -> Result<SMatrix<T, R, C>, Error> {
+    if m.iter().all(|x| x.is_finite()) {
+        Ok(m)
+    } else {
+        Err(Error::NonFinite {
+            what: "result (inputs too large)",
+        })
     }
 }

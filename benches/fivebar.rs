@@ -1,1 +1,24 @@
-fn main() {}
+//! The one criterion harness of the workspace: kinematics, dynamics (the W route and the
+//! Lagrange-multiplier baseline), trajectory, control steps and the simulator.
+//!
+//! Every benchmark walks a fixed seeded set of configurations of the default rig, one input
+//! per iteration, so that the figures are per call yet not those of one lucky point. Setup
+//! happens before the timer starts; inputs and results pass through `black_box`.
+
+use criterion::{criterion_group, criterion_main};
+
+mod control;
+mod dynamics;
+mod inputs;
+mod kinematics;
+mod simulation;
+
+criterion_group!(
+    benches,
+    inputs::bench,
+    kinematics::bench,
+    dynamics::bench,
+    control::bench,
+    simulation::bench
+);
+criterion_main!(benches);

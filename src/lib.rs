@@ -2,3 +2,5 @@
 //! and holds the Lagrange-multiplier baseline the benchmarks compare the W route against.
 
 pub use fivebar_core as core;
+
+pub mod multiplier;

@@ -45,13 +45,14 @@ impl<T: RealField + Copy> FiveBar<T> {
         let pr = &self.p;
         let [e1, e2, e3, e4] = q.e;
         // φ̇2 = (l3 S4 θ̇3 - l1 sin(φ4-θ1) θ̇1) / (l2 S); φ̇4 = (l3 sin(φ2-θ3) θ̇3 - l1 S2 θ̇1) / (l4 S)
-        let a = pr.l2 * s;
-        let b = pr.l4 * s;
+        let inv_s = T::one() / s;
+        let a = self.right.inv_lb * inv_s;
+        let b = self.left.inv_lb * inv_s;
         finite_result(Matrix2::new(
-            -pr.l1 * cross(&e1, &e4) / a - T::one(),
-            pr.l3 * q.sin4() / a,
-            -pr.l1 * q.sin2() / b,
-            pr.l3 * cross(&e3, &e2) / b - T::one(),
+            -pr.l1 * cross(&e1, &e4) * a - T::one(),
+            pr.l3 * q.sin4() * a,
+            -pr.l1 * q.sin2() * b,
+            pr.l3 * cross(&e3, &e2) * b - T::one(),
         ))
     }
 
@@ -99,8 +100,11 @@ impl<T: RealField + Copy> FiveBar<T> {
         let r = e1 * (pr.l1 * w1 * w1) + e2 * (pr.l2 * w12 * w12)
             - e3 * (pr.l3 * w3 * w3)
             - e4 * (pr.l4 * w34 * w34);
-        let s = q.sin24();
-        Vector2::new(r.dot(&e4) / (pr.l2 * s), r.dot(&e2) / (pr.l4 * s))
+        let inv_s = T::one() / q.sin24();
+        Vector2::new(
+            r.dot(&e4) * (self.right.inv_lb * inv_s),
+            r.dot(&e2) * (self.left.inv_lb * inv_s),
+        )
     }
 
     /// `J̇ θ̇_a`: the acceleration of P when `θ̈_a = 0`. Errors: as [`FiveBar::w_bias`].

@@ -85,6 +85,7 @@ impl<T: RealField + Copy> ArmTerms<T> {
 }
 
 impl<T: RealField + Copy> FiveBar<T> {
+    #[inline]
     fn arms(&self, q: &Configuration<T>, dtheta: &Vector4<T>) -> (ArmTerms<T>, ArmTerms<T>) {
         let g = &self.p.gravity;
         let [e1, e2, e3, e4] = &q.e;

@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2, Vector4};
 
 use crate::util::{c, cross, finite2, to_f64, unit, wrap_angle};
-use crate::{Error, FiveBar, SingularityKind};
+use crate::{Chain, Error, FiveBar, SingularityKind};
 
 /// +1 or -1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -255,8 +255,8 @@ impl<T: RealField + Copy> Configuration<T> {
         let pr = &fb.p;
         let b = fb.a() + e1 * pr.l1;
         let d = fb.c() + e3 * pr.l3;
-        let e2 = (p - b) / pr.l2;
-        let e4 = (p - d) / pr.l4;
+        let e2 = (p - b) * fb.right.inv_lb;
+        let e4 = (p - d) * fb.left.inv_lb;
         Self {
             theta_a: Vector2::new(theta1, theta3),
             p,
@@ -321,12 +321,12 @@ impl<T: RealField + Copy> FiveBar<T> {
                 margin: to_f64(pr.margin),
             });
         }
-        let s = s2.sqrt();
-        let a = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) / (c::<T>(2.0) * s);
-        let h = h2s2.sqrt() / (c::<T>(2.0) * s);
-        // cross(P-B, P-D) = σ h s: σ = +1 puts P to the left of B->D.
-        let n = Vector2::new(-u.y, u.x) / s;
-        let p = b + u * (a / s) + n * (h * assembly.sign().value::<T>());
+        let inv_s2 = T::one() / s2;
+        let half: T = c(0.5);
+        // P = B + u a/s + n h with n = u⊥/s: every division is one by s², done once.
+        let along = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) * half * inv_s2;
+        let across = h2s2.sqrt() * half * inv_s2 * assembly.sign().value::<T>();
+        let p = b + u * along + Vector2::new(-u.y, u.x) * across;
         Ok(Configuration::from_points(
             self, theta_a.x, theta_a.y, e1, e3, p,
         ))
@@ -353,8 +353,22 @@ impl<T: RealField + Copy> FiveBar<T> {
     ) -> Result<Configuration<T>, Error> {
         finite2(&p, "p")?;
         let pr = &self.p;
-        let (t1, e1) = chain_ik(p - self.a(), pr.l1, pr.l2, mode.right)?;
-        let (t3, e3) = chain_ik(p - self.c(), pr.l3, pr.l4, mode.left)?;
+        let (t1, e1) = chain_ik(
+            p - self.a(),
+            pr.l1,
+            pr.l2,
+            mode.right,
+            Chain::Right,
+            pr.margin,
+        )?;
+        let (t3, e3) = chain_ik(
+            p - self.c(),
+            pr.l3,
+            pr.l4,
+            mode.left,
+            Chain::Left,
+            pr.margin,
+        )?;
         Ok(Configuration::from_points(self, t1, t3, e1, e3, p))
     }
 }
@@ -366,8 +380,21 @@ fn chain_ik<T: RealField + Copy>(
     la: T,
     lb: T,
     elbow: Sign,
+    chain: Chain,
+    margin: T,
 ) -> Result<(T, Vector2<T>), Error> {
     let rho2 = r.norm_squared();
+    if rho2 <= T::zero() && la == lb {
+        // Folded flat onto the motor axis: every proximal angle reaches the tip.
+        return Err(Error::Singular {
+            kind: match chain {
+                Chain::Right => SingularityKind::TypeIRight,
+                Chain::Left => SingularityKind::TypeILeft,
+            },
+            measure: 0.0,
+            margin: to_f64(margin),
+        });
+    }
     let two_ab = c::<T>(2.0) * la * lb;
     let (sum, dif) = (la + lb, la - lb);
     // (2 la lb sin q2)², factored for accuracy near the workspace boundary.
@@ -377,7 +404,10 @@ fn chain_ik<T: RealField + Copy>(
     }
     let cos2 = (rho2 - la * la - lb * lb) / two_ab;
     let sin2 = elbow.value::<T>() * sin_sq.sqrt() / two_ab;
-    let q1 = r.y.atan2(r.x) - (lb * sin2).atan2(la + lb * cos2);
-    let q1 = wrap_angle(q1);
-    Ok((q1, unit(q1)))
+    // (k1, k2) = (la + lb cos q2, lb sin q2) has the length of r: e1 is r turned back by
+    // its angle, with no trigonometry.
+    let (k1, k2) = (la + lb * cos2, lb * sin2);
+    let inv = T::one() / rho2;
+    let e1 = Vector2::new((k1 * r.x + k2 * r.y) * inv, (k1 * r.y - k2 * r.x) * inv);
+    Ok((wrap_angle(e1.y.atan2(e1.x)), e1))
 }

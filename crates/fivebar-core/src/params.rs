@@ -146,6 +146,8 @@ pub(crate) struct ChainMass<T> {
     pub sb: T,
     /// Inertia of the distal link about its proximal joint (with payload).
     pub ib: T,
+    /// 1 / lb, so that the hot paths multiply instead of divide.
+    pub inv_lb: T,
 }
 
 impl<T: RealField + Copy> ChainMass<T> {
@@ -158,6 +160,7 @@ impl<T: RealField + Copy> ChainMass<T> {
             mb: b.mass + payload,
             sb: b.mass * b.com + payload * lb,
             ib: b.inertia + b.mass * b.com * b.com + payload * lb * lb,
+            inv_lb: T::one() / lb,
         }
     }
 }

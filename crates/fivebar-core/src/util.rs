@@ -39,6 +39,9 @@ pub(crate) fn unit<T: RealField + Copy>(a: T) -> Vector2<T> {
 pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
     let two_pi = T::two_pi();
     let pi = T::pi();
+    if a > -pi && a <= pi {
+        return a;
+    }
     let mut x = a - two_pi * ((a + pi) / two_pi).floor();
     // The floor form gives [-pi, pi); move the closed end to +pi as conventions.md asks.
     if x <= -pi {

@@ -64,3 +64,21 @@ fn coincident_elbows_with_unequal_distal_links_are_unreachable() {
     let r = rig.forward_kinematics(Vector2::new(1.0, 1.0), Assembly::Negative);
     assert!(matches!(r, Err(Error::Singular { measure, .. }) if measure == 0.0));
 }
+
+/// Inverse kinematics finds the proximal link's direction without trigonometry, dividing by
+/// the squared distance of P from the motor axis: a tip on the axis (equal links, folded
+/// flat) must be a type I singularity, not NaN.
+#[test]
+fn tip_on_the_motor_axis_is_a_type_i_singularity() {
+    let rig = FiveBar::new(Params::<f64>::with_bars(
+        [0.2, 0.2, 0.25, 0.25],
+        0.15,
+        [0.3, 0.2, 0.3, 0.2],
+    ))
+    .unwrap();
+    let r = rig.inverse_kinematics(rig.a(), WorkingMode::OUTWARD);
+    assert!(
+        matches!(r, Err(Error::Singular { kind: fivebar_core::SingularityKind::TypeIRight, measure, .. }) if measure == 0.0),
+        "{r:?}"
+    );
+}

@@ -2,7 +2,7 @@
 
 use core::fmt;
 
-/// Which singularity a configuration is too close to (conventions.md, "Singularities").
+/// Which singularity a configuration is too close to (docs/conventions.md, "Singularities").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SingularityKind {
     /// Type I (serial) in the right chain: link 2 stretched or folded on link 1, `sin θ2 = 0`.
@@ -54,7 +54,7 @@ pub enum Error {
         /// Which input.
         what: &'static str,
     },
-    /// A parameter is outside its valid range (conventions.md, "Valid values").
+    /// A parameter is outside its valid range (docs/conventions.md, "Valid values").
     InvalidParameter {
         /// Which parameter, e.g. `"l1"`, `"m3"`, `"margin"`.
         name: &'static str,

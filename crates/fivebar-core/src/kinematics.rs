@@ -52,7 +52,7 @@ impl Sign {
 }
 
 /// Working mode, the inverse kinematics branch: the elbow signs
-/// `(sign sin θ2, sign sin θ4)` (conventions.md, "Modes").
+/// `(sign sin θ2, sign sin θ4)` (docs/conventions.md, "Modes").
 ///
 /// The paper's Table 1 maps as: Mode 1 = `(+1, -1)` (elbows outward, [`WorkingMode::OUTWARD`]),
 /// Mode 2 = `(+1, +1)`, Mode 3 = `(-1, -1)`, Mode 4 = `(-1, +1)` (elbows inward).
@@ -133,7 +133,7 @@ impl Assembly {
     }
 }
 
-/// The three singularity measures of a configuration (conventions.md), each in `[0, 1]`.
+/// The three singularity measures of a configuration (docs/conventions.md), each in `[0, 1]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Singularity<T> {
     /// Type I, right chain: `|sin θ2|`.

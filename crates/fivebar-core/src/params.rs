@@ -5,7 +5,7 @@ use nalgebra::{RealField, Vector2};
 use crate::Error;
 use crate::util::{c, to_f64};
 
-/// Mass properties of one link (conventions.md, "Dynamic parameters").
+/// Mass properties of one link (docs/conventions.md, "Dynamic parameters").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Link<T> {
     /// Mass in kg (> 0). Typical: 0.1-0.5 kg for a desktop rig.
@@ -193,7 +193,7 @@ fn check<T: RealField + Copy>(
 }
 
 impl<T: RealField + Copy> FiveBar<T> {
-    /// Validates `params` (conventions.md, "Valid values") and builds the rig.
+    /// Validates `params` (docs/conventions.md, "Valid values") and builds the rig.
     ///
     /// Errors: [`Error::InvalidParameter`] naming the first bad parameter;
     /// [`Error::ImpossibleGeometry`] when no motor angles let the chains meet.

@@ -43,7 +43,7 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
         return a;
     }
     let mut x = a - two_pi * ((a + pi) / two_pi).floor();
-    // The floor form gives [-pi, pi); move the closed end to +pi as conventions.md asks.
+    // The floor form gives [-pi, pi); move the closed end to +pi as docs/conventions.md asks.
     if x <= -pi {
         x += two_pi;
     }

@@ -1,4 +1,4 @@
-"""The binding surface of python-api.md, exactly, and stubs that match the module."""
+"""The binding surface of docs/python-api.md, exactly, and stubs that match the module."""
 
 import ast
 import inspect

@@ -12,7 +12,7 @@ The Rust library ``fivebar`` with numpy in and out::
     thetas = fb.inverse_kinematics(pts)                    # (1000, 2), looped in Rust
 
 Conventions (frames, angles, modes, parameters) are those of the project's
-``conventions.md``: A = (d/2, 0) carries theta1, C = (-d/2, 0) carries theta3, theta2 and
+``docs/conventions.md``: A = (d/2, 0) carries theta1, C = (-d/2, 0) carries theta3, theta2 and
 theta4 are relative; a working mode is the pair ``(right, left)`` of elbow signs
 (``(1, -1)`` = elbows outward), an assembly mode is -1 or +1 (-1 the usual one).
 

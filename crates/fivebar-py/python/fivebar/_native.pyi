@@ -1,7 +1,7 @@
 """Type stubs and documentation of the compiled module ``fivebar._native``.
 
 Everything here is re-exported by ``fivebar``; import it from there. Units are SI (m, rad,
-kg, s, N m). Frames, angles and modes follow the project's ``conventions.md``.
+kg, s, N m). Frames, angles and modes follow the project's ``docs/conventions.md``.
 
 Batch convention: an argument documented as ``_Vec2`` takes one point (shape (2,), e.g. a
 tuple or a list of two numbers) or a batch (shape (N, 2)); when any argument is a batch, the
@@ -131,7 +131,7 @@ class FiveBar:
 
     Immutable, hashable, picklable; two rigs compare equal when all parameters are equal.
 
-    Parameters (conventions.md, "Dynamic parameters"):
+    Parameters (docs/conventions.md, "Dynamic parameters"):
 
     - ``l1, l2, l3, l4``: link lengths, m (> 0): A-B, B-P, C-D, D-P.
     - ``d``: distance between the motor axes A and C, m (>= 0; 0 is coaxial motors).

@@ -14,7 +14,7 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::convert::{integer, mode as parse_mode, mode_tuple, numbers};
 use crate::errors::{invalid, sim_error};
 use crate::rig::PyFiveBar;
-use crate::traj::{Path, hash_floats};
+use crate::traj::{hash_floats, path_from_py, path_to_py};
 
 /// Gains of the joint-independent PD law in a scenario (both joints alike).
 #[pyclass(module = "fivebar._native", name = "PdGains", frozen)]
@@ -227,20 +227,6 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
     })
 }
 
-fn to_spec(p: Path) -> TrajectorySpec {
-    match p {
-        Path::Circle(c) => TrajectorySpec::Circle(c),
-        Path::PointToPoint(p) => TrajectorySpec::PointToPoint(p),
-    }
-}
-
-fn from_spec(t: TrajectorySpec) -> Path {
-    match t {
-        TrajectorySpec::Circle(c) => Path::Circle(c),
-        TrajectorySpec::PointToPoint(p) => Path::PointToPoint(p),
-    }
-}
-
 /// The default scoring window of a path over a run of `duration` seconds.
 fn default_score(t: &TrajectorySpec, duration: f64) -> ScoreWindow {
     match t {
@@ -302,7 +288,7 @@ impl PyScenario {
             s.model = *m.inner.params();
         }
         if let Some(t) = trajectory {
-            s.trajectory = to_spec(Path::from_py(t)?);
+            s.trajectory = path_from_py(t)?;
             s.duration = match s.trajectory {
                 TrajectorySpec::Circle(c) => c.duration,
                 TrajectorySpec::PointToPoint(p) => p.duration,
@@ -468,7 +454,7 @@ impl PyScenario {
     /// The path of P (a Circle or a PointToPoint).
     #[getter]
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        from_spec(self.inner.trajectory).to_py(py)
+        path_to_py(self.inner.trajectory, py)
     }
     /// Working mode (right, left).
     #[getter]
@@ -594,7 +580,7 @@ impl PyScenario {
         let d = PyDict::new(py);
         d.set_item("plant", rig(py, &s.plant)?)?;
         d.set_item("model", rig(py, &s.model)?)?;
-        d.set_item("trajectory", from_spec(s.trajectory).to_py(py)?)?;
+        d.set_item("trajectory", path_to_py(s.trajectory, py)?)?;
         d.set_item("mode", mode_tuple(s.mode))?;
         d.set_item("path_margin", s.path_margin)?;
         d.set_item("controller", controller_py(py, s.controller)?)?;

@@ -1,7 +1,7 @@
 //! Trajectories: the paper's circle, point-to-point moves, and their checked joint-space form.
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory, WorkingMode};
+use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskTrajectory, WorkingMode};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -12,51 +12,29 @@ use crate::convert::{
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 
-/// The task-space paths the binding knows, behind the core's trajectory trait.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Path {
-    Circle(Circle<f64>),
-    PointToPoint(PointToPoint<f64>),
+/// The task-space paths the binding knows: the simulator's own path type.
+pub(crate) use fivebar_sim::TrajectorySpec as Path;
+
+/// The path as its Python object.
+pub(crate) fn path_to_py(path: Path, py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    Ok(match path {
+        Path::Circle(inner) => Bound::new(py, PyCircle { inner })?.into_any(),
+        Path::PointToPoint(inner) => Bound::new(py, PyPointToPoint { inner })?.into_any(),
+    })
 }
 
-impl TaskTrajectory<f64> for Path {
-    fn duration(&self) -> f64 {
-        match self {
-            Self::Circle(c) => c.duration(),
-            Self::PointToPoint(p) => p.duration(),
-        }
+/// A Circle or PointToPoint object as a path.
+pub(crate) fn path_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Path> {
+    if let Ok(c) = obj.cast::<PyCircle>() {
+        return Ok(Path::Circle(c.get().inner));
     }
-
-    fn sample(&self, t: f64) -> TaskPoint<f64> {
-        match self {
-            Self::Circle(c) => c.sample(t),
-            Self::PointToPoint(p) => p.sample(t),
-        }
+    if let Ok(p) = obj.cast::<PyPointToPoint>() {
+        return Ok(Path::PointToPoint(p.get().inner));
     }
-}
-
-impl Path {
-    /// The path as its Python object.
-    pub(crate) fn to_py<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        Ok(match self {
-            Self::Circle(inner) => Bound::new(py, PyCircle { inner })?.into_any(),
-            Self::PointToPoint(inner) => Bound::new(py, PyPointToPoint { inner })?.into_any(),
-        })
-    }
-
-    /// A Circle or PointToPoint object as a path.
-    pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Self> {
-        if let Ok(c) = obj.cast::<PyCircle>() {
-            return Ok(Self::Circle(c.get().inner));
-        }
-        if let Ok(p) = obj.cast::<PyPointToPoint>() {
-            return Ok(Self::PointToPoint(p.get().inner));
-        }
-        Err(PyTypeError::new_err(format!(
-            "path must be a fivebar.Circle or a fivebar.PointToPoint, got {}",
-            obj.get_type().name()?
-        )))
-    }
+    Err(PyTypeError::new_err(format!(
+        "path must be a fivebar.Circle or a fivebar.PointToPoint, got {}",
+        obj.get_type().name()?
+    )))
 }
 
 fn finite_pair(
@@ -390,7 +368,7 @@ impl PyJointTrajectory {
         if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
             return Err(invalid(py, f, "margin", "a value in [0, 1)", margin));
         }
-        let path = Path::from_py(path)?;
+        let path = path_from_py(path)?;
         let rig = rig.inner;
         // The check walks the whole path: long for long paths, so without the GIL.
         let inner = py
@@ -466,7 +444,7 @@ impl PyJointTrajectory {
     /// The task-space path.
     #[getter]
     fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.inner.path().to_py(py)
+        path_to_py(*self.inner.path(), py)
     }
     /// The singularity margin the path was checked against.
     #[getter]
@@ -487,7 +465,7 @@ impl PyJointTrajectory {
         let (r, l) = mode_tuple(self.inner.mode());
         Ok(format!(
             "JointTrajectory(<FiveBar>, {}, mode=({r}, {l}), margin={}, step={})",
-            self.inner.path().to_py(py)?.repr()?,
+            path_to_py(*self.inner.path(), py)?.repr()?,
             self.margin,
             self.step
         ))
@@ -506,7 +484,7 @@ impl PyJointTrajectory {
             slf.get_type().into_any(),
             (
                 me.rig(),
-                me.inner.path().to_py(py)?,
+                path_to_py(*me.inner.path(), py)?,
                 me.mode(),
                 me.margin,
                 me.step,

@@ -1,5 +1,6 @@
-//! The one criterion harness of the workspace: kinematics, dynamics (the W route and the
-//! Lagrange-multiplier baseline), trajectory, control steps and the simulator.
+//! The one criterion harness of the workspace: the control steps first (what a firmware
+//! loop pays per tick), then kinematics, dynamics (the W route and the Lagrange-multiplier
+//! baseline), the trajectory point and the simulator.
 //!
 //! Every benchmark walks a fixed seeded set of configurations of the default rig, one input
 //! per iteration, so that the figures are per call yet not those of one lucky point. Setup
@@ -15,10 +16,10 @@ mod simulation;
 
 criterion_group!(
     benches,
+    control::bench,
     inputs::bench,
     kinematics::bench,
     dynamics::bench,
-    control::bench,
     simulation::bench
 );
 criterion_main!(benches);

@@ -10,7 +10,7 @@ use numpy::{
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
 
 use crate::errors::{Site, core_error};
 
@@ -388,4 +388,22 @@ pub(crate) fn fmt_mode(m: WorkingMode) -> String {
 /// A numpy array from a vector (for small single-call outputs).
 pub(crate) fn array2<'py>(py: Python<'py>, v: &Vector2<f64>) -> Bound<'py, PyAny> {
     vec![v.x, v.y].into_pyarray(py).into_any()
+}
+
+/// Refuses keys of `changes` that `kwargs` (a constructor's arguments) does not have: the
+/// check of every `replace(**changes)`.
+pub(crate) fn known_keys(
+    kwargs: &Bound<'_, PyDict>,
+    changes: &Bound<'_, PyDict>,
+    func: &str,
+    noun: &str,
+) -> PyResult<()> {
+    for key in changes.keys() {
+        if !kwargs.contains(&key)? {
+            return Err(PyTypeError::new_err(format!(
+                "{func}: unknown {noun} {key}"
+            )));
+        }
+    }
+    Ok(())
 }

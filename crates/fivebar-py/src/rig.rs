@@ -195,13 +195,7 @@ impl PyFiveBar {
         let py = slf.py();
         let kw = slf.get().kwargs(py)?;
         if let Some(ch) = changes {
-            for key in ch.keys() {
-                if !kw.contains(&key)? {
-                    return Err(pyo3::exceptions::PyTypeError::new_err(format!(
-                        "FiveBar.replace: unknown parameter {key}"
-                    )));
-                }
-            }
+            crate::convert::known_keys(&kw, ch, "FiveBar.replace", "parameter")?;
             kw.update(ch.as_mapping())?;
         }
         slf.get_type().call(PyTuple::empty(py), Some(&kw))
@@ -582,38 +576,15 @@ impl PyFiveBar {
         ddtheta_a: &Bound<'py, PyAny>,
         assembly: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let a = pairs(ddtheta_a, "ddtheta_a")?;
-        let n = common_len(&[
-            len_of("theta_a", &th),
-            len_of("dtheta_a", &w),
-            len_of("ddtheta_a", &a),
-        ])?;
-        let rig = &self.inner;
-        first(run_batch::<2, _, _>(
+        self.dynamics(
             py,
-            n,
-            &[&[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let t = rig.inverse_dynamics(&q, w.at(i), a.at(i))?;
-                Ok([t.x, t.y])
-            },
-            |i| {
-                let k = i.unwrap_or(0);
-                (
-                    "FiveBar.inverse_dynamics",
-                    format!(
-                        "theta_a = {}, dtheta_a = {}, ddtheta_a = {}, assembly {assembly}",
-                        fmt2(&th.at(k)),
-                        fmt2(&w.at(k)),
-                        fmt2(&a.at(k))
-                    ),
-                )
-            },
-        )?)
+            "FiveBar.inverse_dynamics",
+            theta_a,
+            dtheta_a,
+            ("ddtheta_a", ddtheta_a),
+            assembly,
+            |rig, q, w, a| rig.inverse_dynamics(q, w, a),
+        )
     }
 
     /// Active accelerations under the given motor torques (closed-chain forward dynamics).
@@ -626,38 +597,15 @@ impl PyFiveBar {
         tau_a: &Bound<'py, PyAny>,
         assembly: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let t = pairs(tau_a, "tau_a")?;
-        let n = common_len(&[
-            len_of("theta_a", &th),
-            len_of("dtheta_a", &w),
-            len_of("tau_a", &t),
-        ])?;
-        let rig = &self.inner;
-        first(run_batch::<2, _, _>(
+        self.dynamics(
             py,
-            n,
-            &[&[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let a = rig.forward_dynamics(&q, w.at(i), t.at(i))?;
-                Ok([a.x, a.y])
-            },
-            |i| {
-                let k = i.unwrap_or(0);
-                (
-                    "FiveBar.forward_dynamics",
-                    format!(
-                        "theta_a = {}, dtheta_a = {}, tau_a = {}, assembly {assembly}",
-                        fmt2(&th.at(k)),
-                        fmt2(&w.at(k)),
-                        fmt2(&t.at(k))
-                    ),
-                )
-            },
-        )?)
+            "FiveBar.forward_dynamics",
+            theta_a,
+            dtheta_a,
+            ("tau_a", tau_a),
+            assembly,
+            |rig, q, w, t| rig.forward_dynamics(q, w, t),
+        )
     }
 
     /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
@@ -894,6 +842,62 @@ fn site_rates(
 }
 
 impl PyFiveBar {
+    /// A dynamics function of (theta_a, dtheta_a, a third pair) returning a pair, over a
+    /// point or a batch.
+    #[allow(clippy::too_many_arguments)]
+    fn dynamics<'py, F>(
+        &self,
+        py: Python<'py>,
+        func: &'static str,
+        theta_a: &Bound<'py, PyAny>,
+        dtheta_a: &Bound<'py, PyAny>,
+        (name, third): (&'static str, &Bound<'py, PyAny>),
+        assembly: Option<&Bound<'py, PyAny>>,
+        f: F,
+    ) -> PyResult<Bound<'py, PyAny>>
+    where
+        F: Fn(
+                &FiveBar<f64>,
+                &fivebar_core::Configuration<f64>,
+                Vector2<f64>,
+                Vector2<f64>,
+            ) -> Result<Vector2<f64>, fivebar_core::Error>
+            + Sync,
+    {
+        let (asm, assembly) = self::assembly(assembly)?;
+        let th = pairs(theta_a, "theta_a")?;
+        let w = pairs(dtheta_a, "dtheta_a")?;
+        let x = pairs(third, name)?;
+        let n = common_len(&[
+            len_of("theta_a", &th),
+            len_of("dtheta_a", &w),
+            len_of(name, &x),
+        ])?;
+        let rig = &self.inner;
+        first(run_batch::<2, _, _>(
+            py,
+            n,
+            &[&[2]],
+            |i| {
+                let q = rig.forward_kinematics(th.at(i), asm)?;
+                let v = f(rig, &q, w.at(i), x.at(i))?;
+                Ok([v.x, v.y])
+            },
+            |i| {
+                let k = i.unwrap_or(0);
+                (
+                    func,
+                    format!(
+                        "theta_a = {}, dtheta_a = {}, {name} = {}, assembly {assembly}",
+                        fmt2(&th.at(k)),
+                        fmt2(&w.at(k)),
+                        fmt2(&x.at(k))
+                    ),
+                )
+            },
+        )?)
+    }
+
     /// A 2x2 matrix-valued function of the configuration at theta_a.
     fn matrix2<'py, F>(
         &self,

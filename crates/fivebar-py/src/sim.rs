@@ -417,13 +417,7 @@ impl PyScenario {
         let py = slf.py();
         let kw = slf.get().kwargs(py)?;
         if let Some(ch) = changes {
-            for key in ch.keys() {
-                if !kw.contains(&key)? {
-                    return Err(PyTypeError::new_err(format!(
-                        "Scenario.replace: unknown setting {key}"
-                    )));
-                }
-            }
+            crate::convert::known_keys(&kw, ch, "Scenario.replace", "setting")?;
             if ch.contains("trajectory")? {
                 for k in ["duration", "score"] {
                     if !ch.contains(k)? {

@@ -57,7 +57,7 @@ pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
 pub use sensor::{Encoder, TrackingObserver};
 pub use trajectory::{
-    Circle, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
+    Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
 };
 pub use util::wrap_angle;
 

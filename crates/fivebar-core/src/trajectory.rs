@@ -29,6 +29,22 @@ pub struct JointPoint<T> {
     pub alpha: Vector2<T>,
 }
 
+/// A desired motion of the active joints over `[0, duration]`, checked for one working and
+/// assembly mode: what a runner or a firmware samples each tick. [`JointTrajectory`] (a
+/// task-space path through IK) implements it, and so can a path planned in joint space.
+pub trait JointPath<T> {
+    /// Length in seconds (finite, > 0).
+    fn duration(&self) -> T;
+    /// The desired joint point at time `t` (s); `t` outside `[0, duration]` holds the ends.
+    fn sample(&self, t: T) -> Result<JointPoint<T>, Error>;
+    /// Where P is meant to be at time `t` (position, velocity, acceleration).
+    fn task(&self, t: T) -> TaskPoint<T>;
+    /// The working mode the path keeps.
+    fn mode(&self) -> WorkingMode;
+    /// The assembly mode the path keeps.
+    fn assembly(&self) -> Assembly;
+}
+
 /// A trajectory of P over `[0, duration]`. Implement it to add your own paths.
 pub trait TaskTrajectory<T> {
     /// Length in seconds (finite, > 0).
@@ -351,5 +367,23 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
     /// The task-space path.
     pub fn path(&self) -> &Tr {
         &self.path
+    }
+}
+
+impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointPath<T> for JointTrajectory<T, Tr> {
+    fn duration(&self) -> T {
+        JointTrajectory::duration(self)
+    }
+    fn sample(&self, t: T) -> Result<JointPoint<T>, Error> {
+        JointTrajectory::sample(self, t)
+    }
+    fn task(&self, t: T) -> TaskPoint<T> {
+        JointTrajectory::task(self, t)
+    }
+    fn mode(&self) -> WorkingMode {
+        JointTrajectory::mode(self)
+    }
+    fn assembly(&self) -> Assembly {
+        JointTrajectory::assembly(self)
     }
 }

@@ -15,7 +15,8 @@ py="$venv/bin/python"
 # checks the type stubs against the compiled module.
 "$py" -m pip install --quiet --disable-pip-version-check --upgrade pip
 "$py" -m pip install --quiet --disable-pip-version-check \
-    "numpy>=1.21" "pytest>=7" "hypothesis>=6" "mcap>=1.1" "matplotlib>=3.5" "mypy>=2"
+    "numpy>=1.21" "pytest>=7" "hypothesis>=6" "mcap>=1.1" "jsonschema>=4" "matplotlib>=3.5" \
+    "mypy>=2"
 # maturin comes in through the build backend (pyproject.toml); the wheel is built in
 # release mode against the workspace's target/ directory, so a rebuild is incremental.
 "$py" -m pip install --disable-pip-version-check --force-reinstall --no-deps ./crates/fivebar-py

@@ -54,6 +54,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyPdGains>()?;
     m.add_class::<sim::PyCtGains>()?;
     m.add_function(wrap_pyfunction!(sim::_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_read_log, m)?)?;
+    m.add("SERIES_COLUMNS", sim::series_columns(m.py())?)?;
     m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
     m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;

@@ -1,11 +1,16 @@
 //! Closed-loop runs on the rapier plant: scenarios, and `simulate` with its MCAP log.
 
+use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 use fivebar_core::FiveBar;
 use fivebar_core::nalgebra::Vector2;
-use fivebar_sim::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+use fivebar_sim::log::read_log;
+use fivebar_sim::record::{COLUMNS, Kind, Values};
+use fivebar_sim::{
+    ControllerSpec, Scenario, ScoreWindow, Series, TrajectorySpec, VelocityEstimate,
+};
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -257,7 +262,8 @@ impl PyScenario {
     #[pyo3(signature = (*, plant = None, model = None, trajectory = None, mode = None,
         path_margin = None, controller = None, torque_limit = None, control_rate = None,
         substeps = None, solver_iterations = None, encoder_counts = None, velocity = None,
-        observer_bandwidth_hz = None, feedforward_lead = None, duration = None, score = None))]
+        observer_bandwidth_hz = None, feedforward_lead = None, scene_rate = None, duration = None,
+        score = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -275,6 +281,7 @@ impl PyScenario {
         velocity: Option<&str>,
         observer_bandwidth_hz: Option<f64>,
         feedforward_lead: Option<f64>,
+        scene_rate: Option<f64>,
         duration: Option<f64>,
         score: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
@@ -352,6 +359,9 @@ impl PyScenario {
         };
         if let Some(v) = feedforward_lead {
             s.feedforward_lead = v;
+        }
+        if let Some(v) = scene_rate {
+            s.scene_rate = v;
         }
         s.validate().map_err(|e| sim_error(py, e, f))?;
         Ok(Self { inner: s })
@@ -512,6 +522,11 @@ impl PyScenario {
     fn feedforward_lead(&self) -> f64 {
         self.inner.feedforward_lead
     }
+    /// Rate of the log's scene channel, Hz (0: no scene).
+    #[getter]
+    fn scene_rate(&self) -> f64 {
+        self.inner.scene_rate
+    }
     /// Simulated time, s.
     #[getter]
     fn duration(&self) -> f64 {
@@ -586,6 +601,7 @@ impl PyScenario {
         d.set_item("velocity", self.velocity())?;
         d.set_item("observer_bandwidth_hz", self.observer_bandwidth_hz())?;
         d.set_item("feedforward_lead", s.feedforward_lead)?;
+        d.set_item("scene_rate", s.scene_rate)?;
         d.set_item("duration", s.duration)?;
         d.set_item("score", (s.score.start, s.score.end))?;
         Ok(d)
@@ -633,38 +649,7 @@ pub(crate) fn _simulate<'py>(
         return Err(e);
     }
     let r = result.map_err(|e| sim_error(py, e, "simulate"))?;
-    let series = PyDict::new(py);
-    let x = r.series;
-    for (name, v) in [
-        ("t", x.t),
-        ("theta1", x.theta1),
-        ("theta3", x.theta3),
-        ("theta2", x.theta2),
-        ("theta4", x.theta4),
-        ("omega1", x.omega1),
-        ("omega3", x.omega3),
-        ("omega1_est", x.omega1_est),
-        ("omega3_est", x.omega3_est),
-        ("tau1_cmd", x.tau1_cmd),
-        ("tau3_cmd", x.tau3_cmd),
-        ("tau1", x.tau1),
-        ("tau3", x.tau3),
-        ("pd_x", x.pd_x),
-        ("pd_y", x.pd_y),
-        ("p_x", x.p_x),
-        ("p_y", x.p_y),
-        ("error", x.error),
-        ("gap", x.gap),
-    ] {
-        series.set_item(name, v.into_pyarray(py))?;
-    }
-    for (name, v) in [
-        ("degraded", x.degraded),
-        ("saturated1", x.saturated1),
-        ("saturated3", x.saturated3),
-    ] {
-        series.set_item(name, v.into_pyarray(py))?;
-    }
+    let series = series_dict(py, r.series)?;
     let m = r.summary;
     let summary = PyDict::new(py);
     summary.set_item("rms_error_mm", m.rms_error_mm)?;
@@ -678,4 +663,55 @@ pub(crate) fn _simulate<'py>(
     summary.set_item("scored_steps", m.scored_steps)?;
     summary.set_item("steps", m.steps)?;
     Ok((series, summary))
+}
+
+/// A series as a dict of numpy arrays, one per record column, in the record's order.
+fn series_dict(py: Python<'_>, series: Series) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    for (column, values) in series.into_columns() {
+        match values {
+            Values::F64(v) => d.set_item(column.name, v.into_pyarray(py))?,
+            Values::Bool(v) => d.set_item(column.name, v.into_pyarray(py))?,
+        }
+    }
+    Ok(d)
+}
+
+/// The record's columns as (name, unit, doc, dtype) tuples.
+pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    let rows = COLUMNS.iter().map(|c| {
+        let dtype = match c.kind {
+            Kind::F64 => "float64",
+            Kind::Bool => "bool",
+        };
+        (c.name, c.unit, c.doc, dtype)
+    });
+    PyTuple::new(py, rows)
+}
+
+/// Reads a run's MCAP log with the simulator's reader (the GIL released):
+/// (series, message counts, metadata, complete, format).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub(crate) fn _read_log<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<(
+    Bound<'py, PyDict>,
+    BTreeMap<String, usize>,
+    BTreeMap<String, String>,
+    bool,
+    u32,
+)> {
+    let bytes = py.detach(|| std::fs::read(&path))?;
+    let log = py
+        .detach(|| read_log(&bytes))
+        .map_err(|e| sim_error(py, e, "read_run"))?;
+    Ok((
+        series_dict(py, log.series)?,
+        log.message_counts,
+        log.metadata,
+        log.complete,
+        log.format,
+    ))
 }

@@ -62,12 +62,9 @@ def test_read_run_equals_the_returned_series(logged, short_pd):
     assert log.complete
     assert log.series.equals(logged.series)
     steps = short_pd.steps
-    assert log.message_counts == {
-        "/joint_state": steps,
-        "/end_effector": steps,
-        "/controller_status": steps,
-        "/scene": steps,
-    }
+    every = round(short_pd.control_rate / short_pd.scene_rate)
+    assert log.message_counts == {"/record": steps, "/scene": (steps - 1) // every + 1}
+    assert log.format == 2
     assert log.scenario["controller"]["kind"] == "pd"
     assert log.scenario["controller"]["kp"] == short_pd.controller.kp
     assert log.scenario["control_rate"] == short_pd.control_rate
@@ -112,10 +109,10 @@ def test_read_run_of_a_killed_run(tmp_path):
     )
     try:
         deadline = time.monotonic() + 120
-        # Kill once the file holds several chunks (they close every simulated second, about
-        # 150 kB each); only the size is polled, reading would be slower than the run.
+        # Kill once the file holds several chunks (they close every simulated second, some
+        # tens of kB each); only the size is polled, reading would be slower than the run.
         while time.monotonic() < deadline and child.poll() is None:
-            if path.exists() and path.stat().st_size > 1_000_000:
+            if path.exists() and path.stat().st_size > 400_000:
                 break
             time.sleep(0.002)
         assert child.poll() is None, "the run ended before it could be killed"

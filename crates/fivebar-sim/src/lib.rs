@@ -4,12 +4,14 @@
 mod error;
 pub mod log;
 mod plant;
+pub mod record;
 mod runner;
 mod scenario;
 
 pub use error::SimError;
 pub use plant::{Plant, PlantConfig, PlantState};
-pub use runner::{DIVERGED_GAP, Progress, RunResult, Series, Summary, run, run_with, summarize};
+pub use record::{Sample, Series};
+pub use runner::{DIVERGED_GAP, Progress, RunResult, Summary, run, run_with, summarize};
 pub use scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
 
 /// The core this crate is built on, re-exported so users match its version.

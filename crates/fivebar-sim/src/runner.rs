@@ -12,73 +12,11 @@ use nalgebra::Vector2;
 use crate::SimError;
 use crate::log::RunLog;
 use crate::plant::{Plant, PlantConfig};
+use crate::record::{Sample, Series};
 use crate::scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
 
 /// A loop gap at P above this (m) means the physics has come apart: the run stops.
 pub const DIVERGED_GAP: f64 = 1e-3;
-
-/// One sample per control tick, taken at the tick (before its torque is applied). Angles in
-/// rad, rates in rad/s, torques in N m, positions in m. Joint numbering as in the paper:
-/// 1 and 3 active, 2 and 4 passive.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Series {
-    /// Simulated time, s.
-    pub t: Vec<f64>,
-    /// θ1 (active, at A), unwrapped.
-    pub theta1: Vec<f64>,
-    /// θ3 (active, at C), unwrapped.
-    pub theta3: Vec<f64>,
-    /// θ2 (passive, link 2 relative to link 1), wrapped to (-π, π].
-    pub theta2: Vec<f64>,
-    /// θ4 (passive, link 4 relative to link 3), wrapped to (-π, π].
-    pub theta4: Vec<f64>,
-    /// True θ̇1.
-    pub omega1: Vec<f64>,
-    /// True θ̇3.
-    pub omega3: Vec<f64>,
-    /// θ̇1 as the controller estimated it.
-    pub omega1_est: Vec<f64>,
-    /// θ̇3 as the controller estimated it.
-    pub omega3_est: Vec<f64>,
-    /// Torque the law asked for at A, before saturation.
-    pub tau1_cmd: Vec<f64>,
-    /// Torque the law asked for at C, before saturation.
-    pub tau3_cmd: Vec<f64>,
-    /// Torque applied at A (saturated), held until the next tick.
-    pub tau1: Vec<f64>,
-    /// Torque applied at C (saturated), held until the next tick.
-    pub tau3: Vec<f64>,
-    /// Desired P, x.
-    pub pd_x: Vec<f64>,
-    /// Desired P, y.
-    pub pd_y: Vec<f64>,
-    /// Actual P (midpoint of the two chains' tips), x.
-    pub p_x: Vec<f64>,
-    /// Actual P, y.
-    pub p_y: Vec<f64>,
-    /// Tracking error |P_d - P|, m.
-    pub error: Vec<f64>,
-    /// The computed-torque law fell back to its degraded form (near a singularity).
-    pub degraded: Vec<bool>,
-    /// The motor at A saturated.
-    pub saturated1: Vec<bool>,
-    /// The motor at C saturated.
-    pub saturated3: Vec<bool>,
-    /// Loop-closure gap at P (distance between the chains' tips), m.
-    pub gap: Vec<f64>,
-}
-
-impl Series {
-    /// Number of samples.
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-
-    /// Whether there are no samples.
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
-    }
-}
 
 /// The figures of a run. All but `max_gap` and `steps` are taken over the scoring window.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -257,26 +195,31 @@ pub fn run_with(
         let pd = path.task(t).p;
         let sample = Sample {
             t,
-            theta: [
-                state.theta[0],
-                state.theta[1],
-                state.theta[2],
-                state.theta[3],
-            ],
-            omega: [true_omega.x, true_omega.y],
-            omega_est: [omega.x, omega.y],
-            tau_cmd: [out.demanded.x, out.demanded.y],
-            tau: [out.torque.x, out.torque.y],
-            pd: [pd.x, pd.y],
-            p: [state.p.x, state.p.y],
+            theta1: state.theta[0],
+            theta3: state.theta[1],
+            theta2: state.theta[2],
+            theta4: state.theta[3],
+            omega1: true_omega.x,
+            omega3: true_omega.y,
+            omega1_est: omega.x,
+            omega3_est: omega.y,
+            tau1_cmd: out.demanded.x,
+            tau3_cmd: out.demanded.y,
+            tau1: out.torque.x,
+            tau3: out.torque.y,
+            pd_x: pd.x,
+            pd_y: pd.y,
+            p_x: state.p.x,
+            p_y: state.p.y,
             error: (pd - state.p).norm(),
             degraded: out.degraded,
-            saturated: out.saturated,
+            saturated1: out.saturated[0],
+            saturated3: out.saturated[1],
             gap: state.gap,
         };
         series.push(&sample);
         if let Some(l) = log.as_mut() {
-            l.write(&sample, &s.plant)?;
+            l.write(&sample)?;
         }
         if k + 1 < steps {
             plant.set_torque(out.torque);
@@ -330,50 +273,6 @@ where
             s.torque_limit,
         )?),
     })
-}
-
-/// One tick's record, shared by the series and the log.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Sample {
-    pub t: f64,
-    pub theta: [f64; 4],
-    pub omega: [f64; 2],
-    pub omega_est: [f64; 2],
-    pub tau_cmd: [f64; 2],
-    pub tau: [f64; 2],
-    pub pd: [f64; 2],
-    pub p: [f64; 2],
-    pub error: f64,
-    pub degraded: bool,
-    pub saturated: [bool; 2],
-    pub gap: f64,
-}
-
-impl Series {
-    pub(crate) fn push(&mut self, s: &Sample) {
-        self.t.push(s.t);
-        self.theta1.push(s.theta[0]);
-        self.theta3.push(s.theta[1]);
-        self.theta2.push(s.theta[2]);
-        self.theta4.push(s.theta[3]);
-        self.omega1.push(s.omega[0]);
-        self.omega3.push(s.omega[1]);
-        self.omega1_est.push(s.omega_est[0]);
-        self.omega3_est.push(s.omega_est[1]);
-        self.tau1_cmd.push(s.tau_cmd[0]);
-        self.tau3_cmd.push(s.tau_cmd[1]);
-        self.tau1.push(s.tau[0]);
-        self.tau3.push(s.tau[1]);
-        self.pd_x.push(s.pd[0]);
-        self.pd_y.push(s.pd[1]);
-        self.p_x.push(s.p[0]);
-        self.p_y.push(s.p[1]);
-        self.error.push(s.error);
-        self.degraded.push(s.degraded);
-        self.saturated1.push(s.saturated[0]);
-        self.saturated3.push(s.saturated[1]);
-        self.gap.push(s.gap);
-    }
 }
 
 /// The summary of `series` over `window` (the gap over everything). If no sample falls in

@@ -166,6 +166,10 @@ pub struct Scenario {
     /// ahead of the tick, at the middle of the interval the torque is held over when 0.5.
     /// Default 0.5.
     pub feedforward_lead: f64,
+    /// Rate of the log's `/scene` channel (the linkage drawing), Hz; 0 writes no scene.
+    /// Default [`Scenario::SCENE_RATE`]: what a viewer needs, a fraction of the cost of
+    /// drawing every tick. The record channel keeps every tick whatever this is.
+    pub scene_rate: f64,
     /// Simulated time, s.
     pub duration: f64,
     /// Where the summary figures are taken.
@@ -175,6 +179,9 @@ pub struct Scenario {
 impl Scenario {
     /// Number of full-speed turns [`Scenario::paper`] scores.
     pub const PAPER_SCORED_TURNS: u32 = 3;
+
+    /// Default rate of the log's scene channel, Hz.
+    pub const SCENE_RATE: f64 = 30.0;
 
     /// The paper's experiment on the project's default rig with an exact model: the 0.1 m
     /// circle at 0.3142 m/s about (0, 0.25) m, 400 Hz control, 1 N m limit, 32,000-count
@@ -205,6 +212,7 @@ impl Scenario {
             encoder_counts: 32_000,
             velocity: VelocityEstimate::tuned_for(&controller),
             feedforward_lead: 0.5,
+            scene_rate: Self::SCENE_RATE,
             duration: circle.duration,
             score: ScoreWindow::for_circle(&circle),
         }
@@ -288,6 +296,9 @@ impl Scenario {
                 "a value in [0, 1]",
                 self.feedforward_lead,
             );
+        }
+        if !(self.scene_rate.is_finite() && self.scene_rate >= 0.0) {
+            return bad("scene_rate", "a finite value >= 0", self.scene_rate);
         }
         if !(self.path_margin.is_finite() && self.path_margin > 0.0 && self.path_margin < 1.0) {
             return bad("path_margin", "a value in (0, 1)", self.path_margin);

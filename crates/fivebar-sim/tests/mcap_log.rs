@@ -5,7 +5,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
-use fivebar_sim::log::{METADATA_NAME, TOPICS, read_log};
+use fivebar_sim::log::{LOG_FORMAT, METADATA_NAME, RECORD, SCENE, TOPICS, read_log};
+use fivebar_sim::record::{COLUMNS, Values};
 use fivebar_sim::{ControllerSpec, RunResult, Scenario, SimError, run};
 use mcap::read::{MessageStream, Options};
 use serde_json::Value;
@@ -121,7 +122,9 @@ fn log_reads_back_equal_to_the_series() {
         .expect("summary parses")
         .expect("finished log has a summary");
     let stats = summary.stats.as_ref().expect("statistics");
-    assert_eq!(stats.message_count, 4 * steps as u64);
+    // Every tick on the record channel; the scene every 13th tick (30 Hz of 400).
+    let scenes = (steps - 1) / 13 + 1;
+    assert_eq!(stats.message_count, (steps + scenes) as u64);
     let topics: BTreeSet<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
     assert_eq!(topics, TOPICS.iter().map(|t| t.to_string()).collect());
     for c in summary.channels.values() {
@@ -134,8 +137,9 @@ fn log_reads_back_equal_to_the_series() {
             Value::String(schema.name.clone()),
             "name = title"
         );
+        let expected = if c.topic == SCENE { scenes } else { steps };
         assert_eq!(
-            stats.channel_message_counts[&c.id], steps as u64,
+            stats.channel_message_counts[&c.id], expected as u64,
             "{}",
             c.topic
         );
@@ -144,7 +148,7 @@ fn log_reads_back_equal_to_the_series() {
         summary
             .channels
             .values()
-            .find(|c| c.topic == "/scene")
+            .find(|c| c.topic == SCENE)
             .and_then(|c| c.schema.as_ref())
             .map(|s| s.name.as_str()),
         Some("foxglove.SceneUpdate")
@@ -178,8 +182,8 @@ fn log_reads_back_equal_to_the_series() {
     );
     assert_eq!(summary.metadata_indexes.len(), 1);
 
-    // Every message in log-time order, valid against its schema, one per tick per channel,
-    // log time equal to the tick's simulated time.
+    // Every message in log-time order, valid against its schema, its log time that of its
+    // tick's simulated time.
     let mut schemas: BTreeMap<String, Value> = BTreeMap::new();
     let mut per_topic: BTreeMap<String, Vec<Value>> = BTreeMap::new();
     let mut last = 0u64;
@@ -194,43 +198,46 @@ fn log_reads_back_equal_to_the_series() {
         let v: Value = serde_json::from_slice(&m.data).expect("message is JSON");
         validate(schema, &v, &m.channel.topic).unwrap_or_else(|e| panic!("{e}"));
         let k = per_topic.get(&m.channel.topic).map_or(0, Vec::len);
-        assert_eq!(m.log_time, (r.series.t[k] * 1e9).round() as u64);
+        let tick = if m.channel.topic == SCENE { 13 * k } else { k };
+        assert_eq!(m.log_time, (r.series.t[tick] * 1e9).round() as u64);
         assert_eq!(m.sequence as usize, k);
         per_topic
             .entry(m.channel.topic.clone())
             .or_default()
             .push(v);
     }
-    for t in TOPICS {
-        assert_eq!(per_topic[t].len(), steps, "{t}");
+    assert_eq!(per_topic[RECORD].len(), steps);
+    assert_eq!(per_topic[SCENE].len(), scenes);
+    // The record's schema names every column, and every message holds each column's value
+    // at its tick exactly.
+    let record_schema = &schemas[RECORD];
+    let rec = &per_topic[RECORD];
+    for (column, values) in r.series.clone().into_columns() {
+        assert!(
+            record_schema["required"]
+                .as_array()
+                .is_some_and(|a| a.iter().any(|n| n == column.name)),
+            "{} not required by the schema",
+            column.name
+        );
+        for (k, msg) in rec.iter().enumerate() {
+            let v = &msg[column.name];
+            match &values {
+                Values::F64(x) => assert_eq!(v.as_f64(), Some(x[k]), "{} at {k}", column.name),
+                Values::Bool(x) => assert_eq!(v.as_bool(), Some(x[k]), "{} at {k}", column.name),
+            }
+        }
     }
-    let js = &per_topic["/joint_state"];
-    let ee = &per_topic["/end_effector"];
-    let st = &per_topic["/controller_status"];
-    let s = &r.series;
-    for k in 0..steps {
-        let f = |v: &Value| v.as_f64().expect("number");
-        assert_eq!(f(&js[k]["t"]), s.t[k]);
-        assert_eq!(f(&js[k]["theta"][0]), s.theta1[k]);
-        assert_eq!(f(&js[k]["theta"][1]), s.theta3[k]);
-        assert_eq!(f(&js[k]["theta"][2]), s.theta2[k]);
-        assert_eq!(f(&js[k]["theta"][3]), s.theta4[k]);
-        assert_eq!(f(&js[k]["omega"][1]), s.omega3[k]);
-        assert_eq!(f(&js[k]["omega_estimate"][0]), s.omega1_est[k]);
-        assert_eq!(f(&js[k]["torque_commanded"][0]), s.tau1_cmd[k]);
-        assert_eq!(f(&js[k]["torque_applied"][1]), s.tau3[k]);
-        assert_eq!(f(&ee[k]["desired"]["x"]), s.pd_x[k]);
-        assert_eq!(f(&ee[k]["actual"]["y"]), s.p_y[k]);
-        assert_eq!(f(&ee[k]["error"]), s.error[k]);
-        assert_eq!(st[k]["degraded"].as_bool(), Some(s.degraded[k]));
-        assert_eq!(st[k]["saturated"][0].as_bool(), Some(s.saturated1[k]));
-        assert_eq!(f(&st[k]["loop_gap"]), s.gap[k]);
-    }
-    // The scene draws the linkage every tick and the path at the start of each chunk.
-    let scene = &per_topic["/scene"];
-    assert_eq!(scene[0]["entities"].as_array().map(Vec::len), Some(2));
-    assert_eq!(scene[1]["entities"].as_array().map(Vec::len), Some(1));
-    assert_eq!(scene[400]["entities"].as_array().map(Vec::len), Some(2));
+    assert_eq!(COLUMNS.len() + 1, rec[0].as_object().map_or(0, |o| o.len()));
+    // The scene draws the linkage at 30 Hz and the path at the first scene of each chunk
+    // (ticks 0, 403, 806: the first multiples of 13 past each second).
+    let scene = &per_topic[SCENE];
+    let drawn = |k: usize| scene[k]["entities"].as_array().map(Vec::len);
+    assert_eq!(drawn(0), Some(2));
+    assert_eq!(drawn(1), Some(1));
+    assert_eq!(drawn(31), Some(2));
+    assert_eq!(drawn(32), Some(1));
+    assert_eq!(drawn(62), Some(2));
 
     // The crate's own reader gives back the series exactly, and the metadata.
     let back = read_log(&bytes).expect("reads");
@@ -249,6 +256,8 @@ fn log_reads_back_equal_to_the_series() {
         assert!(md.contains_key(key), "metadata lacks {key}");
     }
     assert_eq!(md["crate_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(md["log_format"], LOG_FORMAT.to_string());
+    assert_eq!(back.format, LOG_FORMAT);
     let scenario: Value = serde_json::from_str(&md["scenario"]).expect("scenario JSON");
     assert_eq!(scenario["controller"]["kind"], "computed_torque");
     assert_eq!(scenario["control_rate"], 400.0);
@@ -279,7 +288,7 @@ fn log_cut_short_reads_back_its_complete_chunks() {
             .take_while(Result::is_ok)
             .count();
         assert!(
-            n >= 4 * 400 * seconds,
+            n >= 400 * seconds,
             "{n} messages, {seconds} s of complete chunks"
         );
         let back = read_log(torn).expect("a torn log still reads");
@@ -289,7 +298,7 @@ fn log_cut_short_reads_back_its_complete_chunks() {
             (400 * seconds..400 * (seconds + 1)).contains(&k),
             "{k} ticks"
         );
-        assert!(back.message_counts["/scene"] >= 400 * seconds);
+        assert!(back.message_counts[SCENE] >= 30 * seconds);
         assert!(
             back.metadata.contains_key("scenario"),
             "metadata precedes the chunks"
@@ -402,4 +411,54 @@ fn unwritable_log_path_fails_before_the_run() {
         other => panic!("expected a log error, got {other:?}"),
     }
     assert_eq!(ticks, 0);
+}
+
+/// A log written in format 1 (three nested-JSON channels, before the record channel; made
+/// by fivebar-sim 0.1.0 from 0.1 s of the paper's circle under computed torque) still reads,
+/// and agrees with the same run made now.
+#[test]
+fn format_1_logs_still_read() {
+    let bytes = include_bytes!("data/format1.mcap");
+    let back = read_log(bytes).expect("a format-1 log reads");
+    assert_eq!(back.format, 1);
+    assert!(back.complete);
+    assert_eq!(back.series.len(), 41);
+    assert_eq!(back.message_counts["/joint_state"], 41);
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 0.1;
+    let now = run(&s, None).expect("run");
+    assert_eq!(back.series.t, now.series.t);
+    for k in 0..41 {
+        assert!((back.series.theta1[k] - now.series.theta1[k]).abs() < 1e-9);
+        assert!((back.series.p_y[k] - now.series.p_y[k]).abs() < 1e-9);
+        assert_eq!(back.series.saturated3[k], now.series.saturated3[k]);
+    }
+}
+
+/// A log that says it is of a newer format is refused with a message naming both formats.
+#[test]
+fn newer_formats_are_refused_by_name() {
+    let path = temp("future.mcap");
+    {
+        let file = std::fs::File::create(&path).expect("file");
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).expect("writer");
+        let mut md = BTreeMap::new();
+        md.insert("log_format".to_string(), (LOG_FORMAT + 1).to_string());
+        w.write_metadata(&mcap::records::Metadata {
+            name: METADATA_NAME.into(),
+            metadata: md,
+        })
+        .expect("metadata");
+        w.finish().expect("finish");
+    }
+    match read_log(&std::fs::read(&path).expect("log")) {
+        Err(SimError::LogFormat { message }) => {
+            assert!(
+                message.contains(&format!("{}", LOG_FORMAT + 1)),
+                "{message}"
+            );
+            assert!(message.contains("newer"), "{message}");
+        }
+        other => panic!("expected a format error, got {other:?}"),
+    }
 }

@@ -19,6 +19,10 @@ import numpy.typing as npt
 __version__: str
 """Version of the library."""
 
+SERIES_COLUMNS: Tuple[Tuple[str, str, str, str], ...]
+"""The run record's columns as (name, unit, meaning, dtype), in order: the one list
+:class:`fivebar.Series`, the simulator's series and its logs are made from."""
+
 __all__ = [
     "FiveBarError",
     "NonFiniteError",
@@ -41,6 +45,8 @@ __all__ = [
     "PdGains",
     "ComputedTorqueGains",
     "_simulate",
+    "_read_log",
+    "SERIES_COLUMNS",
     "_scenario_from_kwargs",
     "wrap_angle",
     "_fivebar_from_kwargs",
@@ -701,6 +707,7 @@ class Scenario:
     - ``encoder_counts`` (0: exact angles), ``velocity`` (``"observer"``,
       ``"difference"`` or ``"exact"``), ``observer_bandwidth_hz``.
     - ``feedforward_lead``: fraction of a period the feed-forward is taken ahead.
+    - ``scene_rate``: rate of the log's ``/scene`` channel, Hz (default 30; 0: none).
     - ``duration`` (s; default the trajectory's) and ``score``: the window (start, end)
       of the summary figures (default: for a circle, after one settling turn to the ramp
       down; for a move, the whole run).
@@ -726,6 +733,7 @@ class Scenario:
         velocity: Optional[str] = None,
         observer_bandwidth_hz: Optional[float] = None,
         feedforward_lead: Optional[float] = None,
+        scene_rate: Optional[float] = None,
         duration: Optional[float] = None,
         score: Optional[Tuple[float, float]] = None,
     ) -> "Scenario": ...
@@ -795,6 +803,9 @@ class Scenario:
     def feedforward_lead(self) -> float:
         """Fraction of a control period the feed-forward is taken ahead."""
     @property
+    def scene_rate(self) -> float:
+        """Rate of the log's scene channel, Hz (0: no scene)."""
+    @property
     def duration(self) -> float:
         """Simulated time, s."""
     @property
@@ -815,6 +826,11 @@ def _simulate(
     scenario: Scenario, log: Optional[Union[str, PathLike[str]]] = None
 ) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
     """Runs a scenario; use :func:`fivebar.simulate`."""
+
+def _read_log(
+    path: Union[str, PathLike[str]],
+) -> Tuple[Dict[str, np.ndarray], Dict[str, int], Dict[str, str], bool, int]:
+    """Reads a run's MCAP log; use :func:`fivebar.read_run`."""
 
 def _fivebar_from_kwargs(kwargs: Dict[str, Any]) -> FiveBar:
     """Rebuilds a rig from its keyword arguments (used by pickle)."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Optional, Tuple, Union
 
@@ -14,79 +14,55 @@ from . import _native
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-# Topics and schema names of the simulator's logs (fivebar-sim, module `log`).
-JOINT_STATE = "/joint_state"
-END_EFFECTOR = "/end_effector"
-CONTROLLER_STATUS = "/controller_status"
-SCENE = "/scene"
-METADATA_NAME = "fivebar.run"
 
-
-@dataclass(frozen=True, eq=False)
 class Series:
     """One sample per control tick, taken at the tick before its torque is applied.
 
-    Angles in rad, rates in rad/s, torques in N m, positions and errors in m. Joints are
-    numbered as in the paper: 1 and 3 active (at A and C), 2 and 4 passive.
-    Every field is a 1-D numpy array of the same length (float64, or bool for flags).
+    Angles in rad, rates in rad/s, torques in N m, positions and errors in m, forces in N.
+    Joints are numbered as in the paper: 1 and 3 active (at A and C), 2 and 4 passive.
+    Every column is a 1-D numpy array of the same length (float64, or bool for flags),
+    read as an attribute (``series.theta1``). The columns, their units and meanings are
+    :meth:`columns`: the simulator's record, defined once in ``fivebar_sim::record``.
     """
 
-    t: np.ndarray
-    """Simulated time, s."""
-    theta1: np.ndarray
-    """theta1 (active, at A), unwrapped."""
-    theta3: np.ndarray
-    """theta3 (active, at C), unwrapped."""
-    theta2: np.ndarray
-    """theta2 (passive, relative to link 1), wrapped to (-pi, pi]."""
-    theta4: np.ndarray
-    """theta4 (passive, relative to link 3), wrapped to (-pi, pi]."""
-    omega1: np.ndarray
-    """True rate of theta1."""
-    omega3: np.ndarray
-    """True rate of theta3."""
-    omega1_est: np.ndarray
-    """Rate of theta1 as the controller estimated it."""
-    omega3_est: np.ndarray
-    """Rate of theta3 as the controller estimated it."""
-    tau1_cmd: np.ndarray
-    """Torque the law asked for at A, before saturation."""
-    tau3_cmd: np.ndarray
-    """Torque the law asked for at C, before saturation."""
-    tau1: np.ndarray
-    """Torque applied at A (saturated), held until the next tick."""
-    tau3: np.ndarray
-    """Torque applied at C (saturated), held until the next tick."""
-    pd_x: np.ndarray
-    """Desired P, x."""
-    pd_y: np.ndarray
-    """Desired P, y."""
-    p_x: np.ndarray
-    """Actual P, x."""
-    p_y: np.ndarray
-    """Actual P, y."""
-    error: np.ndarray
-    """Tracking error |P_d - P|, m."""
-    degraded: np.ndarray
-    """The computed-torque law used its degraded form (bool)."""
-    saturated1: np.ndarray
-    """The motor at A saturated (bool)."""
-    saturated3: np.ndarray
-    """The motor at C saturated (bool)."""
-    gap: np.ndarray
-    """Loop-closure gap at P, m."""
+    __slots__ = ("_arrays",)
+
+    def __init__(self, **arrays: np.ndarray) -> None:
+        names = self.names()
+        if set(arrays) != set(names):
+            missing = sorted(set(names) - set(arrays))
+            extra = sorted(set(arrays) - set(names))
+            raise ValueError(f"Series: missing columns {missing}, unknown columns {extra}")
+        object.__setattr__(self, "_arrays", {n: arrays[n] for n in names})
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            return self._arrays[name]  # type: ignore[no-any-return]
+        except KeyError:
+            raise AttributeError(f"Series has no column {name!r}") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("Series is immutable")
 
     def __len__(self) -> int:
-        return int(self.t.shape[0])
+        return int(self._arrays["t"].shape[0])
 
-    @classmethod
-    def names(cls) -> Tuple[str, ...]:
-        """The field names, in order."""
-        return tuple(f.name for f in fields(cls))
+    def __repr__(self) -> str:
+        return f"Series({len(self)} ticks, columns {', '.join(self.names())})"
+
+    @staticmethod
+    def names() -> Tuple[str, ...]:
+        """The column names, in order."""
+        return tuple(c[0] for c in _native.SERIES_COLUMNS)
+
+    @staticmethod
+    def columns() -> Tuple[Tuple[str, str, str, str], ...]:
+        """Each column as (name, unit, meaning, dtype)."""
+        return tuple(_native.SERIES_COLUMNS)
 
     def as_dict(self) -> Dict[str, np.ndarray]:
         """The series as a dict of arrays."""
-        return {n: getattr(self, n) for n in self.names()}
+        return dict(self._arrays)
 
     def equals(self, other: "Series") -> bool:
         """Whether every array equals the other's exactly (same length, same values)."""
@@ -140,7 +116,7 @@ class RunLog:
     """What :func:`read_run` found in a log."""
 
     series: Series
-    """The series rebuilt from the log (as many ticks as all three data channels hold)."""
+    """The series rebuilt from the log's record channel."""
     metadata: Dict[str, str]
     """The ``fivebar.run`` metadata record (empty if the log was cut before it)."""
     scenario: Optional[Dict[str, Any]]
@@ -149,6 +125,8 @@ class RunLog:
     """Messages read per topic."""
     complete: bool
     """Whether the file ended with its footer (False for a run cut short)."""
+    format: int
+    """The log's format (2 today; 1 for logs with three data channels)."""
 
 
 def _series(arrays: Dict[str, np.ndarray]) -> Series:
@@ -181,99 +159,22 @@ def simulate(
     )
 
 
-def _point(v: Dict[str, Any]) -> Tuple[float, float]:
-    return float(v["x"]), float(v["y"])
-
-
 def read_run(path: PathLike) -> RunLog:
     """Loads a run's MCAP log (as :func:`simulate` writes it) into numpy arrays.
 
-    Reads the file front to back, so a log cut short (a run killed, or stopped by an error)
-    still gives every message of its complete chunks; ``complete`` is then False. A file
-    that is not an MCAP at all raises ``mcap.exceptions.McapError``.
+    Reads the file front to back with the simulator's own reader, so a log cut short (a run
+    killed, or stopped by an error) still gives every message of its complete chunks;
+    ``complete`` is then False. Logs of the earlier format (three data channels) read too.
+    A file that is not an MCAP log of this library raises :class:`fivebar.SimulationError`
+    (a ValueError); a missing file, ``FileNotFoundError``.
     """
-    from mcap.records import Channel, Footer, Message, Metadata
-    from mcap.stream_reader import StreamReader
-
-    channels: Dict[int, str] = {}
-    raw: Dict[str, list] = {JOINT_STATE: [], END_EFFECTOR: [], CONTROLLER_STATUS: []}
-    counts: Dict[str, int] = {}
-    metadata: Dict[str, str] = {}
-    complete = False
-    with open(os.fspath(path), "rb") as f:
-        records = StreamReader(f).records
-        # The magic and header must read: anything else is not a log at all.
-        next(records)
-        try:
-            for record in records:
-                if isinstance(record, Channel):
-                    channels[record.id] = record.topic
-                elif isinstance(record, Message):
-                    topic = channels.get(record.channel_id, "")
-                    counts[topic] = counts.get(topic, 0) + 1
-                    if topic in raw:
-                        raw[topic].append(record.data)
-                elif isinstance(record, Metadata) and record.name == METADATA_NAME:
-                    metadata = dict(record.metadata)
-                elif isinstance(record, Footer):
-                    complete = True
-        except Exception:  # noqa: BLE001
-            # A torn end, whatever the reader makes of it: a chunk whose length was never
-            # written (the placeholder exceeds any limit), a record cut mid-way (short
-            # reads), a compressed chunk cut short. Everything before it is kept.
-            complete = False
-    rows = {topic: [json.loads(d) for d in data] for topic, data in raw.items()}
-
-    joint = rows[JOINT_STATE]
-    ee = rows[END_EFFECTOR]
-    status = rows[CONTROLLER_STATUS]
-    n = min(len(joint), len(ee), len(status))
-    joint, ee, status = joint[:n], ee[:n], status[:n]
-
-    def col(values: list, dtype: Any = np.float64) -> np.ndarray:
-        return np.asarray(values, dtype=dtype).reshape(n)
-
-    theta = np.asarray([j["theta"] for j in joint], dtype=np.float64).reshape(n, 4)
-    omega = np.asarray([j["omega"] for j in joint], dtype=np.float64).reshape(n, 2)
-    omega_est = np.asarray([j["omega_estimate"] for j in joint], dtype=np.float64).reshape(
-        n, 2
-    )
-    tau_cmd = np.asarray([j["torque_commanded"] for j in joint], dtype=np.float64).reshape(
-        n, 2
-    )
-    tau = np.asarray([j["torque_applied"] for j in joint], dtype=np.float64).reshape(n, 2)
-    pd = np.asarray([_point(e["desired"]) for e in ee], dtype=np.float64).reshape(n, 2)
-    p = np.asarray([_point(e["actual"]) for e in ee], dtype=np.float64).reshape(n, 2)
-    sat = np.asarray([s["saturated"] for s in status], dtype=bool).reshape(n, 2)
-    series = Series(
-        t=col([j["t"] for j in joint]),
-        theta1=theta[:, 0].copy(),
-        theta3=theta[:, 1].copy(),
-        theta2=theta[:, 2].copy(),
-        theta4=theta[:, 3].copy(),
-        omega1=omega[:, 0].copy(),
-        omega3=omega[:, 1].copy(),
-        omega1_est=omega_est[:, 0].copy(),
-        omega3_est=omega_est[:, 1].copy(),
-        tau1_cmd=tau_cmd[:, 0].copy(),
-        tau3_cmd=tau_cmd[:, 1].copy(),
-        tau1=tau[:, 0].copy(),
-        tau3=tau[:, 1].copy(),
-        pd_x=pd[:, 0].copy(),
-        pd_y=pd[:, 1].copy(),
-        p_x=p[:, 0].copy(),
-        p_y=p[:, 1].copy(),
-        error=col([e["error"] for e in ee]),
-        degraded=col([s["degraded"] for s in status], bool),
-        saturated1=sat[:, 0].copy(),
-        saturated3=sat[:, 1].copy(),
-        gap=col([s["loop_gap"] for s in status]),
-    )
+    arrays, counts, metadata, complete, fmt = _native._read_log(Path(os.fspath(path)))
     scenario = json.loads(metadata["scenario"]) if "scenario" in metadata else None
     return RunLog(
-        series=series,
+        series=_series(arrays),
         metadata=metadata,
         scenario=scenario,
         message_counts=counts,
         complete=complete,
+        format=fmt,
     )

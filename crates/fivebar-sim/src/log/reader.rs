@@ -1,0 +1,209 @@
+//! Reading a log back, whole or cut short, in this format or the one before it.
+
+use std::collections::BTreeMap;
+
+use serde_json::Value;
+
+use super::{LOG_FORMAT, METADATA_NAME, RECORD};
+use crate::SimError;
+use crate::record::{Sample, Series};
+
+/// What [`read_log`] found in a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogContents {
+    /// The series rebuilt from the record channel (format 1: from its three data channels,
+    /// as many ticks as all three hold).
+    pub series: Series,
+    /// Messages per topic.
+    pub message_counts: BTreeMap<String, usize>,
+    /// The `fivebar.run` metadata record, if it was reached.
+    pub metadata: BTreeMap<String, String>,
+    /// Whether the file ended with its summary and footer (false for a run cut short).
+    pub complete: bool,
+    /// The log's format: [`LOG_FORMAT`], or 1 for logs written before the record channel.
+    pub format: u32,
+}
+
+fn bad(message: String) -> SimError {
+    SimError::LogFormat { message }
+}
+
+/// Reads a log written by [`crate::run`], whole or cut short: messages of every complete
+/// chunk are returned, and a torn end is not an error (`complete` tells).
+///
+/// Errors: [`SimError::LogFormat`] for bytes that are not MCAP, messages that are not this
+/// crate's, or a log of a format newer than this crate reads (it says which).
+pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(bad("not an MCAP file (no magic at the start)".into()));
+    }
+    let opts = mcap::read::Options::IgnoreEndMagic.into();
+    let mut metadata = BTreeMap::new();
+    let mut complete = true;
+    for r in
+        mcap::read::LinearReader::new_with_options(bytes, opts).map_err(|e| bad(e.to_string()))?
+    {
+        match r {
+            Ok(mcap::records::Record::Metadata(md)) if md.name == METADATA_NAME => {
+                metadata = md.metadata;
+            }
+            Ok(_) => {}
+            Err(_) => {
+                complete = false;
+                break;
+            }
+        }
+    }
+    let format = match metadata.get("log_format") {
+        None => 1,
+        Some(v) => v
+            .parse::<u32>()
+            .map_err(|_| bad(format!("log_format {v:?} is not a number")))?,
+    };
+    if format > LOG_FORMAT {
+        return Err(bad(format!(
+            "log format {format} is newer than this reader's {LOG_FORMAT}: \
+             read it with a newer fivebar-sim"
+        )));
+    }
+    let mut series = Series::default();
+    let mut legacy = legacy::Rows::default();
+    let mut counts = BTreeMap::new();
+    let stream =
+        mcap::read::MessageStream::new_with_options(bytes, opts).map_err(|e| bad(e.to_string()))?;
+    for m in stream {
+        let Ok(m) = m else {
+            complete = false;
+            break;
+        };
+        let topic = m.channel.topic.as_str();
+        *counts.entry(topic.to_string()).or_insert(0) += 1;
+        if topic == RECORD {
+            let s: Sample = serde_json::from_slice(&m.data)
+                .map_err(|e| bad(format!("{RECORD} message {}: {e}", series.len())))?;
+            series.push(&s);
+        } else if format == 1 {
+            legacy.take(topic, &m.data)?;
+        }
+    }
+    if format == 1 {
+        series = legacy.series()?;
+    }
+    if complete {
+        complete = mcap::Summary::read(bytes).ok().flatten().is_some();
+    }
+    Ok(LogContents {
+        series,
+        message_counts: counts,
+        metadata,
+        complete,
+        format,
+    })
+}
+
+/// Format 1: the record split over three channels of nested JSON. Kept only to read old
+/// logs; new logs carry the record as one flat message.
+mod legacy {
+    use super::{Sample, Series, SimError, Value, bad};
+
+    #[derive(Default)]
+    pub(super) struct Rows {
+        joint: Vec<Value>,
+        ee: Vec<Value>,
+        status: Vec<Value>,
+    }
+
+    fn f(v: &Value, key: &str) -> Result<f64, SimError> {
+        v.get(key)
+            .and_then(Value::as_f64)
+            .ok_or_else(|| bad(format!("field {key} missing or not a number")))
+    }
+
+    fn arr<const N: usize>(v: &Value, key: &str) -> Result<[f64; N], SimError> {
+        let a = v
+            .get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad(format!("field {key} missing")))?;
+        if a.len() != N {
+            return Err(bad(format!("field {key} has {} entries, not {N}", a.len())));
+        }
+        let mut out = [0.0; N];
+        for (o, x) in out.iter_mut().zip(a) {
+            *o = x
+                .as_f64()
+                .ok_or_else(|| bad(format!("field {key} holds a non-number")))?;
+        }
+        Ok(out)
+    }
+
+    fn flags<const N: usize>(v: &Value, key: &str) -> Result<[bool; N], SimError> {
+        let a = v
+            .get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad(format!("field {key} missing")))?;
+        let mut out = [false; N];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = a
+                .get(i)
+                .and_then(Value::as_bool)
+                .ok_or_else(|| bad(format!("field {key}[{i}] missing or not a boolean")))?;
+        }
+        Ok(out)
+    }
+
+    impl Rows {
+        pub(super) fn take(&mut self, topic: &str, data: &[u8]) -> Result<(), SimError> {
+            let target = match topic {
+                "/joint_state" => &mut self.joint,
+                "/end_effector" => &mut self.ee,
+                "/controller_status" => &mut self.status,
+                _ => return Ok(()),
+            };
+            target.push(serde_json::from_slice(data).map_err(|e| bad(e.to_string()))?);
+            Ok(())
+        }
+
+        pub(super) fn series(&self) -> Result<Series, SimError> {
+            let mut series = Series::default();
+            for ((j, e), s) in self.joint.iter().zip(&self.ee).zip(&self.status) {
+                let missing = |k: &str| bad(format!("{k} missing"));
+                let pd = e.get("desired").ok_or_else(|| missing("desired"))?;
+                let p = e.get("actual").ok_or_else(|| missing("actual"))?;
+                let [theta1, theta3, theta2, theta4] = arr(j, "theta")?;
+                let [omega1, omega3] = arr(j, "omega")?;
+                let [omega1_est, omega3_est] = arr(j, "omega_estimate")?;
+                let [tau1_cmd, tau3_cmd] = arr(j, "torque_commanded")?;
+                let [tau1, tau3] = arr(j, "torque_applied")?;
+                let [saturated1, saturated3] = flags(s, "saturated")?;
+                series.push(&Sample {
+                    t: f(j, "t")?,
+                    theta1,
+                    theta3,
+                    theta2,
+                    theta4,
+                    omega1,
+                    omega3,
+                    omega1_est,
+                    omega3_est,
+                    tau1_cmd,
+                    tau3_cmd,
+                    tau1,
+                    tau3,
+                    pd_x: f(pd, "x")?,
+                    pd_y: f(pd, "y")?,
+                    p_x: f(p, "x")?,
+                    p_y: f(p, "y")?,
+                    error: f(e, "error")?,
+                    degraded: s
+                        .get("degraded")
+                        .and_then(Value::as_bool)
+                        .ok_or_else(|| missing("degraded"))?,
+                    saturated1,
+                    saturated3,
+                    gap: f(s, "loop_gap")?,
+                });
+            }
+            Ok(series)
+        }
+    }
+}

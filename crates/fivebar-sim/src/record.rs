@@ -1,0 +1,167 @@
+//! The run record: one sample per control tick, its columns defined once.
+//!
+//! The [`record!`] invocation below is the only list of the record's columns. It generates
+//! the per-tick [`Sample`], the column-wise [`Series`] and its `push`, and the [`COLUMNS`]
+//! table (name, unit, meaning, type) from which the log's schema, the log reader and the
+//! Python binding's numpy columns are all derived.
+
+use serde::{Deserialize, Serialize};
+
+/// The type of a column's values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A float64 value.
+    F64,
+    /// A flag.
+    Bool,
+}
+
+/// One column of the record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Column {
+    /// Field name, as in [`Sample`], [`Series`], the log and Python.
+    pub name: &'static str,
+    /// SI unit (`""` for flags and dimensionless values).
+    pub unit: &'static str,
+    /// What the column holds.
+    pub doc: &'static str,
+    /// The type of its values.
+    pub kind: Kind,
+}
+
+/// A column's values, moved out of a [`Series`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    /// Float64 values.
+    F64(Vec<f64>),
+    /// Flags.
+    Bool(Vec<bool>),
+}
+
+impl From<Vec<f64>> for Values {
+    fn from(v: Vec<f64>) -> Self {
+        Self::F64(v)
+    }
+}
+
+impl From<Vec<bool>> for Values {
+    fn from(v: Vec<bool>) -> Self {
+        Self::Bool(v)
+    }
+}
+
+trait KindOf {
+    const KIND: Kind;
+}
+
+impl KindOf for f64 {
+    const KIND: Kind = Kind::F64;
+}
+
+impl KindOf for bool {
+    const KIND: Kind = Kind::Bool;
+}
+
+macro_rules! record {
+    ($( #[doc = $doc:literal] $name:ident: $ty:ty, $unit:literal; )+) => {
+        /// One control tick's record, taken at the tick (before its torque is applied).
+        /// Angles in rad, rates in rad/s, torques in N m, positions in m, forces in N; joints
+        /// numbered as in the paper (1 and 3 active, 2 and 4 passive).
+        #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+        pub struct Sample {
+            $( #[doc = $doc] pub $name: $ty, )+
+        }
+
+        /// One [`Sample`] per control tick, column by column (see [`COLUMNS`]).
+        #[derive(Debug, Clone, Default, PartialEq)]
+        pub struct Series {
+            $( #[doc = $doc] pub $name: Vec<$ty>, )+
+        }
+
+        impl Series {
+            /// Appends one tick.
+            pub fn push(&mut self, s: &Sample) {
+                $( self.$name.push(s.$name); )+
+            }
+
+            /// The sample at tick `i`, if there is one.
+            pub fn get(&self, i: usize) -> Option<Sample> {
+                Some(Sample { $( $name: *self.$name.get(i)?, )+ })
+            }
+
+            /// The columns in [`COLUMNS`] order, each with its values.
+            pub fn into_columns(self) -> Vec<(&'static Column, Values)> {
+                COLUMNS.iter().zip([$( Values::from(self.$name) ),+]).collect()
+            }
+        }
+
+        /// The record's columns, in order: name, unit, meaning and type.
+        pub const COLUMNS: &[Column] = &[
+            $( Column {
+                name: stringify!($name),
+                unit: $unit,
+                doc: $doc.trim_ascii(),
+                kind: <$ty as KindOf>::KIND,
+            }, )+
+        ];
+    };
+}
+
+record! {
+    /// Simulated time, s.
+    t: f64, "s";
+    /// θ1 (active, at A), unwrapped.
+    theta1: f64, "rad";
+    /// θ3 (active, at C), unwrapped.
+    theta3: f64, "rad";
+    /// θ2 (passive, link 2 relative to link 1), wrapped to (-π, π].
+    theta2: f64, "rad";
+    /// θ4 (passive, link 4 relative to link 3), wrapped to (-π, π].
+    theta4: f64, "rad";
+    /// True θ̇1.
+    omega1: f64, "rad/s";
+    /// True θ̇3.
+    omega3: f64, "rad/s";
+    /// θ̇1 as the controller estimated it.
+    omega1_est: f64, "rad/s";
+    /// θ̇3 as the controller estimated it.
+    omega3_est: f64, "rad/s";
+    /// Torque the law asked for at A, before saturation.
+    tau1_cmd: f64, "N m";
+    /// Torque the law asked for at C, before saturation.
+    tau3_cmd: f64, "N m";
+    /// Torque applied at A (saturated), held until the next tick.
+    tau1: f64, "N m";
+    /// Torque applied at C (saturated), held until the next tick.
+    tau3: f64, "N m";
+    /// Desired P, x.
+    pd_x: f64, "m";
+    /// Desired P, y.
+    pd_y: f64, "m";
+    /// Actual P (midpoint of the two chains' tips), x.
+    p_x: f64, "m";
+    /// Actual P, y.
+    p_y: f64, "m";
+    /// Tracking error |P_d - P|.
+    error: f64, "m";
+    /// The law fell back to its degraded form (near a singularity).
+    degraded: bool, "";
+    /// The motor at A saturated.
+    saturated1: bool, "";
+    /// The motor at C saturated.
+    saturated3: bool, "";
+    /// Loop-closure gap at P (distance between the chains' tips).
+    gap: f64, "m";
+}
+
+impl Series {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}

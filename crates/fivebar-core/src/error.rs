@@ -84,6 +84,14 @@ pub enum Error {
         /// What is wrong at that time.
         cause: PathCause,
     },
+    /// No physically consistent rig (masses > 0, inertias, rotor inertia and friction >= 0)
+    /// with the prior's geometry has these base parameters; names the one to look at.
+    Infeasible {
+        /// Which base parameter, e.g. `"ZZ1R"`, `"FV1"` (see `BaseSet::names`).
+        name: &'static str,
+        /// Its value (SI units).
+        value: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -128,6 +136,11 @@ impl fmt::Display for Error {
                     PathCause::NonFinite => f.write_str("the trajectory is not finite"),
                 }
             }
+            Self::Infeasible { name, value } => write!(
+                f,
+                "base parameter {name} = {value:.6e} admits no physically consistent rig \
+                 (masses > 0, inertias, rotor inertia and friction >= 0) with this geometry"
+            ),
         }
     }
 }

@@ -4,5 +4,10 @@
 //! (the regressor, the trajectories, homing) live in `fivebar-core`.
 #![warn(missing_docs)]
 
+pub mod identify;
+pub use identify::{
+    Identification, IdentifyError, IdentifyOptions, identify, identify_states, identify_with,
+};
+
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;

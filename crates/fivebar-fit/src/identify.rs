@@ -158,7 +158,8 @@ pub enum IdentifyError {
     },
     /// The core refused a sample (unreachable angles, a singular configuration...).
     Core {
-        /// The input row (sample index) at fault.
+        /// The input row at fault: the sample index for [`identify_states`], the index k of
+        /// the hold interval `[t[k], t[k+1])` whose estimated state failed for [`identify`].
         row: usize,
         /// The core's error.
         source: Error,

@@ -1,7 +1,8 @@
 //! Identification of the base parameters: exact states recover them to round-off; a
 //! simulated 400 Hz run (zero-order-hold torques, RK4 of the core's forward dynamics,
 //! 32,000-count encoders) recovers them within 2 % and predicts the torques of another
-//! motion; bad input gives each error.
+//! motion; bad input gives each error. (The simulated run takes ~25 s in a debug build:
+//! run this file with `--release`.)
 
 #[path = "../../fivebar-core/tests/common/mod.rs"]
 mod common;
@@ -401,6 +402,43 @@ fn bad_input_gives_each_error() {
         "{e}"
     );
     assert!(e.to_string().contains("ZZ1R"));
+
+    // A motion of 1e-9 rad about one pose on a rig without gravity: every inertial column
+    // is then the same linear map of the two accelerations (velocities and pose changes
+    // are below the tolerance), so 5 columns span 2 dimensions.
+    let flat = FiveBar::new(Params {
+        gravity: Vector2::zeros(),
+        ..*rig.params()
+    })
+    .unwrap();
+    let (mut th1, mut om1, mut al1, mut tau1) = (vec![], vec![], vec![], vec![]);
+    for i in 0..400 {
+        let s = i as f64 * 0.01;
+        let amp = 1e-9;
+        let theta =
+            Vector2::new(th[0][0], th[0][1]) + Vector2::new((3.0 * s).sin(), (5.0 * s).cos()) * amp;
+        let w = Vector2::new(3.0 * (3.0 * s).cos(), -5.0 * (5.0 * s).sin()) * amp;
+        let a = Vector2::new(-9.0 * (3.0 * s).sin(), -25.0 * (5.0 * s).cos()) * amp;
+        let q = flat.forward_kinematics(theta, asm).unwrap();
+        let f = flat.inverse_dynamics(&q, w, a).unwrap();
+        th1.push([theta.x, theta.y]);
+        om1.push([w.x, w.y]);
+        al1.push([a.x, a.y]);
+        tau1.push([f.x, f.y]);
+    }
+    match identify_states(&th1, &om1, &al1, &tau1, &flat, asm, false).unwrap_err() {
+        IdentifyError::NotExcited {
+            name,
+            relative_singular_value,
+        } => {
+            assert!(flat.base_set(false).index(name).is_some(), "{name}");
+            assert!(relative_singular_value < 1e-7, "{relative_singular_value}");
+            eprintln!(
+                "[property] not excited: {name}, relative singular value {relative_singular_value:.2e}"
+            );
+        }
+        other => panic!("expected NotExcited, got {other}"),
+    }
 
     // Exact states with mismatched lengths and a NaN are refused too.
     let e = identify_states(&th0, &om0[1..], &al0, &tau0, &rig, asm, true).unwrap_err();

@@ -450,3 +450,26 @@ fn map_back_of_perturbed_base_vectors() {
     assert!(ok > 0 && refused > 0);
     w.finish();
 }
+
+/// In f32 the base regressor, base parameters and map back agree with f64 on the same rig.
+#[test]
+fn base_parameters_in_f32() {
+    let mut w = Worst::new("f32 base parameters and map back vs f64, relative", 1e-4);
+    let mut rng = Rng::new(78);
+    for _ in 0..50 {
+        let p32 = params_f32(&random_params(&mut rng));
+        let rig32 = FiveBar::<f32>::new(p32).unwrap();
+        let rig = FiveBar::<f64>::new(params_f64(&p32)).unwrap();
+        let set = rig.base_set(true);
+        assert_eq!(rig32.base_set(true), set);
+        let (b, b32) = (rig.base_parameters(set), rig32.base_parameters(set));
+        w.record((b32.map(f64::from) - b).amax() / b.amax(), || {
+            format!("{p32:?}")
+        });
+        let back = FiveBar::from_base_parameters(&rig32, set, &b32).unwrap();
+        assert!(physically_valid(&params_f64(back.params())));
+        let bb = back.base_parameters(set).map(f64::from);
+        w.record((bb - b).amax() / b.amax(), || format!("map back {p32:?}"));
+    }
+    w.finish();
+}

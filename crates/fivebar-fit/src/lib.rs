@@ -6,3 +6,9 @@
 
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;
+
+pub mod calibrate;
+pub use calibrate::{
+    CalibrateOptions, Calibration, CalibrationError, FitSet, Frame, PosePlan, Quantity, calibrate,
+    calibrate_with, plan_poses,
+};

@@ -84,6 +84,14 @@ pub enum Error {
         /// What is wrong at that time.
         cause: PathCause,
     },
+    /// Homing found no hard stop: the motor approached for longer than the timeout without
+    /// stalling (see [`crate::Homing`]).
+    HomingTimeout {
+        /// Which motor: 0 for A (θ1), 1 for C (θ3).
+        motor: u8,
+        /// Seconds it approached.
+        elapsed: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -128,6 +136,11 @@ impl fmt::Display for Error {
                     PathCause::NonFinite => f.write_str("the trajectory is not finite"),
                 }
             }
+            Self::HomingTimeout { motor, elapsed } => write!(
+                f,
+                "homing timed out: motor {} found no hard stop in {elapsed:.2} s",
+                if motor == 0 { "A" } else { "C" }
+            ),
         }
     }
 }

@@ -1,0 +1,248 @@
+//! Homing on two independent motor inertias with spring hard stops (a plant written here,
+//! not the core's model): the offsets come back within one encoder count once the stop's
+//! compliance is modelled, the torque never leaves its bound, a missing stop times out, and
+//! bad settings and readings get their errors.
+
+mod common;
+
+use common::{Rng, Worst};
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{Encoder, Error, Homing, HomingConfig, HomingPhase, Sign};
+
+/// Two rotors of inertia `j` with viscous damping `b`, each with a one-sided spring stop of
+/// stiffness `k` and damping `cs` (while in contact) at `stop` on the side `dir`;
+/// integrated by semi-implicit Euler in substeps.
+struct Rotors {
+    theta: Vector2<f64>,
+    omega: Vector2<f64>,
+    j: f64,
+    b: f64,
+    k: f64,
+    cs: f64,
+    stop: Option<Vector2<f64>>,
+    dir: [f64; 2],
+}
+
+impl Rotors {
+    fn advance(&mut self, tau: Vector2<f64>, dt: f64) {
+        let n = 20;
+        let h = dt / n as f64;
+        for _ in 0..n {
+            for i in 0..2 {
+                let mut t = tau[i] - self.b * self.omega[i];
+                if let Some(s) = self.stop {
+                    let pen = (self.theta[i] - s[i]) * self.dir[i];
+                    if pen > 0.0 {
+                        t -= self.dir[i] * self.k * pen + self.cs * self.omega[i];
+                    }
+                }
+                self.omega[i] += t / self.j * h;
+                self.theta[i] += self.omega[i] * h;
+            }
+        }
+    }
+}
+
+fn run(
+    rng: &mut Rng,
+    with_stops: bool,
+    compliance_known: bool,
+) -> (Result<Vector2<f64>, Error>, f64, usize) {
+    let enc = Encoder::default();
+    let dir = [
+        if rng.coin() {
+            Sign::Positive
+        } else {
+            Sign::Negative
+        },
+        if rng.coin() {
+            Sign::Positive
+        } else {
+            Sign::Negative
+        },
+    ];
+    let start = rng.vec2(-1.0, 1.0);
+    let stop =
+        start + Vector2::new(dir[0].value::<f64>(), dir[1].value::<f64>()) * rng.uniform(0.1, 0.4);
+    let offset = rng.vec2(-3.0, 3.0);
+    let k = 200.0;
+    let mut plant = Rotors {
+        theta: start,
+        omega: Vector2::zeros(),
+        j: 1e-3,
+        b: 1e-3,
+        k,
+        // Half of critical damping in contact: 2 ζ sqrt(k j).
+        cs: (k * 1e-3_f64).sqrt(),
+        stop: with_stops.then_some(stop),
+        dir: [dir[0].value(), dir[1].value()],
+    };
+    let bound = 0.05;
+    let mut cfg = HomingConfig::new(stop, dir, bound);
+    cfg.timeout = 5.0;
+    if compliance_known {
+        cfg.compliance = 1.0 / k;
+    }
+    let mut homing = Homing::new(cfg).unwrap();
+    let dt = 1.0 / 400.0;
+    let mut max_tau: f64 = 0.0;
+    for tick in 0..100_000 {
+        let read = |x: f64| enc.angle::<f64>(enc.counts(x).unwrap());
+        let reading = Vector2::new(
+            read(plant.theta.x - offset.x),
+            read(plant.theta.y - offset.y),
+        );
+        let out = match homing.step(reading, dt) {
+            Ok(o) => o,
+            Err(e) => return (Err(e), max_tau, tick),
+        };
+        assert!(out.torque.iter().all(|t| t.is_finite()));
+        max_tau = max_tau.max(out.torque.amax());
+        if out.phase == HomingPhase::Done {
+            let found = out.offsets.unwrap();
+            return (Ok(found - offset), max_tau, tick);
+        }
+        plant.advance(out.torque, dt);
+    }
+    panic!("homing neither finished nor failed");
+}
+
+#[test]
+fn recovers_the_offsets_within_one_count() {
+    let count = Encoder::default().resolution::<f64>();
+    let mut rng = Rng::new(7);
+    let mut known = Worst::new("offset error with the compliance modelled, counts", 1.0);
+    let mut rigid = Worst::new("offset error, compliance ignored, counts", 2.0);
+    let mut tau = Worst::new("largest torque / bound", 1.0);
+    for case in 0..20 {
+        for (compliance, w) in [(true, &mut known), (false, &mut rigid)] {
+            let (res, max_tau, _) = run(&mut rng, true, compliance);
+            let err = res.unwrap();
+            w.record(err.amax() / count, || format!("case {case}: {err:?}"));
+            tau.record(max_tau / 0.05, || format!("case {case}"));
+        }
+    }
+    // Ignoring it costs bound / k = 0.05 / 200 = 2.5e-4 rad = 1.27 counts.
+    assert!(rigid.worst() > 1.0, "{}", rigid.worst());
+    known.finish();
+    rigid.finish();
+    tau.finish();
+}
+
+#[test]
+fn a_missing_stop_times_out_cleanly() {
+    let mut rng = Rng::new(8);
+    let (res, max_tau, ticks) = run(&mut rng, false, false);
+    match res {
+        Err(Error::HomingTimeout { motor, elapsed }) => {
+            assert_eq!(motor, 0);
+            assert!(elapsed > 5.0 && elapsed < 5.1, "{elapsed}");
+            assert!(
+                !Error::HomingTimeout { motor, elapsed }
+                    .to_string()
+                    .is_empty()
+            );
+        }
+        other => panic!("expected a timeout, got {other:?}"),
+    }
+    assert!(max_tau <= 0.05);
+    assert!(ticks > 1000);
+}
+
+#[test]
+fn after_a_failure_every_step_fails() {
+    let mut cfg = HomingConfig::new(Vector2::new(1.0, 1.0), [Sign::Positive; 2], 0.05);
+    cfg.timeout = 0.01;
+    let mut h = Homing::new(cfg).unwrap();
+    let mut failed = None;
+    for _ in 0..10 {
+        if let Err(e) = h.step(Vector2::zeros(), 0.0025) {
+            failed = Some(e);
+            break;
+        }
+    }
+    let e = failed.expect("timeout");
+    assert_eq!(h.phase(), HomingPhase::Failed);
+    assert_eq!(h.step(Vector2::zeros(), 0.0025), Err(e));
+    assert_eq!(h.offsets(), None);
+}
+
+#[test]
+fn bad_settings_and_readings_are_refused() {
+    let good = HomingConfig::new(
+        Vector2::new(1.0, -1.0),
+        [Sign::Positive, Sign::Negative],
+        0.05,
+    );
+    let cases: [(&str, HomingConfig<f64>); 6] = [
+        ("speed", HomingConfig { speed: 0.0, ..good }),
+        (
+            "kp",
+            HomingConfig {
+                kp: f64::NAN,
+                ..good
+            },
+        ),
+        (
+            "torque_bound",
+            HomingConfig {
+                torque_bound: -1.0,
+                ..good
+            },
+        ),
+        (
+            "timeout",
+            HomingConfig {
+                timeout: f64::INFINITY,
+                ..good
+            },
+        ),
+        (
+            "stall_ticks",
+            HomingConfig {
+                stall_ticks: 0,
+                ..good
+            },
+        ),
+        (
+            "stop_angle_C",
+            HomingConfig {
+                stop_angle: Vector2::new(0.0, f64::NAN),
+                ..good
+            },
+        ),
+    ];
+    for (name, cfg) in cases {
+        match Homing::new(cfg) {
+            Err(Error::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    let mut h = Homing::new(good).unwrap();
+    assert!(matches!(
+        h.step(Vector2::new(f64::NAN, 0.0), 0.0025),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        h.step(Vector2::zeros(), 0.0),
+        Err(Error::InvalidParameter { name: "dt", .. })
+    ));
+    // Absurd but finite readings: torque still bounded and finite.
+    let out = h.step(Vector2::new(1e300, -1e300), 0.0025).unwrap();
+    assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 0.05));
+    let out = h.step(Vector2::new(-1e300, 1e300), 1e-300).unwrap();
+    assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 0.05));
+}
+
+#[test]
+fn works_in_f32() {
+    let cfg = HomingConfig::<f32>::new(
+        Vector2::new(0.1, -0.1),
+        [Sign::Positive, Sign::Negative],
+        0.05,
+    );
+    let mut h = Homing::new(cfg).unwrap();
+    let out = h.step(Vector2::new(0.0, 0.0), 0.0025).unwrap();
+    assert!(out.torque.iter().all(|t| t.abs() <= 0.05));
+    assert_eq!(out.phase, HomingPhase::Approach(0));
+}

@@ -8,7 +8,7 @@ mod runner;
 mod scenario;
 
 pub use error::SimError;
-pub use plant::{Plant, PlantConfig, PlantState};
+pub use plant::{HardStops, Plant, PlantConfig, PlantState};
 pub use runner::{DIVERGED_GAP, Progress, RunResult, Series, Summary, run, run_with, summarize};
 pub use scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
 

@@ -334,3 +334,59 @@ impl Plant {
         }
     }
 }
+
+/// Hard stops on the motor joints at A and C: the range of each active angle the stops
+/// allow, enforced by rapier's revolute joint limits. They are stiff: under a 0.05 N m push
+/// on the default rig a stop gives about 1e-7 rad, at the f32 resolution of the angles.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HardStops {
+    /// `[min, max]` of θ1 at A, rad, within (-π, π]; `None` for no stop.
+    pub a: Option<[f64; 2]>,
+    /// `[min, max]` of θ3 at C, rad, within (-π, π]; `None` for no stop.
+    pub c: Option<[f64; 2]>,
+}
+
+impl Plant {
+    /// This plant with hard stops on its motor joints (the joints ground-link 1 at A and
+    /// ground-link 3 at C; rapier measures their angles as the links' absolute angles).
+    ///
+    /// Errors: a range not inside [-π, π] with min < max, or one that does not hold the
+    /// current angle (the stop would kick the link on the first step).
+    pub fn with_stops(mut self, stops: HardStops) -> Result<Self, SimError> {
+        let theta = self.state().theta;
+        let [h1, _, h3, _] = self.links;
+        for (name, range, body, angle) in [
+            ("stops.a", stops.a, h1, theta.x),
+            ("stops.c", stops.c, h3, theta.y),
+        ] {
+            let Some([lo, hi]) = range else { continue };
+            let pi = std::f64::consts::PI;
+            let inside = lo.is_finite() && hi.is_finite() && -pi <= lo && lo < hi && hi <= pi;
+            if !inside {
+                return Err(SimError::InvalidScenario {
+                    name,
+                    expected: "a range [min, max] inside [-pi, pi] with min < max",
+                    value: if lo.is_finite() { hi } else { lo },
+                });
+            }
+            let a = wrap_angle(angle);
+            if !(lo..=hi).contains(&a) {
+                return Err(SimError::InvalidScenario {
+                    name,
+                    expected: "a range that holds the starting angle",
+                    value: a,
+                });
+            }
+            // The motor joint is the only one whose second body is the proximal link: the
+            // elbow joints have it (or the distal link) first.
+            for (_, joint) in self.impulse_joints.iter_mut() {
+                if joint.body2() == body {
+                    joint
+                        .data
+                        .set_limits(JointAxis::AngX, [lo as f32, hi as f32]);
+                }
+            }
+        }
+        Ok(self)
+    }
+}

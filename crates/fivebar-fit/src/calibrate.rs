@@ -28,7 +28,10 @@
 //! d = 0 (coaxial motors) makes a common offset and the frame's rotation one motion, and
 //! poor pose sets (one pose repeated, too few distinct poses) leave combinations free; both
 //! are refused as [`CalibrationError::Unidentifiable`], naming the quantity that carries the
-//! free direction.
+//! free direction. Poses whose P lie on one line keep full rank in exact arithmetic (the
+//! motor angles still vary nonlinearly), but are so badly conditioned (reciprocal condition
+//! 3e-6 for a 10 cm segment on the default rig, against 0.08 for planned poses) that they
+//! fall under [`CalibrateOptions::rank_tolerance`] and are refused the same way.
 //!
 //! The least squares are a damped Gauss–Newton (Levenberg–Marquardt with Moré's column
 //! scaling) of a few lines on nalgebra 0.35's SVD: the `levenberg-marquardt` crate is built
@@ -238,7 +241,7 @@ pub struct CalibrateOptions {
     pub max_iterations: usize,
     /// Smallest reciprocal condition number of the column-scaled Jacobian accepted as full
     /// rank; below it the fit is refused as unidentifiable. Default 1e-5: a planned set of
-    /// poses on the default rig has a reciprocal condition near 1e-2 with all ten quantities
+    /// poses on the default rig has a condition number near 12 with all ten quantities
     /// free; twenty poses whose P lie on a 10 cm segment have 3e-6 (the nonlinear
     /// kinematics keep the rank full in exact arithmetic, but a quantity's standard
     /// deviation is then some 1e5 times the noise over its column scale).

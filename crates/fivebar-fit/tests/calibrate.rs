@@ -260,6 +260,10 @@ fn noisy_quantized_data_on_planned_poses_meets_the_tolerances() {
             );
         }
         let want = expected_rms(&t, &plan.theta_a, noise, enc, 10);
+        eprintln!(
+            "{name}: rms {:.2e} m (expected {want:.2e}), condition {:.0}, {} iterations",
+            cal.rms, cal.condition, cal.iterations
+        );
         rms.record((cal.rms / want - 1.0).abs(), || {
             format!("{name}: rms {:.2e}, expected {want:.2e}", cal.rms)
         });

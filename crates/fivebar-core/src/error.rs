@@ -92,6 +92,14 @@ pub enum Error {
         /// Its value (SI units).
         value: f64,
     },
+    /// Homing found no hard stop: the motor approached for longer than the timeout without
+    /// stalling (see [`crate::Homing`]).
+    HomingTimeout {
+        /// Which motor: 0 for A (θ1), 1 for C (θ3).
+        motor: u8,
+        /// Seconds it approached.
+        elapsed: f64,
+    },
 }
 
 impl fmt::Display for Error {
@@ -140,6 +148,11 @@ impl fmt::Display for Error {
                 f,
                 "base parameter {name} = {value:.6e} admits no physically consistent rig \
                  (masses > 0, inertias, rotor inertia and friction >= 0) with this geometry"
+            ),
+            Self::HomingTimeout { motor, elapsed } => write!(
+                f,
+                "homing timed out: motor {} found no hard stop in {elapsed:.2} s",
+                if motor == 0 { "A" } else { "C" }
             ),
         }
     }

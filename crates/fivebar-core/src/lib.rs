@@ -44,6 +44,7 @@ mod control;
 mod differential;
 mod dynamics;
 mod error;
+mod homing;
 mod kinematics;
 mod params;
 mod regressor;
@@ -54,6 +55,7 @@ mod util;
 pub use control::{ComputedTorque, ControlOutput, Controller, JointState, Pd};
 pub use dynamics::{ReducedModel, SerialDynamics};
 pub use error::{Error, PathCause, SingularityKind};
+pub use homing::{Homing, HomingConfig, HomingOutput, HomingPhase};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
 pub use regressor::{

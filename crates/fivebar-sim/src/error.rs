@@ -43,6 +43,8 @@ pub enum SimError {
         /// Simulated time reached, s.
         time: f64,
     },
+    /// Identification from a run's record failed (see [`fivebar_fit::IdentifyError`]).
+    Identify(fivebar_fit::IdentifyError),
 }
 
 impl fmt::Display for SimError {
@@ -66,6 +68,7 @@ impl fmt::Display for SimError {
                 "the plant diverged at t = {time:.4} s (loop gap at P {gap:.3e} m)"
             ),
             Self::Aborted { time } => write!(f, "run aborted at t = {time:.4} s"),
+            Self::Identify(e) => write!(f, "{e}"),
         }
     }
 }
@@ -74,6 +77,7 @@ impl std::error::Error for SimError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Self::Core(e) => Some(e),
+            Self::Identify(e) => Some(e),
             _ => None,
         }
     }

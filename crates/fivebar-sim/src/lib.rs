@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod identify;
 pub mod log;
 mod plant;
 pub mod record;
@@ -9,6 +10,7 @@ mod runner;
 mod scenario;
 
 pub use error::SimError;
+pub use identify::{identify_log, identify_series};
 pub use plant::{HardStops, Plant, PlantConfig, PlantState};
 pub use record::{Sample, Series};
 pub use runner::{DIVERGED_GAP, Progress, RunResult, Summary, run, run_with, summarize};
@@ -16,3 +18,5 @@ pub use scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, Veloci
 
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;
+/// The fitting crate (identification, calibration) this crate feeds.
+pub use fivebar_fit;

@@ -118,6 +118,10 @@ record! {
     theta2: f64, "rad";
     /// θ4 (passive, link 4 relative to link 3), wrapped to (-π, π].
     theta4: f64, "rad";
+    /// θ1 as the controller read it (the encoder's reading: quantized, less its zero offset).
+    theta1_meas: f64, "rad";
+    /// θ3 as the controller read it.
+    theta3_meas: f64, "rad";
     /// True θ̇1.
     omega1: f64, "rad/s";
     /// True θ̇3.

@@ -199,6 +199,8 @@ pub fn run_with(
             theta3: state.theta[1],
             theta2: state.theta[2],
             theta4: state.theta[3],
+            theta1_meas: measured.x,
+            theta3_meas: measured.y,
             omega1: true_omega.x,
             omega3: true_omega.y,
             omega1_est: omega.x,

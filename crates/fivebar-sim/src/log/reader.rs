@@ -201,6 +201,10 @@ mod legacy {
                     saturated1,
                     saturated3,
                     gap: f(s, "loop_gap")?,
+                    // Format 1 did not log the readings; without an offset or quantization
+                    // they are the angles (the best a format-1 log can give).
+                    theta1_meas: theta1,
+                    theta3_meas: theta3,
                 });
             }
             Ok(series)

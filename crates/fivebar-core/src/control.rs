@@ -44,7 +44,10 @@ pub trait Controller<T> {
 
 /// Clamps each component to `±limit` and reports which were clamped. A non-finite value
 /// (which the laws avoid) becomes zero torque, flagged as saturated.
-fn saturate<T: RealField + Copy>(tau: Vector2<T>, limit: &Vector2<T>) -> ControlOutput<T> {
+pub(crate) fn saturate<T: RealField + Copy>(
+    tau: Vector2<T>,
+    limit: &Vector2<T>,
+) -> ControlOutput<T> {
     let one = |t: T, l: T| -> (T, T, bool) {
         if !t.is_finite() {
             (T::zero(), T::zero(), true)
@@ -74,7 +77,7 @@ fn check_inputs<T: RealField + Copy>(m: &JointState<T>, d: &JointPoint<T>) -> Re
     finite2(&d.alpha, "desired alpha")
 }
 
-fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
+pub(crate) fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
     for v in [limit.x, limit.y] {
         if !(v.is_finite() && v > T::zero()) {
             return Err(Error::InvalidParameter {
@@ -87,7 +90,10 @@ fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
     Ok(())
 }
 
-fn check_gains<T: RealField + Copy>(name: &'static str, g: &Vector2<T>) -> Result<(), Error> {
+pub(crate) fn check_gains<T: RealField + Copy>(
+    name: &'static str,
+    g: &Vector2<T>,
+) -> Result<(), Error> {
     for v in [g.x, g.y] {
         if !(v.is_finite() && v >= T::zero()) {
             return Err(Error::InvalidParameter {

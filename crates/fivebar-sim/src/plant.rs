@@ -7,7 +7,8 @@
 //! of links 2 and 4: that joint closes the loop, so the engine, not a kinematic formula,
 //! keeps the chains together. The motors are pure torques on links 1 and 3 (reacting on the
 //! fixed ground), held between [`Plant::set_torque`] calls; friction at A and C is applied on
-//! every physics step from the current rates.
+//! every physics step from the current rates. An external force at P
+//! ([`Plant::set_external_force`]) is held the same way.
 
 use fivebar_core::{Assembly, FiveBar, Params, wrap_angle};
 use nalgebra::{Vector2, Vector4};
@@ -70,10 +71,29 @@ pub struct Plant {
     ccd: CCDSolver,
     links: [RigidBodyHandle; 4],
     torque: Vector2<f64>,
+    external: ExternalForce,
     time: f64,
     steps: u64,
     // Unwrapped active angles, to count whole turns.
     unwrapped: Vector2<f64>,
+}
+
+/// The external force at P and where link 2's centre of mass is, for its lever.
+#[derive(Debug, Clone, Copy)]
+struct ExternalForce {
+    /// Force on P, N, world frame.
+    force: Vector2<f64>,
+    /// Centre of mass of link 2 (with any payload) along the link from B, m.
+    com: f64,
+}
+
+impl ExternalForce {
+    fn new(link2: MassProperties) -> Self {
+        Self {
+            force: Vector2::zeros(),
+            com: f64::from(link2.local_com.x),
+        }
+    }
 }
 
 impl std::fmt::Debug for Plant {
@@ -155,6 +175,7 @@ impl Plant {
                 link_mass(k4.mass, k4.com, k4.inertia, pay_l, p.l4, 0.0),
             ),
         ];
+        let external = ExternalForce::new(specs[1].2);
         let mut bodies = RigidBodySet::new();
         let ground = bodies.insert(RigidBodyBuilder::fixed().build());
         let links = specs.map(|(origin, angle, mass)| {
@@ -205,6 +226,7 @@ impl Plant {
             ccd: CCDSolver::new(),
             links,
             torque: Vector2::zeros(),
+            external,
             time: 0.0,
             steps: 0,
             unwrapped: theta_a,
@@ -257,6 +279,7 @@ impl Plant {
             rb.reset_torques(false);
             rb.add_torque(tau as f32, true);
         }
+        self.apply_external_force();
         self.pipeline.step(
             self.gravity,
             &self.ip,
@@ -279,6 +302,41 @@ impl Plant {
         for k in 0..2 {
             self.unwrapped[k] += wrap_angle(a[2 * k] - self.unwrapped[k]);
         }
+    }
+
+    /// Sets the external force acting on P, N, in the world frame (a hand pushing, a wall
+    /// pushing back); it is held until the next call, like the torque. It is applied at the
+    /// tip of link 2: the loop joint at P passes its share to link 4.
+    pub fn set_external_force(&mut self, f: Vector2<f64>) {
+        self.external.force = f;
+    }
+
+    /// The external force on P in force, N (world frame).
+    pub fn external_force(&self) -> Vector2<f64> {
+        self.external.force
+    }
+
+    /// Replaces last step's external force on link 2 by the current one, at the tip of
+    /// link 2 where it is now: rapier keeps user forces until they are reset, and a force
+    /// off the centre of mass is a force at the centre plus a torque.
+    fn apply_external_force(&mut self) {
+        let f = self.external.force;
+        let (l2, com) = (self.params.l2, self.external.com);
+        let Some(rb) = self.bodies.get_mut(self.links[1]) else {
+            return;
+        };
+        rb.reset_forces(false);
+        rb.reset_torques(false);
+        if f == Vector2::zeros() {
+            return;
+        }
+        // The body frame sits at B with link 2 along +x: tip at (l2, 0), centre of mass at
+        // (com, 0); the lever is their difference, rotated to the world.
+        let angle = f64::from(rb.rotation().angle());
+        let lever = Vector2::new(angle.cos(), angle.sin()) * (l2 - com);
+        let torque = lever.x * f.y - lever.y * f.x;
+        rb.add_force(Vector::new(f.x as f32, f.y as f32), true);
+        rb.add_torque(torque as f32, true);
     }
 
     /// Runs `n` physics steps with the torque held.

@@ -5,8 +5,8 @@
 use criterion::Criterion;
 use fivebar_core::nalgebra::{RealField, Vector2, convert};
 use fivebar_core::{
-    Assembly, Circle, ComputedTorque, Controller, FiveBar, JointPoint, JointState, JointTrajectory,
-    Pd, WorkingMode,
+    Assembly, Circle, Compensation, ComputedTorque, Controller, FiveBar, Impedance, JointPoint,
+    JointState, JointTrajectory, Pd, TaskController, TaskPoint, WorkingMode,
 };
 use fivebar_sim::ControllerSpec;
 
@@ -107,5 +107,63 @@ pub fn bench(c: &mut Criterion) {
             path.sample(*t).and_then(|d| ct64.step(m, &d))
         })
     });
+    g.finish();
+    impedance(c);
+}
+
+/// Impedance with typical gains on the default rig (K = 1500 N/m, D = 20 N s/m), 1 N m limit.
+fn impedance_law<T: RealField + Copy>(compensation: Compensation) -> Impedance<T> {
+    let g = |x: f64| Vector2::repeat(convert::<f64, T>(x));
+    let rig = FiveBar::new(fivebar_core::Params::default_rig()).expect("valid rig");
+    Impedance::new(rig, Assembly::Negative, g(1500.0), g(20.0), g(1.0))
+        .expect("valid gains")
+        .with_compensation(compensation)
+}
+
+/// One impedance step (forward kinematics, J, the law, optional compensation), f64 and f32:
+/// the desired point a few mm from the measured P, moving.
+fn impedance(c: &mut Criterion) {
+    let mut rng = Rng(0x1A9E_D000);
+    let set: Vec<(JointState<f64>, TaskPoint<f64>)> = samples()
+        .iter()
+        .map(|s| {
+            let d = TaskPoint {
+                p: s.p + rng.vec2(5e-3),
+                v: rng.vec2(0.3),
+                a: rng.vec2(3.0),
+            };
+            (s.measured, d)
+        })
+        .collect();
+    let set32: Vec<(JointState<f32>, TaskPoint<f32>)> = set
+        .iter()
+        .map(|(m, d)| {
+            (
+                JointState {
+                    theta: to_f32(&m.theta),
+                    omega: to_f32(&m.omega),
+                },
+                TaskPoint {
+                    p: to_f32(&d.p),
+                    v: to_f32(&d.v),
+                    a: to_f32(&d.a),
+                },
+            )
+        })
+        .collect();
+    let mut g = c.benchmark_group("control");
+    for (name, comp) in [
+        ("impedance", Compensation::None),
+        ("impedance_dynamics", Compensation::Dynamics),
+    ] {
+        let mut law = impedance_law::<f64>(comp);
+        g.bench_function(format!("{name}_f64"), |b| {
+            walk(b, &set, |(m, d)| law.step(m, d, Vector2::zeros()))
+        });
+        let mut law = impedance_law::<f32>(comp);
+        g.bench_function(format!("{name}_f32"), |b| {
+            walk(b, &set32, |(m, d)| law.step(m, d, Vector2::zeros()))
+        });
+    }
     g.finish();
 }

@@ -16,7 +16,10 @@
 //!   `x = (s - guard)/guard` in between; since `|J| ≤ l/s`, the product stays below
 //!   `l/guard` and the torque is bounded right up to the singularity. Below `guard` the law
 //!   renders nothing (the rig goes limp apart from friction compensation) and reports
-//!   `degraded`.
+//!   `degraded`. The model terms of the compensation grow like the passive Jacobian G,
+//!   also as `1/sin(φ4 - φ2)`, and are tapered with the force; friction compensation
+//!   depends on the rates only and is not.
+//! - Measured angles that do not assemble on the model: no torque at all, `degraded`.
 //! - Type I (a chain stretched or folded, P on the workspace boundary): `J` stays bounded
 //!   but loses rank, so `Jᵀ F` is bounded too: the component of F along the stretched chain
 //!   produces no torque (the structure carries it), and P cannot be pushed further out. Nothing

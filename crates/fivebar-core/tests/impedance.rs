@@ -290,11 +290,13 @@ fn force_tapers_to_zero_approaching_type_ii() {
     wb.finish();
 }
 
-/// At type I (a chain stretched or folded) Jᵀ loses rank: a force along the stretched
-/// link 2 produces (almost) no torque, in proportion to the measure, and nothing blows up.
+/// At type I (a chain stretched or folded) Jᵀ loses rank: a force F along the stretched
+/// link 2 needs no torque at C and only `l1 |sin θ2| |F|` at A (by the geometry: column 1 of
+/// J is `l1 sin θ2 / sin(φ4-φ2)` times a unit vector at `φ4 - π/2`, so its dot product with
+/// `e2` is `l1 sin θ2`), vanishing with the measure; nothing blows up.
 #[test]
 fn type_i_force_along_the_stretched_chain_is_not_rendered() {
-    let mut w = Worst::new("|tau| / (|F| l measure) at type I right", 3.0);
+    let mut w = Worst::new("|tau| / (l1 |sin theta2| |F|) - 1 at type I right", 1e-6);
     let mut rng = Rng::new(0x1AB4);
     for (name, rig) in common::rigs() {
         for _ in 0..cases() / 8 {
@@ -322,11 +324,11 @@ fn type_i_force_along_the_stretched_chain_is_not_rendered() {
                     .unwrap();
                 assert!(out.torque.iter().all(|t| t.is_finite()), "{out:?}");
                 if comp == Compensation::None {
-                    let l = rig.params().l1.max(rig.params().l3);
-                    w.record(
-                        out.torque.amax() / (f.norm() * l * sing.type1_right / sing.type2),
-                        || format!("{name} {q:?}"),
-                    );
+                    let want = rig.params().l1 * sing.type1_right * f.norm();
+                    assert!(out.torque.y.abs() <= 1e-9 * f.norm(), "{out:?}");
+                    w.record((out.torque.x.abs() / want - 1.0).abs(), || {
+                        format!("{name} {q:?}")
+                    });
                 } else {
                     // The inertia term needs J⁻¹: tapered away, and reported.
                     assert!(out.degraded, "{out:?}");

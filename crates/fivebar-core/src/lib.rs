@@ -44,7 +44,9 @@ mod control;
 mod differential;
 mod dynamics;
 mod error;
+mod force;
 mod homing;
+mod impedance;
 mod kinematics;
 mod params;
 mod regressor;
@@ -56,6 +58,7 @@ pub use control::{ComputedTorque, ControlOutput, Controller, JointState, Pd};
 pub use dynamics::{ReducedModel, SerialDynamics};
 pub use error::{Error, PathCause, SingularityKind};
 pub use homing::{Homing, HomingConfig, HomingOutput, HomingPhase};
+pub use impedance::{Compensation, Impedance, TaskController};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
 pub use regressor::{

@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod force;
 mod identify;
 pub mod log;
 mod plant;
@@ -10,6 +11,7 @@ mod runner;
 mod scenario;
 
 pub use error::SimError;
+pub use force::ForceField;
 pub use identify::{identify_log, identify_series};
 pub use plant::{HardStops, Plant, PlantConfig, PlantState};
 pub use record::{Sample, Series};

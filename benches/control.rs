@@ -8,7 +8,7 @@ use fivebar_core::{
     Assembly, Circle, Compensation, ComputedTorque, Controller, FiveBar, Impedance, JointPoint,
     JointState, JointTrajectory, Pd, TaskController, TaskPoint, WorkingMode,
 };
-use fivebar_sim::ControllerSpec;
+use fivebar_sim::{CtGains, PdGains};
 
 use crate::inputs::{Rng, SET, samples, walk};
 
@@ -21,9 +21,7 @@ fn to_f32(v: &Vector2<f64>) -> Vector2<f32> {
 
 /// PD with the gains tuned on the default rig's plant, 1 N m limit.
 fn pd<T: RealField + Copy>() -> Pd<T> {
-    let ControllerSpec::Pd { kp, kd, ki } = ControllerSpec::PD else {
-        panic!("ControllerSpec::PD is a PD law");
-    };
+    let PdGains { kp, kd, ki } = PdGains::TUNED;
     let g = |x: f64| Vector2::repeat(convert::<f64, T>(x));
     Pd::with_gains(g(kp), g(kd), g(ki), Vector2::repeat(T::one()), convert(DT))
         .expect("valid gains")
@@ -31,13 +29,10 @@ fn pd<T: RealField + Copy>() -> Pd<T> {
 
 /// Computed torque with the outer loop tuned on the default rig's plant, 1 N m limit.
 fn ct<T: RealField + Copy>() -> ComputedTorque<T> {
-    let ControllerSpec::ComputedTorque {
+    let CtGains {
         natural_frequency,
         damping,
-    } = ControllerSpec::COMPUTED_TORQUE
-    else {
-        panic!("ControllerSpec::COMPUTED_TORQUE is a computed-torque law");
-    };
+    } = CtGains::TUNED;
     ComputedTorque::new(
         FiveBar::default_rig(),
         Assembly::Negative,

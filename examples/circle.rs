@@ -18,19 +18,6 @@ use fivebar_sim::{ControllerSpec, Scenario, SimError, VelocityEstimate, run_with
 /// Full-speed turns scored per run (one more settles first): about 10 s simulated a run.
 const SCORED_TURNS: u32 = 8;
 
-fn gains(c: &ControllerSpec) -> String {
-    match *c {
-        ControllerSpec::Pd { kp, kd, ki } if ki > 0.0 => {
-            format!("Kp {kp} N m/rad, Kd {kd} N m s/rad, Ki {ki} N m/(rad s)")
-        }
-        ControllerSpec::Pd { kp, kd, .. } => format!("Kp {kp} N m/rad, Kd {kd} N m s/rad"),
-        ControllerSpec::ComputedTorque {
-            natural_frequency,
-            damping,
-        } => format!("wn {natural_frequency} rad/s, zeta {damping}"),
-    }
-}
-
 fn rates(v: &VelocityEstimate) -> String {
     match *v {
         VelocityEstimate::Observer { bandwidth_hz } => format!("observer {bandwidth_hz} Hz"),
@@ -124,7 +111,7 @@ fn main() -> ExitCode {
         println!(
             "| {} | {} | {} | {:.4} | {:.4} | {:.3} | {:.1} % |",
             c.name(),
-            gains(c),
+            c,
             rates(&s.velocity),
             m.rms_error_mm,
             m.max_error_mm,

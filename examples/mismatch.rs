@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use fivebar_sim::fivebar_core::Params;
-use fivebar_sim::{ControllerSpec, Scenario, SimError, run_with};
+use fivebar_sim::{ControllerSpec, CtGains, Scenario, SimError, run_with};
 
 /// Full-speed turns scored per run (one more settles first).
 const SCORED_TURNS: u32 = 5;
@@ -78,10 +78,10 @@ fn main() -> ExitCode {
         ("CT wn 50", ControllerSpec::COMPUTED_TORQUE),
         (
             "CT wn 100",
-            ControllerSpec::ComputedTorque {
+            ControllerSpec::ComputedTorque(CtGains {
                 natural_frequency: 100.0,
                 damping: 1.0,
-            },
+            }),
         ),
     ];
     let cases = cases();

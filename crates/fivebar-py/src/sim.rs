@@ -9,7 +9,8 @@ use fivebar_core::nalgebra::Vector2;
 use fivebar_sim::log::read_log;
 use fivebar_sim::record::{COLUMNS, Kind, Values};
 use fivebar_sim::{
-    ControllerSpec, Scenario, ScoreWindow, Series, TrajectorySpec, VelocityEstimate,
+    ControllerSpec, CtGains, PdGains, Scenario, ScoreWindow, Series, TrajectorySpec,
+    VelocityEstimate,
 };
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -32,21 +33,13 @@ pub(crate) struct PyPdGains {
 
 /// The simulator's tuned PD gains (its README, "Gains").
 fn pd_default() -> (f64, f64, f64) {
-    match ControllerSpec::PD {
-        ControllerSpec::Pd { kp, kd, ki } => (kp, kd, ki),
-        ControllerSpec::ComputedTorque { .. } => (300.0, 3.0, 0.0),
-    }
+    let PdGains { kp, kd, ki } = PdGains::TUNED;
+    (kp, kd, ki)
 }
 
 /// The simulator's tuned computed-torque outer loop.
 fn ct_default() -> (f64, f64) {
-    match ControllerSpec::COMPUTED_TORQUE {
-        ControllerSpec::ComputedTorque {
-            natural_frequency,
-            damping,
-        } => (natural_frequency, damping),
-        ControllerSpec::Pd { .. } => (50.0, 1.0),
-    }
+    (CtGains::TUNED.natural_frequency, CtGains::TUNED.damping)
 }
 
 #[pymethods]
@@ -185,18 +178,18 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
     };
     if let Ok(g) = obj.cast::<PyPdGains>() {
         let g = g.get();
-        return Ok(ControllerSpec::Pd {
+        return Ok(ControllerSpec::Pd(PdGains {
             kp: g.kp,
             kd: g.kd,
             ki: g.ki,
-        });
+        }));
     }
     if let Ok(g) = obj.cast::<PyCtGains>() {
         let g = g.get();
-        return Ok(ControllerSpec::ComputedTorque {
+        return Ok(ControllerSpec::ComputedTorque(CtGains {
             natural_frequency: g.natural_frequency,
             damping: g.damping,
-        });
+        }));
     }
     if let Ok(s) = obj.extract::<String>() {
         return match s.to_ascii_lowercase().as_str() {
@@ -217,11 +210,13 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
 
 fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py, PyAny>> {
     Ok(match c {
-        ControllerSpec::Pd { kp, kd, ki } => Bound::new(py, PyPdGains { kp, kd, ki })?.into_any(),
-        ControllerSpec::ComputedTorque {
+        ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
+            Bound::new(py, PyPdGains { kp, kd, ki })?.into_any()
+        }
+        ControllerSpec::ComputedTorque(CtGains {
             natural_frequency,
             damping,
-        } => Bound::new(
+        }) => Bound::new(
             py,
             PyCtGains {
                 natural_frequency,
@@ -229,6 +224,11 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
             },
         )?
         .into_any(),
+        ControllerSpec::Impedance(_) => {
+            return Err(PyTypeError::new_err(
+                "impedance scenarios are not yet exposed to Python",
+            ));
+        }
     })
 }
 

@@ -4,7 +4,7 @@
 //!
 //! `cargo run -p fivebar-sim --release --example tune`
 
-use fivebar_sim::{ControllerSpec, Scenario, VelocityEstimate, run};
+use fivebar_sim::{ControllerSpec, CtGains, PdGains, Scenario, VelocityEstimate, run};
 
 fn cell(s: &Scenario) -> String {
     match run(s, None) {
@@ -37,14 +37,14 @@ fn table(title: &str, rows: &[(String, Vec<Scenario>)], columns: &[String]) {
 }
 
 fn pd(kp: f64, kd: f64, ki: f64) -> ControllerSpec {
-    ControllerSpec::Pd { kp, kd, ki }
+    ControllerSpec::Pd(PdGains { kp, kd, ki })
 }
 
 fn ct(wn: f64, zeta: f64) -> ControllerSpec {
-    ControllerSpec::ComputedTorque {
+    ControllerSpec::ComputedTorque(CtGains {
         natural_frequency: wn,
         damping: zeta,
-    }
+    })
 }
 
 fn main() {

@@ -16,7 +16,10 @@ pub use identify::{identify_log, identify_series};
 pub use plant::{HardStops, Plant, PlantConfig, PlantState};
 pub use record::{Sample, Series};
 pub use runner::{DIVERGED_GAP, Progress, RunResult, Summary, run, run_with, summarize};
-pub use scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+pub use scenario::{
+    ControllerSpec, CtGains, ImpedanceGains, PdGains, Scenario, ScoreWindow, TrajectorySpec,
+    VelocityEstimate,
+};
 
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;

@@ -63,19 +63,19 @@ impl KindOf for bool {
 }
 
 macro_rules! record {
-    ($( #[doc = $doc:literal] $name:ident: $ty:ty, $unit:literal; )+) => {
+    ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty, $unit:literal; )+) => {
         /// One control tick's record, taken at the tick (before its torque is applied).
         /// Angles in rad, rates in rad/s, torques in N m, positions in m, forces in N; joints
         /// numbered as in the paper (1 and 3 active, 2 and 4 passive).
         #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
         pub struct Sample {
-            $( #[doc = $doc] pub $name: $ty, )+
+            $( $(#[doc = $doc])+ pub $name: $ty, )+
         }
 
         /// One [`Sample`] per control tick, column by column (see [`COLUMNS`]).
         #[derive(Debug, Clone, Default, PartialEq)]
         pub struct Series {
-            $( #[doc = $doc] pub $name: Vec<$ty>, )+
+            $( $(#[doc = $doc])+ pub $name: Vec<$ty>, )+
         }
 
         impl Series {
@@ -100,7 +100,7 @@ macro_rules! record {
             $( Column {
                 name: stringify!($name),
                 unit: $unit,
-                doc: $doc.trim_ascii(),
+                doc: concat!($($doc),+).trim_ascii(),
                 kind: <$ty as KindOf>::KIND,
             }, )+
         ];
@@ -156,6 +156,20 @@ record! {
     saturated3: bool, "";
     /// Loop-closure gap at P (distance between the chains' tips).
     gap: f64, "m";
+    /// Force from outside acting on P (the scenario's force field), x, held over the tick.
+    f_ext_x: f64, "N";
+    /// Force from outside acting on P, y.
+    f_ext_y: f64, "N";
+    /// Static force the applied torques exert at P on the model, `J⁻ᵀ τ`, x (zero near a
+    /// type I singularity).
+    f_cmd_x: f64, "N";
+    /// Static force of the applied torques at P, y.
+    f_cmd_y: f64, "N";
+    /// Outside force on P estimated from the torques and the observer's acceleration
+    /// (`FiveBar::estimate_force`), x: unfiltered, a count's jump in acceleration shows.
+    f_est_x: f64, "N";
+    /// Estimated outside force on P, y.
+    f_est_y: f64, "N";
 }
 
 impl Series {

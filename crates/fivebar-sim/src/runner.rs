@@ -4,16 +4,17 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use fivebar_core::{
-    ComputedTorque, Controller, Encoder, FiveBar, JointPoint, JointState, JointTrajectory, Pd,
-    TaskPoint, TaskTrajectory, TrackingObserver,
+    Assembly, ComputedTorque, ControlOutput, Controller, Encoder, FiveBar, Impedance, JointPath,
+    JointPoint, JointState, JointTrajectory, Pd, TaskController, TaskPoint, TaskTrajectory,
+    TrackingObserver,
 };
 use nalgebra::Vector2;
 
-use crate::SimError;
 use crate::log::RunLog;
 use crate::plant::{Plant, PlantConfig};
 use crate::record::{Sample, Series};
 use crate::scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+use crate::{ForceField, HardStops, SimError};
 
 /// A loop gap at P above this (m) means the physics has come apart: the run stops.
 pub const DIVERGED_GAP: f64 = 1e-3;
@@ -108,7 +109,7 @@ pub fn run_with(
     let model = FiveBar::new(s.model)?;
     FiveBar::new(s.plant)?;
     let dt = s.control_period();
-    let path = JointTrajectory::new(model, s.trajectory, s.mode, s.path_margin, dt * 0.5)?;
+    let path = make_path(s, &model)?;
     let start = path.sample(0.0)?;
     let mut plant = Plant::new(
         &s.plant,
@@ -119,7 +120,10 @@ pub fn run_with(
             solver_iterations: s.solver_iterations,
         },
     )?;
-    let mut controller = make_controller(s, &model, &path)?;
+    if s.hard_stops != HardStops::default() {
+        plant = plant.with_stops(s.hard_stops)?;
+    }
+    let mut controller = make_controller(s, &model, path.assembly())?;
     let encoder = match s.encoder_counts {
         0 => None,
         n => Some(Encoder::new(n)?),
@@ -140,6 +144,9 @@ pub fn run_with(
     let steps = s.steps();
     let mut series = Series::default();
     let mut previous: Option<Vector2<f64>> = None;
+    let mut previous_omega = Vector2::zeros();
+    let mut applied = Vector2::zeros();
+    let mut f_ext = Vector2::zeros();
     for k in 0..steps {
         let t = k as f64 * dt;
         let state = plant.state();
@@ -159,12 +166,14 @@ pub fn run_with(
         }
         let true_theta = Vector2::new(state.theta[0], state.theta[1]);
         let true_omega = Vector2::new(state.omega[0], state.omega[1]);
+        // The encoders count from their own zero: they read the true angle less the offset.
+        let zeroed = true_theta - s.encoder_offset;
         let measured = match &encoder {
             Some(e) => Vector2::new(
-                e.angle::<f64>(e.counts(true_theta.x)?),
-                e.angle::<f64>(e.counts(true_theta.y)?),
+                e.angle::<f64>(e.counts(zeroed.x)?),
+                e.angle::<f64>(e.counts(zeroed.y)?),
             ),
-            None => true_theta,
+            None => zeroed,
         };
         let omega = match (&mut observer, s.velocity) {
             (Some(o), _) => {
@@ -178,21 +187,33 @@ pub fn run_with(
             (None, VelocityEstimate::Exact) => true_omega,
             (None, _) => previous.map_or(Vector2::zeros(), |p| (measured - p) / dt),
         };
+        let alpha = match &observer {
+            Some(o) => o.acceleration(),
+            None if k > 0 => (omega - previous_omega) / dt,
+            None => Vector2::zeros(),
+        };
         previous = Some(measured);
+        previous_omega = omega;
+        let lead = t + s.feedforward_lead * dt;
         let now = path.sample(t)?;
-        let ahead = path.sample(t + s.feedforward_lead * dt)?;
         let desired = JointPoint {
-            alpha: ahead.alpha,
+            alpha: path.sample(lead)?.alpha,
             ..now
         };
-        let out = controller.step(
-            &JointState {
-                theta: measured,
-                omega,
-            },
-            &desired,
-        )?;
-        let pd = path.task(t).p;
+        let task = TaskPoint {
+            a: path.task(lead).a,
+            ..path.task(t)
+        };
+        let joint = JointState {
+            theta: measured,
+            omega,
+        };
+        let out = controller.step(&joint, &desired, &task)?;
+        let pd = task.p;
+        // What the model makes of the torques at P: the static force the motors exert, and
+        // the outside force they balance (held torque of the interval just ended).
+        let (f_cmd, f_est) =
+            task_forces(&model, path.assembly(), &joint, alpha, out.torque, applied);
         let sample = Sample {
             t,
             theta1: state.theta[0],
@@ -218,6 +239,12 @@ pub fn run_with(
             saturated1: out.saturated[0],
             saturated3: out.saturated[1],
             gap: state.gap,
+            f_ext_x: f_ext.x,
+            f_ext_y: f_ext.y,
+            f_cmd_x: f_cmd.x,
+            f_cmd_y: f_cmd.y,
+            f_est_x: f_est.x,
+            f_est_y: f_est.y,
         };
         series.push(&sample);
         if let Some(l) = log.as_mut() {
@@ -225,7 +252,21 @@ pub fn run_with(
         }
         if k + 1 < steps {
             plant.set_torque(out.torque);
-            plant.advance(s.substeps);
+            applied = out.torque;
+            if s.external_force == ForceField::None {
+                plant.advance(s.substeps);
+            } else {
+                // The outside force follows P within the tick (a wall reacts at the physics
+                // rate, not the control rate).
+                for _ in 0..s.substeps {
+                    let st = plant.state();
+                    f_ext = s
+                        .external_force
+                        .at(st.time, st.p, tip_velocity(&s.plant, &st));
+                    plant.set_external_force(f_ext);
+                    plant.step();
+                }
+            }
         }
         let flow = progress(&Progress {
             time: t,
@@ -247,34 +288,104 @@ pub fn run_with(
     Ok(RunResult { series, summary })
 }
 
-fn make_controller<Tr>(
+/// The scenario's path, checked on the model up front.
+fn make_path(s: &Scenario, model: &FiveBar<f64>) -> Result<Box<dyn JointPath<f64>>, SimError> {
+    let step = 0.5 * s.control_period();
+    Ok(Box::new(JointTrajectory::new(
+        *model,
+        s.trajectory,
+        s.mode,
+        s.path_margin,
+        step,
+    )?))
+}
+
+/// A control law of either kind: on the desired joint point or on the desired point of P.
+enum Law {
+    Joint(Box<dyn Controller<f64>>),
+    Task(Box<dyn TaskController<f64>>),
+}
+
+impl Law {
+    fn step(
+        &mut self,
+        measured: &JointState<f64>,
+        joint: &JointPoint<f64>,
+        task: &TaskPoint<f64>,
+    ) -> Result<ControlOutput<f64>, fivebar_core::Error> {
+        match self {
+            Self::Joint(c) => c.step(measured, joint),
+            Self::Task(c) => c.step(measured, task, Vector2::zeros()),
+        }
+    }
+}
+
+fn make_controller(
     s: &Scenario,
     model: &FiveBar<f64>,
-    path: &JointTrajectory<f64, Tr>,
-) -> Result<Box<dyn Controller<f64>>, SimError>
-where
-    Tr: TaskTrajectory<f64>,
-{
+    assembly: Assembly,
+) -> Result<Law, SimError> {
     let dt = s.control_period();
+    let limit = Vector2::repeat(s.torque_limit);
     Ok(match s.controller {
-        ControllerSpec::Pd { kp, kd, ki } => Box::new(Pd::with_gains(
-            Vector2::repeat(kp),
-            Vector2::repeat(kd),
-            Vector2::repeat(ki),
-            Vector2::repeat(s.torque_limit),
+        ControllerSpec::Pd(g) => Law::Joint(Box::new(Pd::with_gains(
+            Vector2::repeat(g.kp),
+            Vector2::repeat(g.kd),
+            Vector2::repeat(g.ki),
+            limit,
             dt,
-        )?),
-        ControllerSpec::ComputedTorque {
-            natural_frequency,
-            damping,
-        } => Box::new(ComputedTorque::new(
+        )?)),
+        ControllerSpec::ComputedTorque(g) => Law::Joint(Box::new(ComputedTorque::new(
             *model,
-            path.assembly(),
-            natural_frequency,
-            damping,
+            assembly,
+            g.natural_frequency,
+            g.damping,
             s.torque_limit,
-        )?),
+        )?)),
+        ControllerSpec::Impedance(g) => Law::Task(Box::new(
+            Impedance::new(
+                *model,
+                assembly,
+                Vector2::from(g.stiffness),
+                Vector2::from(g.damping),
+                limit,
+            )?
+            .with_compensation(g.compensation),
+        )),
     })
+}
+
+/// The forces at P the model sees at a tick: the static force of the torques just
+/// commanded, `J⁻ᵀ τ`, and the outside force estimated from the torque held over the interval
+/// just ended ([`FiveBar::estimate_force`] with the observer's acceleration). Zero where
+/// the model cannot give them (near a singularity).
+fn task_forces(
+    model: &FiveBar<f64>,
+    assembly: Assembly,
+    m: &JointState<f64>,
+    alpha: Vector2<f64>,
+    tau: Vector2<f64>,
+    held: Vector2<f64>,
+) -> (Vector2<f64>, Vector2<f64>) {
+    let Ok(q) = model.forward_kinematics(m.theta, assembly) else {
+        return (Vector2::zeros(), Vector2::zeros());
+    };
+    let f_cmd = model
+        .inverse_jacobian(&q)
+        .map(|ji| ji.transpose() * tau)
+        .unwrap_or_else(|_| Vector2::zeros());
+    let f_est = model
+        .estimate_force(&q, m.omega, alpha, held)
+        .unwrap_or_else(|_| Vector2::zeros());
+    (f_cmd, f_est)
+}
+
+/// Velocity of P on the plant, from link 2's tip: `l1 θ̇1 e1⊥ + l2 (θ̇1 + θ̇2) e2⊥`.
+fn tip_velocity(p: &fivebar_core::Params<f64>, st: &crate::PlantState) -> Vector2<f64> {
+    let (t1, t2) = (st.theta[0], st.theta[0] + st.theta[2]);
+    let (w1, w2) = (st.omega[0], st.omega[0] + st.omega[2]);
+    Vector2::new(-t1.sin(), t1.cos()) * (p.l1 * w1)
+        + Vector2::new(-t2.sin(), t2.cos()) * (p.l2 * w2)
 }
 
 /// The summary of `series` over `window` (the gap over everything). If no sample falls in

@@ -1,10 +1,10 @@
 //! What a run simulates: the plant, the controller's model of it, the path, the controller
 //! and its gains, the sensors and the rates.
 
-use fivebar_core::{Circle, Params, PointToPoint, WorkingMode};
+use fivebar_core::{Circle, Compensation, Params, PointToPoint, WorkingMode};
 use nalgebra::Vector2;
 
-use crate::SimError;
+use crate::{ForceField, HardStops, SimError};
 
 /// The path P is asked to follow.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,33 +15,21 @@ pub enum TrajectorySpec {
     PointToPoint(PointToPoint<f64>),
 }
 
-/// The control law and its gains. Both saturate at [`Scenario::torque_limit`].
+/// Gains of the joint-independent PD(+I) law, `τ = Kp e + Kd ė + Ki ∫e` per motor.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ControllerSpec {
-    /// Joint-independent PD(+I), `τ = Kp e + Kd ė + Ki ∫e` per motor (no model).
-    Pd {
-        /// Stiffness, N m/rad. Tuned default: see [`ControllerSpec::PD`].
-        kp: f64,
-        /// Damping, N m s/rad.
-        kd: f64,
-        /// Integral gain, N m/(rad s); 0 for plain PD.
-        ki: f64,
-    },
-    /// The paper's computed-torque law through W with a critically damped (for
-    /// `damping = 1`) outer loop `Kp = ωn²`, `Kd = 2 ζ ωn`, using the scenario's `model`.
-    ComputedTorque {
-        /// Outer-loop natural frequency ωn, rad/s. Tuned default: see
-        /// [`ControllerSpec::COMPUTED_TORQUE`].
-        natural_frequency: f64,
-        /// Damping ratio ζ (1 = critical).
-        damping: f64,
-    },
+pub struct PdGains {
+    /// Stiffness, N m/rad. Tuned: 900.
+    pub kp: f64,
+    /// Damping, N m s/rad. Tuned: 3.5.
+    pub kd: f64,
+    /// Integral gain, N m/(rad s); 0 for plain PD.
+    pub ki: f64,
 }
 
-impl ControllerSpec {
+impl PdGains {
     /// PD as tuned on the default rig's plant for the paper's circle (crate docs, "Gains"):
     /// Kp = 900 N m/rad, Kd = 3.5 N m s/rad, no integral term.
-    pub const PD: Self = Self::Pd {
+    pub const TUNED: Self = Self {
         kp: 900.0,
         kd: 3.5,
         ki: 0.0,
@@ -49,25 +37,112 @@ impl ControllerSpec {
 
     /// PD with an integral term, tuned on its own (crate docs, "Gains"):
     /// Kp = 800 N m/rad, Kd = 3 N m s/rad, Ki = 20,000 N m/(rad s).
-    pub const PID: Self = Self::Pd {
+    pub const TUNED_PID: Self = Self {
         kp: 800.0,
         kd: 3.0,
         ki: 20_000.0,
     };
+}
 
+/// The outer loop of a computed-torque law: critically damped (for `damping = 1`),
+/// `Kp = ωn²`, `Kd = 2 ζ ωn`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CtGains {
+    /// Outer-loop natural frequency ωn, rad/s. Tuned: 50.
+    pub natural_frequency: f64,
+    /// Damping ratio ζ (1 = critical).
+    pub damping: f64,
+}
+
+impl CtGains {
     /// Computed torque as tuned on the default rig's plant (crate docs, "Gains"):
     /// ωn = 50 rad/s, ζ = 1.
-    pub const COMPUTED_TORQUE: Self = Self::ComputedTorque {
+    pub const TUNED: Self = Self {
         natural_frequency: 50.0,
         damping: 1.0,
     };
 
-    /// A short name for tables and logs: `"PD"`, `"PID"` or `"CT"`.
+    /// `Kp = ωn²`, 1/s².
+    pub fn kp(&self) -> f64 {
+        self.natural_frequency * self.natural_frequency
+    }
+
+    /// `Kd = 2 ζ ωn`, 1/s.
+    pub fn kd(&self) -> f64 {
+        2.0 * self.damping * self.natural_frequency
+    }
+}
+
+/// Gains of the task-space impedance law at P.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpedanceGains {
+    /// Stiffness along x and y, N/m. Typical: 500..3000.
+    pub stiffness: [f64; 2],
+    /// Damping along x and y, N s/m. Typical: 5..30.
+    pub damping: [f64; 2],
+    /// What of the rig's own dynamics the law compensates.
+    pub compensation: Compensation,
+}
+
+impl ImpedanceGains {
+    /// A stiff spring at P for the default rig: K = 1500 N/m, D = 15 N s/m on both axes,
+    /// gravity and friction compensated.
+    pub const STIFF: Self = Self {
+        stiffness: [1500.0, 1500.0],
+        damping: [15.0, 15.0],
+        compensation: Compensation::GravityFriction,
+    };
+}
+
+/// The control law and its gains. All saturate at [`Scenario::torque_limit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControllerSpec {
+    /// Joint-independent PD(+I) (no model).
+    Pd(PdGains),
+    /// The paper's computed-torque law through W, on the scenario's `model`.
+    ComputedTorque(CtGains),
+    /// Task-space impedance at P (`fivebar_core::Impedance`): `F = K (p_d - p) +
+    /// D (ṗ_d - ṗ)`, `τ = Jᵀ F` plus the chosen compensation, on the scenario's `model`.
+    Impedance(ImpedanceGains),
+}
+
+impl ControllerSpec {
+    /// [`PdGains::TUNED`].
+    pub const PD: Self = Self::Pd(PdGains::TUNED);
+    /// [`PdGains::TUNED_PID`].
+    pub const PID: Self = Self::Pd(PdGains::TUNED_PID);
+    /// [`CtGains::TUNED`].
+    pub const COMPUTED_TORQUE: Self = Self::ComputedTorque(CtGains::TUNED);
+    /// [`ImpedanceGains::STIFF`].
+    pub const IMPEDANCE: Self = Self::Impedance(ImpedanceGains::STIFF);
+
+    /// A short name for tables and logs: `"PD"`, `"PID"`, `"CT"` or `"Impedance"`.
     pub fn name(&self) -> &'static str {
         match self {
-            Self::Pd { ki, .. } if *ki > 0.0 => "PID",
-            Self::Pd { .. } => "PD",
-            Self::ComputedTorque { .. } => "CT",
+            Self::Pd(g) if g.ki > 0.0 => "PID",
+            Self::Pd(_) => "PD",
+            Self::ComputedTorque(_) => "CT",
+            Self::Impedance(_) => "Impedance",
+        }
+    }
+}
+
+impl std::fmt::Display for ControllerSpec {
+    /// The gains with their units, e.g. `Kp 900 N m/rad, Kd 3.5 N m s/rad`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Pd(PdGains { kp, kd, ki }) if *ki > 0.0 => {
+                write!(f, "Kp {kp} N m/rad, Kd {kd} N m s/rad, Ki {ki} N m/(rad s)")
+            }
+            Self::Pd(PdGains { kp, kd, .. }) => write!(f, "Kp {kp} N m/rad, Kd {kd} N m s/rad"),
+            Self::ComputedTorque(g) => {
+                write!(f, "wn {} rad/s, zeta {}", g.natural_frequency, g.damping)
+            }
+            Self::Impedance(g) => write!(
+                f,
+                "K {:?} N/m, D {:?} N s/m, {:?}",
+                g.stiffness, g.damping, g.compensation
+            ),
         }
     }
 }
@@ -88,14 +163,17 @@ pub enum VelocityEstimate {
 }
 
 impl VelocityEstimate {
+    /// The tracking observer's tuned bandwidth, Hz (crate docs, "Gains").
+    pub const OBSERVER_BANDWIDTH_HZ: f64 = 100.0;
+
     /// The estimate each law does best with on the default rig (crate docs, "Gains"): PD
     /// (stiff, so a filter's lag destabilises it) takes the backward difference; computed
     /// torque a 100 Hz tracking observer.
     pub fn tuned_for(controller: &ControllerSpec) -> Self {
         match controller {
-            ControllerSpec::Pd { .. } => Self::Difference,
-            ControllerSpec::ComputedTorque { .. } => Self::Observer {
-                bandwidth_hz: 100.0,
+            ControllerSpec::Pd(_) => Self::Difference,
+            _ => Self::Observer {
+                bandwidth_hz: Self::OBSERVER_BANDWIDTH_HZ,
             },
         }
     }
@@ -160,6 +238,14 @@ pub struct Scenario {
     pub solver_iterations: usize,
     /// Encoder counts per revolution; 0 reads the plant's angles exactly. The paper: 32,000.
     pub encoder_counts: u32,
+    /// The encoders' zero offsets at A and C, rad: the plant's true angle minus what the
+    /// encoder reads (so `true = reading + offset`, as `fivebar_fit::calibrate` and
+    /// `fivebar_core::Homing` report them). Zero for encoders zeroed exactly.
+    pub encoder_offset: Vector2<f64>,
+    /// Hard stops on the motor joints of the plant (for homing); none by default.
+    pub hard_stops: HardStops,
+    /// A force from outside acting on P, evaluated every physics step; none by default.
+    pub external_force: ForceField,
     /// How the controller gets the joint rates.
     pub velocity: VelocityEstimate,
     /// The desired acceleration (the feed-forward) is taken this fraction of a control period
@@ -210,6 +296,9 @@ impl Scenario {
             substeps: 5,
             solver_iterations: 2,
             encoder_counts: 32_000,
+            encoder_offset: Vector2::zeros(),
+            hard_stops: HardStops::default(),
+            external_force: ForceField::None,
             velocity: VelocityEstimate::tuned_for(&controller),
             feedforward_lead: 0.5,
             scene_rate: Self::SCENE_RATE,
@@ -297,6 +386,15 @@ impl Scenario {
                 self.feedforward_lead,
             );
         }
+        for (name, v) in [
+            ("encoder_offset_A", self.encoder_offset.x),
+            ("encoder_offset_C", self.encoder_offset.y),
+        ] {
+            if !v.is_finite() {
+                return bad(name, "a finite value", v);
+            }
+        }
+        self.external_force.validate()?;
         if !(self.scene_rate.is_finite() && self.scene_rate >= 0.0) {
             return bad("scene_rate", "a finite value >= 0", self.scene_rate);
         }
@@ -319,17 +417,17 @@ impl Scenario {
             VelocityEstimate::Difference | VelocityEstimate::Exact => {}
         }
         match self.controller {
-            ControllerSpec::Pd { kp, kd, ki } => {
+            ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
                 for (name, v) in [("kp", kp), ("kd", kd), ("ki", ki)] {
                     if !(v.is_finite() && v >= 0.0) {
                         return bad(name, "a finite value >= 0", v);
                     }
                 }
             }
-            ControllerSpec::ComputedTorque {
+            ControllerSpec::ComputedTorque(CtGains {
                 natural_frequency,
                 damping,
-            } => {
+            }) => {
                 for (name, v) in [
                     ("natural_frequency", natural_frequency),
                     ("damping", damping),
@@ -339,6 +437,8 @@ impl Scenario {
                     }
                 }
             }
+            // The law's own constructor checks its gains (symmetric, positive semi-definite).
+            ControllerSpec::Impedance(_) => {}
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 use std::ops::ControlFlow;
 
 use fivebar_sim::{
-    ControllerSpec, Scenario, SimError, TrajectorySpec, VelocityEstimate, run, run_with,
+    ControllerSpec, PdGains, Scenario, SimError, TrajectorySpec, VelocityEstimate, run, run_with,
 };
 use nalgebra::Vector2;
 
@@ -129,11 +129,11 @@ fn bad_settings_are_refused() {
         (
             "kp",
             Scenario {
-                controller: ControllerSpec::Pd {
+                controller: ControllerSpec::Pd(PdGains {
                     kp: -1.0,
                     kd: 1.0,
                     ki: 0.0,
-                },
+                }),
                 ..base
             },
         ),

@@ -6,6 +6,7 @@ use fivebar_core::Params;
 use serde_json::{Value, json};
 
 use super::LOG_FORMAT;
+use crate::ForceField;
 use crate::scenario::{ControllerSpec, Scenario, TrajectorySpec, VelocityEstimate};
 
 /// The rig's parameters as JSON (SI units).
@@ -42,14 +43,39 @@ pub fn scenario_json(s: &Scenario) -> Value {
         }),
     };
     let controller = match s.controller {
-        ControllerSpec::Pd { kp, kd, ki } => json!({"kind": "pd", "kp": kp, "kd": kd, "ki": ki}),
-        ControllerSpec::ComputedTorque {
-            natural_frequency,
+        ControllerSpec::Pd(g) => json!({"kind": "pd", "kp": g.kp, "kd": g.kd, "ki": g.ki}),
+        ControllerSpec::ComputedTorque(g) => json!({
+            "kind": "computed_torque", "natural_frequency": g.natural_frequency,
+            "damping": g.damping, "kp": g.kp(), "kd": g.kd(),
+        }),
+        ControllerSpec::Impedance(g) => json!({
+            "kind": "impedance", "stiffness": g.stiffness, "damping": g.damping,
+            "compensation": format!("{:?}", g.compensation),
+        }),
+    };
+    let stop = |r: Option<[f64; 2]>| r.map_or(Value::Null, |[lo, hi]| json!([lo, hi]));
+    let external_force = match s.external_force {
+        ForceField::None => json!({"kind": "none"}),
+        ForceField::Constant(f) => json!({"kind": "constant", "force": [f.x, f.y]}),
+        ForceField::Push {
+            direction,
+            peak,
+            start,
+            rise,
+            hold,
+            fall,
+        } => json!({
+            "kind": "push", "direction": [direction.x, direction.y], "peak": peak,
+            "start": start, "rise": rise, "hold": hold, "fall": fall,
+        }),
+        ForceField::Wall {
+            point,
+            normal,
+            stiffness,
             damping,
         } => json!({
-            "kind": "computed_torque", "natural_frequency": natural_frequency,
-            "damping": damping, "kp": natural_frequency * natural_frequency,
-            "kd": 2.0 * damping * natural_frequency,
+            "kind": "wall", "point": [point.x, point.y], "normal": [normal.x, normal.y],
+            "stiffness": stiffness, "damping": damping,
         }),
     };
     let velocity = match s.velocity {
@@ -72,6 +98,9 @@ pub fn scenario_json(s: &Scenario) -> Value {
         "physics_rate": s.control_rate * f64::from(s.substeps),
         "solver_iterations": s.solver_iterations,
         "encoder_counts": s.encoder_counts,
+        "encoder_offset": [s.encoder_offset.x, s.encoder_offset.y],
+        "hard_stops": {"a": stop(s.hard_stops.a), "c": stop(s.hard_stops.c)},
+        "external_force": external_force,
         "velocity": velocity,
         "feedforward_lead": s.feedforward_lead,
         "scene_rate": s.scene_rate,

@@ -205,6 +205,8 @@ mod legacy {
                     // they are the angles (the best a format-1 log can give).
                     theta1_meas: theta1,
                     theta3_meas: theta3,
+                    // Format 1 had no task-space forces.
+                    ..Sample::default()
                 });
             }
             Ok(series)

@@ -36,15 +36,14 @@ fn impedance_holds_a_push_at_f_over_k() {
     let mut s = hold(ControllerSpec::Impedance(gains), 2.0);
     s.external_force = ForceField::Constant(f);
     let r = run(&s, None).expect("run");
-    assert!(
-        r.series
-            .saturated1
-            .iter()
-            .chain(&r.series.saturated3)
-            .all(|s| !s)
-    );
     let x = &r.series;
     let settle = 1.2;
+    // The push arrives as a step at t = 0; once settled the motors hold it unsaturated.
+    assert!(
+        (0..x.len())
+            .filter(|k| x.t[*k] >= settle)
+            .all(|k| !x.saturated1[k] && !x.saturated3[k])
+    );
     let dx = mean_after(&x.p_x, &x.t, settle) - mean_after(&x.pd_x, &x.t, settle);
     let dy = mean_after(&x.p_y, &x.t, settle) - mean_after(&x.pd_y, &x.t, settle);
     assert!(
@@ -131,4 +130,37 @@ fn encoder_offsets_shift_the_plant_by_the_offset() {
     let last = x.len() - 1;
     assert!(exact.series.error[last] < 1e-4);
     assert!(x.error[last] > 5e-4, "error {}", x.error[last]);
+}
+
+/// The log carries the outside force: in the record's columns, and as an arrow at P in the
+/// scene, along the force and 1 cm a newton long.
+#[test]
+fn the_scene_draws_the_outside_force() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let path = dir.join("pushed.mcap");
+    let f = Vector2::new(0.0, -2.0);
+    let mut s = hold(ControllerSpec::IMPEDANCE, 0.5);
+    s.external_force = ForceField::Constant(f);
+    run(&s, Some(&path)).expect("run");
+    let bytes = std::fs::read(&path).expect("log");
+    let mut arrows = 0;
+    for m in mcap::read::MessageStream::new(&bytes).expect("stream") {
+        let m = m.expect("message");
+        if m.channel.topic != "/scene" {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON");
+        for a in v["entities"][0]["arrows"].as_array().expect("arrows") {
+            arrows += 1;
+            let len = a["shaft_length"].as_f64().unwrap() + a["head_length"].as_f64().unwrap();
+            assert!((len - 0.02).abs() < 1e-12, "length {len}");
+            // Pointing down: a quarter turn clockwise about z.
+            let (z, w) = (
+                a["pose"]["orientation"]["z"].as_f64().unwrap(),
+                a["pose"]["orientation"]["w"].as_f64().unwrap(),
+            );
+            assert!((2.0 * z.atan2(w) + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        }
+    }
+    assert!(arrows > 10, "{arrows} arrows");
 }

@@ -90,6 +90,7 @@ const JOINT_COLOR: Color = rgb(0.15, 0.15, 0.15);
 const ACTUAL_COLOR: Color = rgb(0.1, 0.7, 0.2);
 const DESIRED_COLOR: Color = rgb(0.9, 0.1, 0.1);
 const PATH_COLOR: Color = rgb(0.9, 0.6, 0.1);
+const FORCE_COLOR: Color = rgb(0.8, 0.1, 0.8);
 
 /// An empty array of any foxglove primitive this drawing does not use.
 type None0 = [u8; 0];
@@ -158,7 +159,7 @@ struct Entity<'a> {
     lifetime: Duration0,
     frame_locked: bool,
     metadata: None0,
-    arrows: None0,
+    arrows: &'a [Arrow],
     cubes: None0,
     spheres: &'a [Sphere],
     cylinders: None0,
@@ -183,7 +184,7 @@ impl<'a> Entity<'a> {
             lifetime: Duration0 { sec: 0, nsec: 0 },
             frame_locked: false,
             metadata: [],
-            arrows: [],
+            arrows: &[],
             cubes: [],
             spheres,
             cylinders: [],
@@ -192,6 +193,48 @@ impl<'a> Entity<'a> {
             texts: [],
             models: [],
         }
+    }
+}
+
+/// A foxglove ArrowPrimitive: it points along +x of its pose.
+#[derive(Serialize)]
+struct Arrow {
+    pose: Pose,
+    shaft_length: f64,
+    shaft_diameter: f64,
+    head_length: f64,
+    head_diameter: f64,
+    color: Color,
+}
+
+/// Drawn length of a force arrow per newton, m/N.
+const ARROW_SCALE: f64 = 0.01;
+
+impl Arrow {
+    /// An arrow from `at` along `f` (N), `ARROW_SCALE` m a newton; none for a zero force.
+    fn force(at: [f64; 2], f: [f64; 2], color: Color) -> Option<Self> {
+        let len = f[0].hypot(f[1]) * ARROW_SCALE;
+        if !(len > 1e-6) {
+            return None;
+        }
+        let half = 0.5 * f[1].atan2(f[0]);
+        let head = len.min(0.015);
+        Some(Self {
+            pose: Pose {
+                position: V3::at(at),
+                orientation: Quat {
+                    x: 0.0,
+                    y: 0.0,
+                    z: half.sin(),
+                    w: half.cos(),
+                },
+            },
+            shaft_length: len - head,
+            shaft_diameter: 0.003,
+            head_length: head,
+            head_diameter: 0.008,
+            color,
+        })
     }
 }
 
@@ -228,8 +271,9 @@ impl Scene {
     }
 
     /// Serialises the scene at `x` into `buf`: the linkage as a strip C-D-P-B-A plus the
-    /// base, joints as spheres, desired P in red, and the path when `with_path` (the writer
-    /// redraws it once a chunk, so a log cut short still shows it).
+    /// base, joints as spheres, desired P in red, the outside force on P as an arrow
+    /// (1 cm a newton), and the path when `with_path` (the writer redraws it once a chunk,
+    /// so a log cut short still shows it).
     pub(super) fn write(
         &self,
         buf: &mut Vec<u8>,
@@ -258,10 +302,12 @@ impl Scene {
             Sphere::at(pd, 0.008, DESIRED_COLOR),
         ];
         let path_line = [Line::strip(&self.path_points, 0.002, PATH_COLOR)];
-        let entities = [
-            Entity::new(timestamp, "linkage", &lines, &spheres),
-            Entity::new(timestamp, "path", &path_line, &[]),
-        ];
+        let arrows: Vec<Arrow> = Arrow::force(p, [x.f_ext_x, x.f_ext_y], FORCE_COLOR)
+            .into_iter()
+            .collect();
+        let mut linkage = Entity::new(timestamp, "linkage", &lines, &spheres);
+        linkage.arrows = &arrows;
+        let entities = [linkage, Entity::new(timestamp, "path", &path_line, &[])];
         let shown = if with_path {
             &entities[..]
         } else {

@@ -44,7 +44,10 @@ pub trait Controller<T> {
 
 /// Clamps each component to `±limit` and reports which were clamped. A non-finite value
 /// (which the laws avoid) becomes zero torque, flagged as saturated.
-fn saturate<T: RealField + Copy>(tau: Vector2<T>, limit: &Vector2<T>) -> ControlOutput<T> {
+pub(crate) fn saturate<T: RealField + Copy>(
+    tau: Vector2<T>,
+    limit: &Vector2<T>,
+) -> ControlOutput<T> {
     let one = |t: T, l: T| -> (T, T, bool) {
         if !t.is_finite() {
             (T::zero(), T::zero(), true)
@@ -66,7 +69,10 @@ fn saturate<T: RealField + Copy>(tau: Vector2<T>, limit: &Vector2<T>) -> Control
     }
 }
 
-fn check_inputs<T: RealField + Copy>(m: &JointState<T>, d: &JointPoint<T>) -> Result<(), Error> {
+pub(crate) fn check_inputs<T: RealField + Copy>(
+    m: &JointState<T>,
+    d: &JointPoint<T>,
+) -> Result<(), Error> {
     finite2(&m.theta, "measured theta")?;
     finite2(&m.omega, "measured omega")?;
     finite2(&d.theta, "desired theta")?;
@@ -74,7 +80,7 @@ fn check_inputs<T: RealField + Copy>(m: &JointState<T>, d: &JointPoint<T>) -> Re
     finite2(&d.alpha, "desired alpha")
 }
 
-fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
+pub(crate) fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
     for v in [limit.x, limit.y] {
         if !(v.is_finite() && v > T::zero()) {
             return Err(Error::InvalidParameter {
@@ -87,7 +93,10 @@ fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
     Ok(())
 }
 
-fn check_gains<T: RealField + Copy>(name: &'static str, g: &Vector2<T>) -> Result<(), Error> {
+pub(crate) fn check_gains<T: RealField + Copy>(
+    name: &'static str,
+    g: &Vector2<T>,
+) -> Result<(), Error> {
     for v in [g.x, g.y] {
         if !(v.is_finite() && v >= T::zero()) {
             return Err(Error::InvalidParameter {
@@ -101,7 +110,7 @@ fn check_gains<T: RealField + Copy>(name: &'static str, g: &Vector2<T>) -> Resul
 }
 
 /// Position error `θ_d - θ`, wrapped so that a desired angle across ±π is not a full turn.
-fn angle_error<T: RealField + Copy>(d: &Vector2<T>, m: &Vector2<T>) -> Vector2<T> {
+pub(crate) fn angle_error<T: RealField + Copy>(d: &Vector2<T>, m: &Vector2<T>) -> Vector2<T> {
     Vector2::new(wrap_angle(d.x - m.x), wrap_angle(d.y - m.y))
 }
 
@@ -212,7 +221,7 @@ pub struct ComputedTorque<T> {
     pub limit: Vector2<T>,
     /// Singularity measure below which the law degrades (dimensionless). Default 0.02.
     pub guard: T,
-    fallback_inertia: Vector2<T>,
+    pub(crate) fallback_inertia: Vector2<T>,
 }
 
 impl<T: RealField + Copy> ComputedTorque<T> {
@@ -263,7 +272,7 @@ impl<T: RealField + Copy> ComputedTorque<T> {
     }
 
     /// The model's torque `M_a u + h_a + friction` at active angles `theta`, rates `omega`.
-    fn model_torque(
+    pub(crate) fn model_torque(
         &self,
         theta: Vector2<T>,
         omega: Vector2<T>,

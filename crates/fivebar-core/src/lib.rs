@@ -46,6 +46,7 @@ mod dynamics;
 mod error;
 mod kinematics;
 mod params;
+mod robust;
 mod sensor;
 mod trajectory;
 mod util;
@@ -55,6 +56,7 @@ pub use dynamics::{ReducedModel, SerialDynamics};
 pub use error::{Error, PathCause, SingularityKind};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
+pub use robust::ComputedTorqueIntegral;
 pub use sensor::{Encoder, TrackingObserver};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,

@@ -1,0 +1,294 @@
+//! Control that survives a wrong model: computed torque with integral action computes its
+//! law and does not wind up; on a plant heavier than its model (0.2 kg at P, distal links
+//! +20 %) it tracks the paper's circle better than plain computed torque; the adaptive law
+//! learns the plant, keeps its estimates bounded when the motion stops exciting, and, like
+//! the integral law, never returns NaN or a torque past its limit.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{MIN_MEASURE, Rng, Worst, cases, sample_config, sample_near};
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{
+    Assembly, Circle, ComputedTorqueIntegral, ControlOutput, Controller, FiveBar, JointPoint,
+    JointState, JointTrajectory, Params, SingularityKind, TaskTrajectory, WorkingMode,
+};
+
+/// The paper's control period, s.
+const DT: f64 = 1.0 / 400.0;
+
+/// The default rig with 0.2 kg at P and the distal links 20 % heavier (mass and inertia):
+/// the plant the nominal model gets wrong.
+fn heavy_plant() -> FiveBar<f64> {
+    let mut p = Params::default_rig();
+    p.payload = 0.2;
+    for i in [1, 3] {
+        p.links[i].mass *= 1.2;
+        p.links[i].inertia *= 1.2;
+    }
+    FiveBar::new(p).unwrap()
+}
+
+/// A value from one of several regimes: ordinary, huge, tiny.
+fn wild(rng: &mut Rng, ordinary: f64) -> f64 {
+    let s = if rng.coin() { 1.0 } else { -1.0 };
+    match rng.below(6) {
+        0 => s * rng.log_uniform(1e3, 1e12) * ordinary,
+        1 => s * rng.log_uniform(1e100, 1e300),
+        2 => s * rng.log_uniform(1e-300, 1e-100),
+        _ => rng.uniform(-ordinary, ordinary),
+    }
+}
+
+fn wild2(rng: &mut Rng, ordinary: f64) -> Vector2<f64> {
+    Vector2::new(wild(rng, ordinary), wild(rng, ordinary))
+}
+
+/// Active angles: clear of singularities, near each kind, not assembling, or wild.
+fn angles(rng: &mut Rng, rig: &FiveBar<f64>) -> Vector2<f64> {
+    match rng.below(6) {
+        0 => sample_config(rng, rig, MIN_MEASURE).theta_a(),
+        1 => sample_near(rng, rig, SingularityKind::TypeII, 0.0, 0.02).theta_a(),
+        2 => sample_near(rng, rig, SingularityKind::TypeIRight, 0.0, 0.02).theta_a(),
+        3 => sample_near(rng, rig, SingularityKind::TypeILeft, 0.0, 0.02).theta_a(),
+        4 => rng.vec2(-PI, PI),
+        _ => wild2(rng, PI),
+    }
+}
+
+/// Finite, within the limit, and saturation reported as it happened.
+fn check_output(out: &ControlOutput<f64>, limit: f64, w: &mut Worst, ctx: impl FnOnce() -> String) {
+    for i in 0..2 {
+        let (t, d) = (out.torque[i], out.demanded[i]);
+        assert!(
+            t.is_finite() && d.is_finite() && t.abs() <= limit,
+            "{out:?}"
+        );
+        if !out.saturated[i] {
+            assert!(t == d, "{out:?}");
+        } else if d.abs() > limit {
+            assert_eq!(t, limit * d.signum(), "{out:?}");
+        }
+    }
+    w.record(out.torque.amax() / limit, ctx);
+}
+
+/// One RK4 step of the core's own forward dynamics under a held torque.
+fn rk4(
+    rig: &FiveBar<f64>,
+    asm: Assembly,
+    th: Vector2<f64>,
+    om: Vector2<f64>,
+    tau: Vector2<f64>,
+    h: f64,
+) -> (Vector2<f64>, Vector2<f64>) {
+    let f = |th: Vector2<f64>, om: Vector2<f64>| {
+        let q = rig.forward_kinematics(th, asm).unwrap();
+        (om, rig.forward_dynamics(&q, om, tau).unwrap())
+    };
+    let (k1t, k1o) = f(th, om);
+    let (k2t, k2o) = f(th + k1t * (h / 2.0), om + k1o * (h / 2.0));
+    let (k3t, k3o) = f(th + k2t * (h / 2.0), om + k2o * (h / 2.0));
+    let (k4t, k4o) = f(th + k3t * h, om + k3o * h);
+    (
+        th + (k1t + k2t * 2.0 + k3t * 2.0 + k4t) * (h / 6.0),
+        om + (k1o + k2o * 2.0 + k3o * 2.0 + k4o) * (h / 6.0),
+    )
+}
+
+/// Substeps of the plant per control tick (RK4 at 1/4000 s).
+const SUBSTEPS: usize = 10;
+
+/// Closed loop at 400 Hz (zero-order hold) on `plant` over the paper's circle for
+/// `duration` s, exact state: the tracking error of P (m) after each tick, and the peak
+/// torque (N m). Every tick must be neither degraded nor saturated.
+fn track(plant: &FiveBar<f64>, ctl: &mut dyn Controller<f64>, duration: f64) -> (Vec<f64>, f64) {
+    let circle = Circle::paper(duration);
+    let traj = JointTrajectory::new(*plant, circle, WorkingMode::OUTWARD, 0.05, 1e-3).unwrap();
+    let asm = traj.assembly();
+    let start = traj.sample(0.0).unwrap();
+    let (mut th, mut om) = (start.theta, start.omega);
+    let n = (duration / DT).round() as usize;
+    let (mut errs, mut peak) = (Vec::with_capacity(n), 0.0_f64);
+    for k in 0..n {
+        let t = k as f64 * DT;
+        let m = JointState {
+            theta: th,
+            omega: om,
+        };
+        let out = ctl.step(&m, &traj.sample(t).unwrap()).unwrap();
+        assert!(
+            !out.degraded && !out.saturated[0] && !out.saturated[1],
+            "t = {t}: {out:?}"
+        );
+        peak = peak.max(out.torque.amax());
+        for _ in 0..SUBSTEPS {
+            (th, om) = rk4(plant, asm, th, om, out.torque, DT / SUBSTEPS as f64);
+        }
+        let p = plant.forward_kinematics(th, asm).unwrap().p;
+        errs.push((p - circle.sample(t + DT).p).norm());
+    }
+    (errs, peak)
+}
+
+/// RMS of `e` over the ticks in `[t0, t1)` s.
+fn rms(e: &[f64], t0: f64, t1: f64) -> f64 {
+    let (a, b) = ((t0 / DT).round() as usize, (t1 / DT).round() as usize);
+    let w = &e[a..b.min(e.len())];
+    (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt()
+}
+
+/// The integral law's torque is the model's inverse dynamics of
+/// `u = θ̈_d + Kd ė + Kp e + Ki Σ e dt`, the sum kept here independently over the steps
+/// that did not saturate.
+#[test]
+fn integral_law_computes_its_formula() {
+    let mut w = Worst::new("CT+I: |tau - inverse dynamics of u| (N m)", 1e-9);
+    let mut rng = Rng::new(0x1a7e);
+    for (name, rig) in common::rigs() {
+        let asm = Assembly::Negative;
+        let mut ctl = ComputedTorqueIntegral::new(rig, asm, 30.0, 1e6, DT).unwrap();
+        let (kp, kd, ki) = (3.0 * 900.0, 3.0 * 30.0, 27000.0);
+        assert_eq!((ctl.ct.kp.x, ctl.ct.kd.y, ctl.ki.x), (kp, kd, ki));
+        // A large clamp, so that the sum here is the law's integral unclamped.
+        ctl.integral_limit = Vector2::repeat(1e9);
+        let mut z = Vector2::zeros();
+        let mut k = 0;
+        while k < cases() / 4 {
+            let q = sample_config(&mut rng, &rig, 0.1);
+            if q.assembly() != asm {
+                continue;
+            }
+            k += 1;
+            let m = JointState {
+                theta: q.theta_a(),
+                omega: rng.vec2(-3.0, 3.0),
+            };
+            let d = JointPoint {
+                theta: q.theta_a() + rng.vec2(-0.02, 0.02),
+                omega: rng.vec2(-3.0, 3.0),
+                alpha: rng.vec2(-50.0, 50.0),
+            };
+            let e = d.theta - m.theta;
+            let u = d.alpha + (d.omega - m.omega) * kd + e * kp + z * ki;
+            let want = rig.inverse_dynamics(&q, m.omega, u).unwrap();
+            let out = ctl.step(&m, &d).unwrap();
+            assert!(!out.degraded && !out.saturated.iter().any(|s| *s));
+            w.record((out.torque - want).amax() / (1.0 + want.amax()), || {
+                format!("{name}: step {k}")
+            });
+            z += e * DT;
+        }
+        // reset() forgets the integral: the next torque is plain computed torque.
+        ctl.reset();
+        assert_eq!(ctl.integral_term(), Vector2::zeros());
+    }
+    w.finish();
+}
+
+/// Anti-windup: while a motor saturates the integrator holds, and it never commands more
+/// than its clamp.
+#[test]
+fn integral_does_not_wind_up() {
+    let rig = FiveBar::<f64>::default_rig();
+    let asm = Assembly::Negative;
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let m = JointState {
+        theta: q.theta_a(),
+        omega: Vector2::zeros(),
+    };
+    // A persistent 0.2 rad error with a 0.05 N m limit: every step saturates.
+    let d = JointPoint {
+        theta: q.theta_a() + Vector2::new(0.2, -0.2),
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    let mut ctl = ComputedTorqueIntegral::new(rig, asm, 50.0, 0.05, DT).unwrap();
+    for _ in 0..1000 {
+        let out = ctl.step(&m, &d).unwrap();
+        assert!(out.saturated[0] && out.saturated[1], "{out:?}");
+        assert_eq!(ctl.integral_term(), Vector2::zeros());
+    }
+    // Unsaturated (a large limit), the same error integrates up to the clamp and stops.
+    // The clamp of 1 N m motors, with a limit high enough that the torque never saturates.
+    let lim = ComputedTorqueIntegral::new(rig, asm, 50.0, 1.0, DT)
+        .unwrap()
+        .integral_limit;
+    let mut ctl = ComputedTorqueIntegral::new(rig, asm, 50.0, 1e6, DT).unwrap();
+    ctl.integral_limit = lim;
+    let small = JointPoint {
+        theta: q.theta_a() + Vector2::new(1e-3, -1e-3),
+        ..d
+    };
+    let mut last = Vector2::zeros();
+    for k in 0..2000 {
+        ctl.step(&m, &small).unwrap();
+        let it = ctl.integral_term();
+        assert!(it.x.abs() <= lim.x * (1.0 + 1e-12) && it.y.abs() <= lim.y * (1.0 + 1e-12));
+        // Monotone in the direction of the error until it sits at the clamp.
+        assert!(
+            it.x >= last.x && it.y <= last.y,
+            "step {k}: {it:?} after {last:?}"
+        );
+        last = it;
+    }
+    assert!(
+        (last.x - lim.x).abs() < 1e-9 * lim.x && (last.y + lim.y).abs() < 1e-9 * lim.y,
+        "{last:?} vs {lim:?}"
+    );
+    eprintln!(
+        "[property] CT+I anti-windup: 1000 saturated steps held the integrator at 0; clamp {:.2} rad/s^2 reached and held",
+        lim.x
+    );
+}
+
+/// On the heavy plant with the nominal model, integral action cuts the tracking error of
+/// plain computed torque with the same Kp and Kd by a good factor.
+#[test]
+fn integral_beats_plain_computed_torque_on_a_wrong_model() {
+    let plant = heavy_plant();
+    let model = FiveBar::default_rig();
+    let asm = Assembly::Negative;
+    let wn = 50.0;
+    let mut cti = ComputedTorqueIntegral::new(model, asm, wn, 1.0, DT).unwrap();
+    let mut ct = cti.ct;
+    let (e_ct, _) = track(&plant, &mut ct, 6.0);
+    let (e_cti, peak) = track(&plant, &mut cti, 6.0);
+    let (r_ct, r_cti) = (rms(&e_ct, 1.0, 6.0), rms(&e_cti, 1.0, 6.0));
+    eprintln!(
+        "[property] heavy plant, nominal model, paper circle 1-6 s: CT (Kp 3wn^2, Kd 3wn) RMS {:.2} um, CT+I RMS {:.2} um ({:.1}x), peak {peak:.3} N m",
+        r_ct * 1e6,
+        r_cti * 1e6,
+        r_ct / r_cti
+    );
+    assert!(r_cti * 2.0 < r_ct, "CT {r_ct}, CT+I {r_cti}");
+}
+
+/// Over random, near-singular and wild inputs the integral law returns finite torques
+/// within its limit and never fails on finite input.
+#[test]
+fn integral_law_is_finite_and_saturated_on_wild_inputs() {
+    let mut w = Worst::new("CT+I: max |torque| / limit over wild inputs", 1.0);
+    let mut rng = Rng::new(0x3a11);
+    for (_, rig) in common::rigs() {
+        let mut ctl = ComputedTorqueIntegral::new(rig, Assembly::Negative, 50.0, 1.0, DT).unwrap();
+        for k in 0..cases() {
+            let m = JointState {
+                theta: angles(&mut rng, &rig),
+                omega: wild2(&mut rng, 10.0),
+            };
+            let d = JointPoint {
+                theta: angles(&mut rng, &rig),
+                omega: wild2(&mut rng, 10.0),
+                alpha: wild2(&mut rng, 100.0),
+            };
+            let out = ctl.step(&m, &d).unwrap();
+            check_output(&out, 1.0, &mut w, || format!("step {k}: {m:?} {d:?}"));
+            assert!(ctl.integral_term().iter().all(|x| x.is_finite()));
+        }
+    }
+    w.finish();
+}

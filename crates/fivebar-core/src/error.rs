@@ -43,6 +43,18 @@ pub enum PathCause {
     AssemblyChange,
     /// The trajectory produced a non-finite point.
     NonFinite,
+    /// The working mode (elbow signs) at this time differs from the one the path must keep.
+    ModeChange,
+    /// The inverse-dynamics torque of a motor exceeds the share of its limit the path may
+    /// use (the rest is left for feedback).
+    TorqueLimit {
+        /// Which motor: 0 at A (θ1), 1 at C (θ3).
+        motor: u8,
+        /// The torque the motion needs at that time, N m.
+        torque: f64,
+        /// The most the path may ask of that motor, N m.
+        allowed: f64,
+    },
 }
 
 /// Everything that can go wrong in `fivebar-core`. Numerical failure is a value, never a panic.
@@ -126,6 +138,18 @@ impl fmt::Display for Error {
                         "the assembly mode changes (the path crosses a type II singularity)",
                     ),
                     PathCause::NonFinite => f.write_str("the trajectory is not finite"),
+                    PathCause::ModeChange => {
+                        f.write_str("the working mode differs from the one the path must keep")
+                    }
+                    PathCause::TorqueLimit {
+                        motor,
+                        torque,
+                        allowed,
+                    } => write!(
+                        f,
+                        "motor {} needs {torque:.4} N m, more than the {allowed:.4} N m allowed",
+                        if motor == 0 { 'A' } else { 'C' }
+                    ),
                 }
             }
         }

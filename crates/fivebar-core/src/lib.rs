@@ -47,6 +47,7 @@ mod error;
 mod excitation;
 mod kinematics;
 mod params;
+mod regressor;
 mod robust;
 mod sensor;
 mod trajectory;
@@ -58,6 +59,9 @@ pub use error::{Error, PathCause, SingularityKind};
 pub use excitation::{ExcitationCheck, FourierSeries, FourierTrajectory, MAX_HARMONICS};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
+pub use regressor::{
+    BaseRegressor, BaseSet, BaseVector, FULL_NAMES, FULL_PARAMETERS, FullRegressor, MAX_BASE,
+};
 pub use robust::ComputedTorqueIntegral;
 pub use sensor::{Encoder, TrackingObserver};
 pub use trajectory::{

@@ -62,7 +62,7 @@ pub use params::{Chain, FiveBar, Link, Params};
 pub use regressor::{
     BaseRegressor, BaseSet, BaseVector, FULL_NAMES, FULL_PARAMETERS, FullRegressor, MAX_BASE,
 };
-pub use robust::ComputedTorqueIntegral;
+pub use robust::{AdaptiveComputedTorque, ComputedTorqueIntegral};
 pub use sensor::{Encoder, TrackingObserver};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,

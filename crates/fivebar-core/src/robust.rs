@@ -3,10 +3,12 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::JointState;
-use crate::control::{angle_error, check_gains, check_inputs, check_limit};
+use crate::control::{angle_error, check_gains, check_inputs, check_limit, saturate};
 use crate::util::{c, to_f64};
-use crate::{Assembly, ComputedTorque, ControlOutput, Controller, Error, FiveBar, JointPoint};
+use crate::{
+    Assembly, BaseRegressor, BaseSet, BaseVector, ComputedTorque, Configuration, ControlOutput,
+    Controller, Error, FiveBar, JointPoint, JointState,
+};
 
 /// Checks a control period.
 fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
@@ -151,5 +153,305 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 
     fn reset(&mut self) {
         self.integral = Vector2::zeros();
+    }
+}
+
+/// Adaptive computed torque on the closed chain (Slotine–Li), estimating the rig's base
+/// parameters online from a prior [`FiveBar`].
+///
+/// With `e = θ_d - θ`, the reference rates `θ̇_r = θ̇_d + Λ e`, `θ̈_r = θ̈_d + Λ ė` and the
+/// sliding variable `s = ė + Λ e = θ̇_r - θ̇`, the law and the estimator are
+///
+/// $$\tau_a = Y \hat\varphi + K_D s, \qquad \dot{\hat\varphi} = \Gamma Y^\top s, \qquad
+/// Y \varphi = M_a(q)\,\ddot\theta_r + h_a(q, \dot\theta) + \tfrac12 \dot M_a(q, \dot\theta)\, s,$$
+///
+/// with `Y` linear in the base parameters `φ` ([`FiveBar::base_parameters`]). Why this form:
+/// the base regressor gives `Y_b(q, θ̇, θ̈) φ = M_a θ̈ + h_a(q, θ̇)` only, not the split
+/// `C(q, θ̇) θ̇_r` that the textbook law asks for; but the textbook proof uses `C` only
+/// through `sᵀ(Ṁ - 2C) s = 0`, and writing `C θ̇_r = h_a - C s` and replacing `C s` by
+/// `½ Ṁ s` leaves `V = ½ sᵀ M_a s + ½ φ̃ᵀ Γ⁻¹ φ̃` with `V̇ = -sᵀ K_D s` exactly as before. So
+/// `Y = Y_b(q, θ̇, θ̈_r) + ½ ∂/∂t[Y_b(q, 0, s) - Y_b(q, 0, 0)]`, the second term (the
+/// regressor of `Ṁ_a s`) a central difference of the inertia regressor along `θ̇` (a
+/// directional derivative in the active angles, step ∛ε rad). No acceleration is measured
+/// and no model is inverted: the estimates need not stay physically consistent for the
+/// proof, only bounded.
+///
+/// Gains from the computed-torque ones (`kp` 1/s², `kd` 1/s): `Λ` is a root of
+/// `Λ² - kd Λ + kp = 0` (the smaller; `kd/2` if complex) and `K_D = (kd - Λ) M_a⁰(q)` with
+/// `M_a⁰` the prior's inertia, so that with an exact model the error obeys
+/// `ë + kd ė + kp e = 0` as under [`ComputedTorque`].
+///
+/// Robustness: the estimates are projected onto a box `[lower, upper]` around the prior
+/// (clamping, the projection for a diagonal Γ), the update is scaled by
+/// `max(0, 1 - dead_zone / |s|)` so that noise and the residual error of a stopped
+/// trajectory do not make them drift, and they are held while a motor saturates (the
+/// torque applied is not the law's) or the law is degraded. Degraded mode: when the
+/// measured configuration is closer than `guard` to a singularity (or does not assemble),
+/// the current model's torque for `u = θ̈_d + kd ė + kp e` is evaluated at the desired
+/// configuration instead, and if that fails too the outer loop is scaled by the prior's
+/// inertia bound, as in [`ComputedTorque`]. The torque is finite and within the limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveComputedTorque<T> {
+    /// The prior's computed-torque law: its model (the prior), assembly, outer-loop gains
+    /// `kp`, `kd`, torque limit and singularity guard are this law's.
+    pub ct: ComputedTorque<T>,
+    /// Which base parameters are estimated (friction only if asked for).
+    pub set: BaseSet,
+    /// Adaptation gain per base parameter (Γ diagonal), in (parameter unit)² / (N m rad).
+    /// Default: [`AdaptiveComputedTorque::DEFAULT_ADAPTATION`] times the square of the
+    /// parameter's scale (prior value plus floor), so that all adapt at the same relative
+    /// rate.
+    pub gamma: BaseVector<T>,
+    /// Lower end of the box of estimates, in each parameter's unit.
+    pub lower: BaseVector<T>,
+    /// Upper end of the box of estimates.
+    pub upper: BaseVector<T>,
+    /// Dead zone on `|s|`, rad/s: no adaptation below it. Default
+    /// [`AdaptiveComputedTorque::DEFAULT_DEAD_ZONE`]; set it above the noise of the
+    /// measured rates.
+    pub dead_zone: T,
+    /// Control period, s (the paper: 1/400).
+    pub dt: T,
+    lambda: Vector2<T>,
+    ks: Vector2<T>,
+    prior: BaseVector<T>,
+    estimate: BaseVector<T>,
+}
+
+impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
+    /// Default adaptation rate (dimensionless, per N m rad/s of regressor-weighted
+    /// sliding variable): tuned on the default rig so that a 0.2 kg payload is learnt in
+    /// a few seconds of the paper's circle without exciting the 400 Hz loop.
+    pub const DEFAULT_ADAPTATION: f64 = 4000.0;
+    /// Default half-width of the box of estimates, relative to each parameter's scale: the
+    /// estimates may move by up to three times the scale from the prior either way (a 0.2 kg
+    /// payload on the default rig moves `ZZ4R` by 1.7 times its scale).
+    pub const DEFAULT_BOX: f64 = 3.0;
+    /// Default dead zone on `|s|`, rad/s: a few times the residual of computed torque with
+    /// an exact model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad).
+    pub const DEFAULT_DEAD_ZONE: f64 = 1e-3;
+
+    /// From a prior rig, with equal outer-loop gains `kp` (1/s², e.g. 2500) and `kd` (1/s,
+    /// e.g. 100) on both joints, `limit` N m, period `dt` s; the inertial base parameters
+    /// (and the first moments if the prior has gravity) are estimated, friction is the
+    /// prior's.
+    pub fn new(
+        prior: FiveBar<T>,
+        assembly: Assembly,
+        kp: T,
+        kd: T,
+        limit: T,
+        dt: T,
+    ) -> Result<Self, Error> {
+        Self::with_gains(
+            prior,
+            assembly,
+            Vector2::repeat(kp),
+            Vector2::repeat(kd),
+            Vector2::repeat(limit),
+            dt,
+            false,
+        )
+    }
+
+    /// Per-joint gains and limits, and whether friction is estimated too.
+    pub fn with_gains(
+        prior: FiveBar<T>,
+        assembly: Assembly,
+        kp: Vector2<T>,
+        kd: Vector2<T>,
+        limit: Vector2<T>,
+        dt: T,
+        estimate_friction: bool,
+    ) -> Result<Self, Error> {
+        check_dt(dt)?;
+        let ct = ComputedTorque::with_gains(prior, assembly, kp, kd, limit)?;
+        let root = |kp: T, kd: T| -> (T, T) {
+            let disc = kd * kd - c::<T>(4.0) * kp;
+            let lambda = if disc > T::zero() {
+                (kd - disc.sqrt()) * c(0.5)
+            } else {
+                kd * c(0.5)
+            };
+            (lambda, kd - lambda)
+        };
+        let (l1, k1) = root(kp.x, kd.x);
+        let (l2, k2) = root(kp.y, kd.y);
+        let set = prior.base_set(estimate_friction);
+        let phi0 = prior.base_parameters(set);
+        let names = set.names();
+        let mut scale = BaseVector::zeros();
+        for (i, s) in scale.iter_mut().enumerate() {
+            if let Some(name) = names.get(i) {
+                *s = phi0.get(i).copied().unwrap_or(T::zero()).abs() + scale_floor(name);
+            }
+        }
+        let half = scale * c::<T>(Self::DEFAULT_BOX);
+        Ok(Self {
+            ct,
+            set,
+            gamma: scale.component_mul(&scale) * c::<T>(Self::DEFAULT_ADAPTATION),
+            lower: phi0 - half,
+            upper: phi0 + half,
+            dead_zone: c(Self::DEFAULT_DEAD_ZONE),
+            dt,
+            lambda: Vector2::new(l1, l2),
+            ks: Vector2::new(k1, k2),
+            prior: phi0,
+            estimate: phi0,
+        })
+    }
+
+    /// The current estimate of the base parameters (in `set`'s order; see
+    /// [`FiveBar::base_parameters`]).
+    pub fn base_parameters(&self) -> BaseVector<T> {
+        self.estimate
+    }
+
+    /// The prior's base parameters, where [`Controller::reset`] returns.
+    pub fn prior_parameters(&self) -> BaseVector<T> {
+        self.prior
+    }
+
+    /// `Λ` per joint, 1/s.
+    pub fn lambda(&self) -> Vector2<T> {
+        self.lambda
+    }
+
+    /// The model's torque `Y_b(q, ω, a) φ̂` at a guarded configuration, plus the prior's
+    /// friction when friction is not estimated.
+    fn model_torque(
+        &self,
+        q: &Configuration<T>,
+        w: Vector2<T>,
+        a: Vector2<T>,
+    ) -> Option<Vector2<T>> {
+        let y = self.ct.model.base_regressor(self.set, q, w, a).ok()?;
+        let mut tau = y * self.estimate;
+        if !self.set.friction() {
+            tau += self.ct.model.friction(&w);
+        }
+        tau.iter().all(|x| x.is_finite()).then_some(tau)
+    }
+
+    /// A configuration at `theta` in the law's assembly, clear of the guard.
+    fn guarded(&self, theta: Vector2<T>) -> Option<Configuration<T>> {
+        let q = self
+            .ct
+            .model
+            .forward_kinematics(theta, self.ct.assembly)
+            .ok()?;
+        let (_, measure) = q.singularity().min();
+        (measure >= self.ct.guard && q.assembly() == self.ct.assembly).then_some(q)
+    }
+
+    /// The inertia regressor `Y_b(q, 0, x) - Y_b(q, 0, 0)` at active angles `theta`.
+    fn inertia_regressor(&self, theta: Vector2<T>, x: Vector2<T>) -> Option<BaseRegressor<T>> {
+        let m = &self.ct.model;
+        let q = m.forward_kinematics(theta, self.ct.assembly).ok()?;
+        let z = Vector2::zeros();
+        let a = m.base_regressor(self.set, &q, z, x).ok()?;
+        let b = m.base_regressor(self.set, &q, z, z).ok()?;
+        Some(a - b)
+    }
+
+    /// The Slotine–Li regressor and the torque `K_D s` at a guarded configuration.
+    fn regressor(
+        &self,
+        q: &Configuration<T>,
+        m: &JointState<T>,
+        ddr: Vector2<T>,
+        s: Vector2<T>,
+    ) -> Option<(BaseRegressor<T>, Vector2<T>)> {
+        let model = &self.ct.model;
+        let mut y = model.base_regressor(self.set, q, m.omega, ddr).ok()?;
+        let speed = m.omega.norm();
+        if speed > T::zero() {
+            // ½ Ṁ s: the inertia regressor's derivative along θ̇, by central differences.
+            let h = T::default_epsilon().cbrt();
+            let dir = m.omega / speed;
+            let ahead = self.inertia_regressor(m.theta + dir * h, s)?;
+            let behind = self.inertia_regressor(m.theta - dir * h, s)?;
+            y += (ahead - behind) * (speed / (h * c(4.0)));
+        }
+        let g = model.passive_jacobian(q).ok()?;
+        let ma = model.reduced_with(q, &g, &m.omega).ma;
+        let damping = ma * s.component_mul(&self.ks);
+        (y.iter().chain(damping.iter()).all(|x| x.is_finite())).then_some((y, damping))
+    }
+}
+
+/// A floor under a base parameter's scale, by its kind (from its name): what a small
+/// desktop rig's parameters of that kind are, so that a parameter the prior puts at zero
+/// still gets a box and an adaptation rate.
+fn scale_floor<T: RealField + Copy>(name: &str) -> T {
+    c(match name.get(..2) {
+        Some("ZZ") => 1e-3,
+        Some("MX") => 1e-2,
+        _ => 1e-2,
+    })
+}
+
+impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
+    fn step(&mut self, m: &JointState<T>, d: &JointPoint<T>) -> Result<ControlOutput<T>, Error> {
+        check_inputs(m, d)?;
+        let e = angle_error(&d.theta, &m.theta);
+        let de = d.omega - m.omega;
+        let s = de + self.lambda.component_mul(&e);
+        let ddr = d.alpha + self.lambda.component_mul(&de);
+        let law = self
+            .guarded(m.theta)
+            .and_then(|q| self.regressor(&q, m, ddr, s));
+        if let Some((y, damping)) = law {
+            let mut tau = y * self.estimate + damping;
+            if !self.set.friction() {
+                tau += self.ct.model.friction(&m.omega);
+            }
+            let out = saturate(tau, &self.ct.limit);
+            if !(out.saturated[0] || out.saturated[1]) {
+                self.adapt(&y, &s);
+            }
+            return Ok(out);
+        }
+        let fb = self.ct.kp.component_mul(&e) + self.ct.kd.component_mul(&de);
+        let u = d.alpha + fb;
+        let tau = self
+            .guarded(d.theta)
+            .and_then(|q| self.model_torque(&q, d.omega, u))
+            .unwrap_or_else(|| self.ct.fallback_inertia.component_mul(&fb));
+        let mut out = saturate(tau, &self.ct.limit);
+        out.degraded = true;
+        Ok(out)
+    }
+
+    /// Back to the prior's estimates.
+    fn reset(&mut self) {
+        self.estimate = self.prior;
+    }
+}
+
+impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
+    /// One estimator step: `φ̂ += dt Γ Yᵀ s` outside the dead zone, projected on the box.
+    fn adapt(&mut self, y: &BaseRegressor<T>, s: &Vector2<T>) {
+        let norm = s.norm();
+        if norm <= self.dead_zone || !norm.is_finite() {
+            return;
+        }
+        let scale = (T::one() - self.dead_zone / norm) * self.dt;
+        let step = self.gamma.component_mul(&(y.transpose() * s)) * scale;
+        if !step.iter().all(|x| x.is_finite()) {
+            return;
+        }
+        let next = self.estimate + step;
+        for i in 0..self.set.k() {
+            if let (Some(x), Some(lo), Some(hi), Some(v)) = (
+                self.estimate.get_mut(i),
+                self.lower.get(i),
+                self.upper.get(i),
+                next.get(i),
+            ) {
+                *x = v.max(*lo).min(*hi);
+            }
+        }
     }
 }

@@ -11,8 +11,9 @@ use std::f64::consts::PI;
 use common::{MIN_MEASURE, Rng, Worst, cases, sample_config, sample_near};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
-    Assembly, Circle, ComputedTorqueIntegral, ControlOutput, Controller, FiveBar, JointPoint,
-    JointState, JointTrajectory, Params, SingularityKind, TaskTrajectory, WorkingMode,
+    AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral,
+    ControlOutput, Controller, FiveBar, JointPoint, JointState, JointTrajectory, Params,
+    SingularityKind, TaskTrajectory, WorkingMode,
 };
 
 /// The paper's control period, s.
@@ -291,4 +292,255 @@ fn integral_law_is_finite_and_saturated_on_wild_inputs() {
         }
     }
     w.finish();
+}
+
+/// Computed torque with the outer loop `kp = 2500`, `kd = 100` (double pole at 50 rad/s).
+fn ct(model: FiveBar<f64>) -> ComputedTorque<f64> {
+    ComputedTorque::with_gains(
+        model,
+        Assembly::Negative,
+        Vector2::repeat(2500.0),
+        Vector2::repeat(100.0),
+        Vector2::repeat(1.0),
+    )
+    .unwrap()
+}
+
+/// The adaptive law's torque is, independently of the regressor,
+/// `M_a θ̈_r + h_a + ½ Ṁ_a s + (kd - Λ) M_a s` of its current model (the prior at the
+/// start), with `Ṁ_a` a central difference of [`FiveBar::reduced_model`] along the motion.
+#[test]
+fn adaptive_law_computes_its_formula() {
+    let mut w = Worst::new(
+        "adaptive: |tau - M th_r'' + h + 1/2 M' s + K M s| (rel)",
+        1e-6,
+    );
+    let mut rng = Rng::new(0xada0);
+    for (name, rig) in common::rigs() {
+        let asm = Assembly::Negative;
+        let mut k = 0;
+        while k < cases() / 4 {
+            let q = sample_config(&mut rng, &rig, 0.1);
+            if q.assembly() != asm {
+                continue;
+            }
+            k += 1;
+            let mut ctl = AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1e6, DT).unwrap();
+            assert_eq!(ctl.lambda(), Vector2::repeat(50.0));
+            let m = JointState {
+                theta: q.theta_a(),
+                omega: rng.vec2(-3.0, 3.0),
+            };
+            let d = JointPoint {
+                theta: q.theta_a() + rng.vec2(-0.01, 0.01),
+                omega: rng.vec2(-3.0, 3.0),
+                alpha: rng.vec2(-50.0, 50.0),
+            };
+            let (lam, ks) = (50.0, 50.0);
+            let e = d.theta - m.theta;
+            let de = d.omega - m.omega;
+            let s = de + e * lam;
+            let ddr = d.alpha + de * lam;
+            let h = 1e-6;
+            let ma = |th: Vector2<f64>| {
+                let q = rig.forward_kinematics(th, asm).unwrap();
+                rig.reduced_model(&q, Vector2::zeros()).unwrap().ma
+            };
+            let dma = (ma(m.theta + m.omega * h) - ma(m.theta - m.omega * h)) / (2.0 * h);
+            let want = rig.inverse_dynamics(&q, m.omega, ddr).unwrap()
+                + dma * s * 0.5
+                + ma(m.theta) * s * ks;
+            let out = ctl.step(&m, &d).unwrap();
+            assert!(
+                !out.degraded && !out.saturated.iter().any(|s| *s),
+                "{out:?}"
+            );
+            w.record((out.torque - want).amax() / (1e-3 + want.amax()), || {
+                format!("{name}: case {k}")
+            });
+        }
+    }
+    w.finish();
+}
+
+/// On the heavy plant from the nominal prior the adaptive law learns: its tracking error
+/// over the last 3 s of 20 s on the paper's circle is several times smaller than over the
+/// first 2 s, and after 10 s within 2x of computed torque with the exact model. Its
+/// estimates stay in their box.
+#[test]
+fn adaptive_learns_a_heavier_plant() {
+    let plant = heavy_plant();
+    let model = FiveBar::default_rig();
+    let (e_exact, _) = track(&plant, &mut ct(plant), 20.0);
+    let (e_nominal, _) = track(&plant, &mut ct(model), 20.0);
+    let mut a =
+        AdaptiveComputedTorque::new(model, Assembly::Negative, 2500.0, 100.0, 1.0, DT).unwrap();
+    assert_eq!(a.base_parameters(), model.base_parameters(a.set));
+    let (e, peak) = track(&plant, &mut a, 20.0);
+    let (first, last) = (rms(&e, 0.0, 2.0), rms(&e, 17.0, 20.0));
+    let (late, exact, nominal) = (
+        rms(&e, 10.0, 20.0),
+        rms(&e_exact, 10.0, 20.0),
+        rms(&e_nominal, 10.0, 20.0),
+    );
+    eprintln!(
+        "[property] adaptive CT, heavy plant from the nominal prior, paper circle: RMS 0-2 s {:.2} um, 17-20 s {:.2} um ({:.1}x smaller); 10-20 s {:.2} um vs exact-model CT {:.2} um ({:.2}x) and nominal CT {:.2} um; peak {peak:.3} N m",
+        first * 1e6,
+        last * 1e6,
+        first / last,
+        late * 1e6,
+        exact * 1e6,
+        late / exact,
+        nominal * 1e6
+    );
+    assert!(last * 4.0 < first, "first {first}, last {last}");
+    assert!(late < 2.0 * exact, "adaptive {late}, exact CT {exact}");
+    let phi = a.base_parameters();
+    for i in 0..a.set.k() {
+        assert!(phi[i].is_finite() && phi[i] >= a.lower[i] && phi[i] <= a.upper[i]);
+    }
+    // The estimates moved toward the plant's on the parameters the circle excites most:
+    // the left chain's (ZZ3R, MX4R, ZZ4R), which the payload changes most.
+    let truth = plant.base_parameters(a.set);
+    let prior = model.base_parameters(a.set);
+    for i in [2, 3, 4] {
+        let (from, to) = ((prior[i] - truth[i]).abs(), (phi[i] - truth[i]).abs());
+        eprintln!(
+            "  {}: prior {:.5}, estimate {:.5}, plant {:.5}",
+            a.set.names()[i],
+            prior[i],
+            phi[i],
+            truth[i]
+        );
+        assert!(to < 0.5 * from, "{}: {to} vs {from}", a.set.names()[i]);
+    }
+    a.reset();
+    assert_eq!(a.base_parameters(), prior);
+}
+
+/// Holding still for 30 s with noise on the measured angles and rates (a motion that
+/// excites nothing): the estimates stay finite and inside their box, the rig stays put,
+/// and with the dead zone above the noise they do not move at all.
+#[test]
+fn adaptive_estimates_do_not_drift_when_nothing_excites() {
+    let plant = heavy_plant();
+    let model = FiveBar::default_rig();
+    let asm = Assembly::Negative;
+    let rest = plant
+        .ik_configuration(Vector2::new(0.02, 0.24), WorkingMode::OUTWARD)
+        .unwrap()
+        .theta_a();
+    let d = JointPoint {
+        theta: rest,
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    // (dead zone, whether the estimates must not move at all)
+    for (dead_zone, frozen) in [
+        (AdaptiveComputedTorque::<f64>::DEFAULT_DEAD_ZONE, false),
+        (0.5, true),
+    ] {
+        let mut a = AdaptiveComputedTorque::new(model, asm, 2500.0, 100.0, 1.0, DT).unwrap();
+        a.dead_zone = dead_zone;
+        let mut rng = Rng::new(0xd71f);
+        let (mut th, mut om) = (rest, Vector2::zeros());
+        let (mut worst_err, mut moved) = (0.0_f64, 0.0_f64);
+        let prior = a.base_parameters();
+        for _ in 0..(30.0 / DT) as usize {
+            // 2e-4 rad on the angles, 0.05 rad/s on the rates (an encoder and a observer).
+            let m = JointState {
+                theta: th + rng.vec2(-2e-4, 2e-4),
+                omega: om + rng.vec2(-0.05, 0.05),
+            };
+            let out = a.step(&m, &d).unwrap();
+            assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1.0));
+            for _ in 0..SUBSTEPS {
+                (th, om) = rk4(&plant, asm, th, om, out.torque, DT / SUBSTEPS as f64);
+            }
+            worst_err = worst_err.max((th - rest).amax());
+            let phi = a.base_parameters();
+            for i in 0..a.set.k() {
+                assert!(phi[i].is_finite() && phi[i] >= a.lower[i] && phi[i] <= a.upper[i]);
+                moved = moved.max((phi[i] - prior[i]).abs() / (a.upper[i] - prior[i]));
+            }
+        }
+        eprintln!(
+            "[property] adaptive CT holding still 30 s with noise, dead zone {dead_zone} rad/s: worst angle error {:.2e} rad, estimates moved at most {:.3} of their box half-width",
+            worst_err, moved
+        );
+        assert!(worst_err < 2e-3, "{worst_err}");
+        if frozen {
+            assert_eq!(moved, 0.0);
+        } else {
+            assert!(moved <= 1.0);
+        }
+    }
+}
+
+/// Over random, near-singular and wild inputs the adaptive law returns finite torques
+/// within its limit, never fails on finite input, keeps its estimates finite and in their
+/// box, and holds them on degraded steps.
+#[test]
+fn adaptive_law_is_finite_and_saturated_on_wild_inputs() {
+    let mut w = Worst::new("adaptive: max |torque| / limit over wild inputs", 1.0);
+    let mut rng = Rng::new(0xada1);
+    let mut degraded = 0;
+    for (_, rig) in common::rigs() {
+        let mut a =
+            AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 100.0, 1.0, DT).unwrap();
+        for k in 0..cases() {
+            let m = JointState {
+                theta: angles(&mut rng, &rig),
+                omega: wild2(&mut rng, 10.0),
+            };
+            let d = JointPoint {
+                theta: angles(&mut rng, &rig),
+                omega: wild2(&mut rng, 10.0),
+                alpha: wild2(&mut rng, 100.0),
+            };
+            let before = a.base_parameters();
+            let out = a.step(&m, &d).unwrap();
+            check_output(&out, 1.0, &mut w, || format!("step {k}: {m:?} {d:?}"));
+            if out.degraded {
+                degraded += 1;
+                assert_eq!(a.base_parameters(), before);
+            }
+            let phi = a.base_parameters();
+            for i in 0..a.set.k() {
+                assert!(phi[i].is_finite() && phi[i] >= a.lower[i] && phi[i] <= a.upper[i]);
+            }
+        }
+    }
+    assert!(degraded > cases() / 10, "{degraded} degraded steps");
+    eprintln!("  {degraded} degraded steps");
+    w.finish();
+}
+
+/// Both laws work in f32: finite torques within the limit on the paper's circle start.
+#[test]
+fn laws_work_in_f32() {
+    let rig = FiveBar::<f32>::default_rig();
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.2), WorkingMode::OUTWARD)
+        .unwrap();
+    let m = JointState {
+        theta: q.theta_a(),
+        omega: Vector2::new(0.5, -0.3),
+    };
+    let d = JointPoint {
+        theta: q.theta_a() + Vector2::new(1e-3, -2e-3),
+        omega: Vector2::new(0.4, -0.2),
+        alpha: Vector2::new(2.0, 1.0),
+    };
+    let mut a =
+        AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 100.0, 1.0, 0.0025).unwrap();
+    let mut i = ComputedTorqueIntegral::new(rig, Assembly::Negative, 50.0, 1.0, 0.0025).unwrap();
+    for _ in 0..100 {
+        for out in [a.step(&m, &d).unwrap(), i.step(&m, &d).unwrap()] {
+            assert!(!out.degraded);
+            assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1.0));
+        }
+    }
+    assert!(a.base_parameters().iter().all(|x| x.is_finite()));
+    assert_ne!(a.base_parameters(), a.prior_parameters());
 }

@@ -1,12 +1,13 @@
 //! One control step, from the measured active angles and rates and the desired point to
-//! saturated torques, for PD and computed torque, in f64 and in f32; and a whole tick that
-//! also computes the desired point on the paper's circle.
+//! saturated torques, for PD and computed torque, in f64 and in f32, beside it the laws
+//! that survive a wrong model (computed torque with integral action, adaptive computed
+//! torque); and a whole tick that also computes the desired point on the paper's circle.
 
 use criterion::Criterion;
 use fivebar_core::nalgebra::{RealField, Vector2, convert};
 use fivebar_core::{
-    Assembly, Circle, ComputedTorque, Controller, FiveBar, JointPoint, JointState, JointTrajectory,
-    Pd, WorkingMode,
+    AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral, Controller,
+    FiveBar, JointPoint, JointState, JointTrajectory, Pd, WorkingMode,
 };
 use fivebar_sim::ControllerSpec;
 
@@ -48,6 +49,48 @@ fn ct<T: RealField + Copy>() -> ComputedTorque<T> {
     .expect("valid gains")
 }
 
+/// Computed torque with integral action, the triple pole at the natural frequency of the
+/// computed-torque spec, 1 N m limit.
+fn cti<T: RealField + Copy>() -> ComputedTorqueIntegral<T> {
+    let ControllerSpec::ComputedTorque {
+        natural_frequency, ..
+    } = ControllerSpec::COMPUTED_TORQUE
+    else {
+        panic!("ControllerSpec::COMPUTED_TORQUE is a computed-torque law");
+    };
+    ComputedTorqueIntegral::new(
+        FiveBar::default_rig(),
+        Assembly::Negative,
+        convert(natural_frequency),
+        T::one(),
+        convert(DT),
+    )
+    .expect("valid gains")
+}
+
+/// Adaptive computed torque from the default rig as prior, the computed-torque spec's
+/// outer loop, 1 N m limit.
+fn act<T: RealField + Copy>() -> AdaptiveComputedTorque<T> {
+    let ControllerSpec::ComputedTorque {
+        natural_frequency,
+        damping,
+    } = ControllerSpec::COMPUTED_TORQUE
+    else {
+        panic!("ControllerSpec::COMPUTED_TORQUE is a computed-torque law");
+    };
+    let wn: T = convert(natural_frequency);
+    let kd = convert::<f64, T>(2.0 * damping) * wn;
+    AdaptiveComputedTorque::new(
+        FiveBar::default_rig(),
+        Assembly::Negative,
+        wn * wn,
+        kd,
+        T::one(),
+        convert(DT),
+    )
+    .expect("valid gains")
+}
+
 pub fn bench(c: &mut Criterion) {
     let set = samples();
     let pairs: Vec<(JointState<f64>, JointPoint<f64>)> =
@@ -78,6 +121,22 @@ pub fn bench(c: &mut Criterion) {
     g.bench_function("ct_f64", |b| walk(b, &pairs, |(m, d)| ct64.step(m, d)));
     let mut ct32 = ct::<f32>();
     g.bench_function("ct_f32", |b| walk(b, &pairs32, |(m, d)| ct32.step(m, d)));
+    let mut cti64 = cti::<f64>();
+    g.bench_function("ct_integral_f64", |b| {
+        walk(b, &pairs, |(m, d)| cti64.step(m, d))
+    });
+    let mut cti32 = cti::<f32>();
+    g.bench_function("ct_integral_f32", |b| {
+        walk(b, &pairs32, |(m, d)| cti32.step(m, d))
+    });
+    let mut act64 = act::<f64>();
+    g.bench_function("ct_adaptive_f64", |b| {
+        walk(b, &pairs, |(m, d)| act64.step(m, d))
+    });
+    let mut act32 = act::<f32>();
+    g.bench_function("ct_adaptive_f32", |b| {
+        walk(b, &pairs32, |(m, d)| act32.step(m, d))
+    });
 
     // A whole tick: the desired point on the circle at time t, then the step, from a
     // measured state a small tracking error away from that point.

@@ -4,5 +4,10 @@
 //! (the regressor, the trajectories, homing) live in `fivebar-core`.
 #![warn(missing_docs)]
 
+pub mod excitation;
+pub use excitation::{
+    ExcitationError, ExcitationOptions, condition_number, design_excitation, workspace_centre,
+};
+
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;

@@ -272,7 +272,7 @@ impl<T: RealField + Copy> ComputedTorque<T> {
     }
 
     /// The model's torque `M_a u + h_a + friction` at active angles `theta`, rates `omega`.
-    pub(crate) fn model_torque(
+    fn model_torque(
         &self,
         theta: Vector2<T>,
         omega: Vector2<T>,

@@ -182,10 +182,13 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// `ë + kd ė + kp e = 0` as under [`ComputedTorque`].
 ///
 /// Robustness: the estimates are projected onto a box `[lower, upper]` around the prior
-/// (clamping, the projection for a diagonal Γ), the update is scaled by
-/// `max(0, 1 - dead_zone / |s|)` so that noise and the residual error of a stopped
-/// trajectory do not make them drift, and they are held while a motor saturates (the
-/// torque applied is not the law's) or the law is degraded. Degraded mode: when the
+/// (clamping, the projection for a diagonal Γ); the update is scaled by
+/// `max(0, 1 - dead_zone / |s|)` so that small residuals do not feed it; it only runs while
+/// the desired motion moves, `|θ̇_d| + |θ̈_d| / Λ >= motion_gate`, because a trajectory that
+/// holds still excites nothing and the estimator would only integrate sensor noise
+/// (quantised angles keep `|s| = Λ |e|` above any useful dead zone); and the estimates are
+/// held while a motor saturates (the torque applied is not the law's) or the law is
+/// degraded. Degraded mode: when the
 /// measured configuration is closer than `guard` to a singularity (or does not assemble),
 /// the current model's torque for `u = θ̈_d + kd ė + kp e` is evaluated at the desired
 /// configuration instead, and if that fails too the outer loop is scaled by the prior's
@@ -210,6 +213,9 @@ pub struct AdaptiveComputedTorque<T> {
     /// [`AdaptiveComputedTorque::DEFAULT_DEAD_ZONE`]; set it above the noise of the
     /// measured rates.
     pub dead_zone: T,
+    /// The desired motion's `|θ̇_d| + |θ̈_d| / Λ` below which the estimates are held, rad/s.
+    /// Default [`AdaptiveComputedTorque::DEFAULT_MOTION_GATE`]; 0 adapts always.
+    pub motion_gate: T,
     /// Control period, s (the paper: 1/400).
     pub dt: T,
     lambda: Vector2<T>,
@@ -219,17 +225,22 @@ pub struct AdaptiveComputedTorque<T> {
 }
 
 impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
-    /// Default adaptation rate (dimensionless, per N m rad/s of regressor-weighted
-    /// sliding variable): tuned on the default rig so that a 0.2 kg payload is learnt in
-    /// a few seconds of the paper's circle without exciting the 400 Hz loop.
+    /// Default adaptation rate, 1/(N m rad): Γ's diagonal over the squared parameter
+    /// scales. Tuned on the default rig: a 0.2 kg payload is learnt within a few seconds of
+    /// the paper's circle; the loop at 400 Hz tolerates about five times more.
     pub const DEFAULT_ADAPTATION: f64 = 4000.0;
     /// Default half-width of the box of estimates, relative to each parameter's scale: the
     /// estimates may move by up to three times the scale from the prior either way (a 0.2 kg
-    /// payload on the default rig moves `ZZ4R` by 1.7 times its scale).
+    /// payload on the default rig moves `ZZ4R` by 1.5 times its scale).
     pub const DEFAULT_BOX: f64 = 3.0;
-    /// Default dead zone on `|s|`, rad/s: a few times the residual of computed torque with
-    /// an exact model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad).
+    /// Default dead zone on `|s|`, rad/s: about twice the residual of computed torque with
+    /// an exact model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad), so that
+    /// learning goes on down to that level. Noisier rate estimates need a larger one: white
+    /// noise above it makes the estimates wander (within their box).
     pub const DEFAULT_DEAD_ZONE: f64 = 1e-3;
+    /// Default motion gate, rad/s: well below the rates of any trajectory worth learning
+    /// from (the paper's circle turns the motors at about 1.5 rad/s), well above zero.
+    pub const DEFAULT_MOTION_GATE: f64 = 0.05;
 
     /// From a prior rig, with equal outer-loop gains `kp` (1/s², e.g. 2500) and `kd` (1/s,
     /// e.g. 100) on both joints, `limit` N m, period `dt` s; the inertial base parameters
@@ -294,6 +305,7 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
             lower: phi0 - half,
             upper: phi0 + half,
             dead_zone: c(Self::DEFAULT_DEAD_ZONE),
+            motion_gate: c(Self::DEFAULT_MOTION_GATE),
             dt,
             lambda: Vector2::new(l1, l2),
             ks: Vector2::new(k1, k2),
@@ -408,7 +420,14 @@ impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
                 tau += self.ct.model.friction(&m.omega);
             }
             let out = saturate(tau, &self.ct.limit);
-            if !(out.saturated[0] || out.saturated[1]) {
+            let lam = (self.lambda.x + self.lambda.y) * c(0.5);
+            let acc = if lam > T::zero() {
+                d.alpha.norm() / lam
+            } else {
+                T::zero()
+            };
+            let moving = d.omega.norm() + acc >= self.motion_gate;
+            if moving && !(out.saturated[0] || out.saturated[1]) {
                 self.adapt(&y, &s);
             }
             return Ok(out);

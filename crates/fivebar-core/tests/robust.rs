@@ -12,8 +12,8 @@ use common::{MIN_MEASURE, Rng, Worst, cases, sample_config, sample_near};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral,
-    ControlOutput, Controller, FiveBar, JointPoint, JointState, JointTrajectory, Params,
-    SingularityKind, TaskTrajectory, WorkingMode,
+    ControlOutput, Controller, Encoder, FiveBar, JointPoint, JointState, JointTrajectory, Params,
+    SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
 };
 
 /// The paper's control period, s.
@@ -419,8 +419,10 @@ fn adaptive_learns_a_heavier_plant() {
 }
 
 /// Holding still for 30 s with noise on the measured angles and rates (a motion that
-/// excites nothing): the estimates stay finite and inside their box, the rig stays put,
-/// and with the dead zone above the noise they do not move at all.
+/// excites nothing): the estimates stay finite and inside their box and the rig stays put.
+/// By default (the motion gate) they do not move at all, with white noise or with an
+/// encoder and observer; without the gate, white noise above the dead zone makes them
+/// wander only within their box, and a dead zone above the noise holds them.
 #[test]
 fn adaptive_estimates_do_not_drift_when_nothing_excites() {
     let plant = heavy_plant();
@@ -435,22 +437,39 @@ fn adaptive_estimates_do_not_drift_when_nothing_excites() {
         omega: Vector2::zeros(),
         alpha: Vector2::zeros(),
     };
-    // (dead zone, whether the estimates must not move at all)
-    for (dead_zone, frozen) in [
-        (AdaptiveComputedTorque::<f64>::DEFAULT_DEAD_ZONE, false),
-        (0.5, true),
+    let default_dz = AdaptiveComputedTorque::<f64>::DEFAULT_DEAD_ZONE;
+    let default_gate = AdaptiveComputedTorque::<f64>::DEFAULT_MOTION_GATE;
+    // (motion gate, dead zone, whether the estimates must not move at all, whether the
+    // measurement is an encoder and observer rather than white noise)
+    for (gate, dead_zone, frozen, sensed) in [
+        // The defaults: the gate holds the estimates, whatever the noise.
+        (default_gate, default_dz, true, false),
+        (default_gate, default_dz, true, true),
+        // No gate: white noise above the dead zone makes them wander, within the box...
+        (0.0, default_dz, false, false),
+        // ... and a dead zone above the noise holds them.
+        (0.0, 0.5, true, false),
     ] {
         let mut a = AdaptiveComputedTorque::new(model, asm, 2500.0, 100.0, 1.0, DT).unwrap();
         a.dead_zone = dead_zone;
+        a.motion_gate = gate;
         let mut rng = Rng::new(0xd71f);
+        let enc = Encoder::default();
+        let mut obs = TrackingObserver::new(DT, 50.0).unwrap();
+        obs.reset_to(rest, Vector2::zeros());
         let (mut th, mut om) = (rest, Vector2::zeros());
         let (mut worst_err, mut moved) = (0.0_f64, 0.0_f64);
         let prior = a.base_parameters();
         for _ in 0..(30.0 / DT) as usize {
-            // 2e-4 rad on the angles, 0.05 rad/s on the rates (an encoder and a observer).
-            let m = JointState {
-                theta: th + rng.vec2(-2e-4, 2e-4),
-                omega: om + rng.vec2(-0.05, 0.05),
+            let m = if sensed {
+                let counts = th.map(|x| enc.counts(x).unwrap());
+                obs.update(counts.map(|c| enc.angle::<f64>(c))).unwrap()
+            } else {
+                // 2e-4 rad on the angles, 0.05 rad/s on the rates, white.
+                JointState {
+                    theta: th + rng.vec2(-2e-4, 2e-4),
+                    omega: om + rng.vec2(-0.05, 0.05),
+                }
             };
             let out = a.step(&m, &d).unwrap();
             assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1.0));
@@ -465,8 +484,14 @@ fn adaptive_estimates_do_not_drift_when_nothing_excites() {
             }
         }
         eprintln!(
-            "[property] adaptive CT holding still 30 s with noise, dead zone {dead_zone} rad/s: worst angle error {:.2e} rad, estimates moved at most {:.3} of their box half-width",
-            worst_err, moved
+            "[property] adaptive CT holding still 30 s, {}, motion gate {gate} rad/s, dead zone {dead_zone} rad/s: worst angle error {:.2e} rad, estimates moved at most {:.3} of their box half-width",
+            if sensed {
+                "32k-count encoder + 50 Hz observer"
+            } else {
+                "white noise"
+            },
+            worst_err,
+            moved
         );
         assert!(worst_err < 2e-3, "{worst_err}");
         if frozen {

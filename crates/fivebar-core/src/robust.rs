@@ -181,8 +181,12 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// `M_a⁰` the prior's inertia, so that with an exact model the error obeys
 /// `ë + kd ė + kp e = 0` as under [`ComputedTorque`].
 ///
-/// Robustness: the estimates are projected onto a box `[lower, upper]` around the prior
-/// (clamping, the projection for a diagonal Γ); the update is scaled by
+/// Robustness: the update is divided by `1 + tr(Y Γ Yᵀ) / (M bandwidth²)` (a normalised
+/// gradient: on a fast, rich trajectory the plain gradient at 400 Hz outruns the tracking
+/// loop and diverges; where the divisor departs from 1 the cancellation in `V̇` above is
+/// only partial, the price of a bounded adaptation rate); the estimates are projected onto
+/// a box `[lower, upper]` around the prior (clamping, the projection for a diagonal Γ);
+/// the update is scaled by
 /// `max(0, 1 - dead_zone / |s|)` so that small residuals do not feed it; it only runs while
 /// the desired motion moves, `|θ̇_d| + |θ̈_d| / Λ >= motion_gate`, because a trajectory that
 /// holds still excites nothing and the estimator would only integrate sensor noise
@@ -216,6 +220,12 @@ pub struct AdaptiveComputedTorque<T> {
     /// The desired motion's `|θ̇_d| + |θ̈_d| / Λ` below which the estimates are held, rad/s.
     /// Default [`AdaptiveComputedTorque::DEFAULT_MOTION_GATE`]; 0 adapts always.
     pub motion_gate: T,
+    /// Bound on the adaptation loop's natural frequency, rad/s: the update is divided by
+    /// `1 + tr(Y Γ Yᵀ) / (M bandwidth²)` (`M` the prior's smaller inertia eigenvalue), a
+    /// normalised gradient, so that a fast, rich trajectory does not drive the estimator
+    /// faster than the tracking loop it feeds. Default
+    /// [`AdaptiveComputedTorque::DEFAULT_BANDWIDTH`].
+    pub bandwidth: T,
     /// Control period, s (the paper: 1/400).
     pub dt: T,
     lambda: Vector2<T>,
@@ -227,20 +237,26 @@ pub struct AdaptiveComputedTorque<T> {
 impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
     /// Default adaptation rate, 1/(N m rad): Γ's diagonal over the squared parameter
     /// scales. Tuned on the default rig: a 0.2 kg payload is learnt within a few seconds of
-    /// the paper's circle; the loop at 400 Hz tolerates about five times more.
-    pub const DEFAULT_ADAPTATION: f64 = 4000.0;
+    /// the paper's circle.
+    pub const DEFAULT_ADAPTATION: f64 = 8000.0;
     /// Default half-width of the box of estimates, relative to each parameter's scale: the
     /// estimates may move by up to three times the scale from the prior either way (a 0.2 kg
     /// payload on the default rig moves `ZZ4R` by 1.5 times its scale).
     pub const DEFAULT_BOX: f64 = 3.0;
-    /// Default dead zone on `|s|`, rad/s: about twice the residual of computed torque with
-    /// an exact model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad), so that
-    /// learning goes on down to that level. Noisier rate estimates need a larger one: white
+    /// Default dead zone on `|s|`, rad/s: the residual of computed torque with an exact
+    /// model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad), so that learning
+    /// goes on down to that level. Noisier rate estimates need a larger one: white
     /// noise above it makes the estimates wander (within their box).
-    pub const DEFAULT_DEAD_ZONE: f64 = 1e-3;
+    pub const DEFAULT_DEAD_ZONE: f64 = 5e-4;
     /// Default motion gate, rad/s: well below the rates of any trajectory worth learning
     /// from (the paper's circle turns the motors at about 1.5 rad/s), well above zero.
     pub const DEFAULT_MOTION_GATE: f64 = 0.05;
+    /// Default bound on the adaptation loop's natural frequency, rad/s: twice `Λ` of the
+    /// default gains. It leaves the paper's circle (a slow motion, small regressor) almost
+    /// unnormalised, and keeps the estimator stable on a designed excitation run at 60 % of
+    /// the torque limit on a plant much heavier than the prior, where the plain gradient
+    /// diverges.
+    pub const DEFAULT_BANDWIDTH: f64 = 100.0;
 
     /// From a prior rig, with equal outer-loop gains `kp` (1/s², e.g. 2500) and `kd` (1/s,
     /// e.g. 100) on both joints, `limit` N m, period `dt` s; the inertial base parameters
@@ -306,6 +322,7 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
             upper: phi0 + half,
             dead_zone: c(Self::DEFAULT_DEAD_ZONE),
             motion_gate: c(Self::DEFAULT_MOTION_GATE),
+            bandwidth: c(Self::DEFAULT_BANDWIDTH),
             dt,
             lambda: Vector2::new(l1, l2),
             ks: Vector2::new(k1, k2),
@@ -374,7 +391,7 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
         m: &JointState<T>,
         ddr: Vector2<T>,
         s: Vector2<T>,
-    ) -> Option<(BaseRegressor<T>, Vector2<T>)> {
+    ) -> Option<(BaseRegressor<T>, Vector2<T>, T)> {
         let model = &self.ct.model;
         let mut y = model.base_regressor(self.set, q, m.omega, ddr).ok()?;
         let speed = m.omega.norm();
@@ -389,7 +406,12 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
         let g = model.passive_jacobian(q).ok()?;
         let ma = model.reduced_with(q, &g, &m.omega).ma;
         let damping = ma * s.component_mul(&self.ks);
-        (y.iter().chain(damping.iter()).all(|x| x.is_finite())).then_some((y, damping))
+        // The smaller eigenvalue of the prior's M_a: the inertia the adaptation loop acts on.
+        let half = (ma.m11 + ma.m22) * c(0.5);
+        let det = ma.m11 * ma.m22 - ma.m12 * ma.m21;
+        let inertia = half - (half * half - det).max(T::zero()).sqrt();
+        (y.iter().chain(damping.iter()).all(|x| x.is_finite()) && inertia > T::zero())
+            .then_some((y, damping, inertia))
     }
 }
 
@@ -414,7 +436,7 @@ impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
         let law = self
             .guarded(m.theta)
             .and_then(|q| self.regressor(&q, m, ddr, s));
-        if let Some((y, damping)) = law {
+        if let Some((y, damping, inertia)) = law {
             let mut tau = y * self.estimate + damping;
             if !self.set.friction() {
                 tau += self.ct.model.friction(&m.omega);
@@ -428,7 +450,7 @@ impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
             };
             let moving = d.omega.norm() + acc >= self.motion_gate;
             if moving && !(out.saturated[0] || out.saturated[1]) {
-                self.adapt(&y, &s);
+                self.adapt(&y, &s, inertia);
             }
             return Ok(out);
         }
@@ -451,12 +473,23 @@ impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
 
 impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
     /// One estimator step: `φ̂ += dt Γ Yᵀ s` outside the dead zone, projected on the box.
-    fn adapt(&mut self, y: &BaseRegressor<T>, s: &Vector2<T>) {
+    fn adapt(&mut self, y: &BaseRegressor<T>, s: &Vector2<T>, inertia: T) {
         let norm = s.norm();
         if norm <= self.dead_zone || !norm.is_finite() {
             return;
         }
-        let scale = (T::one() - self.dead_zone / norm) * self.dt;
+        // The adaptation loop's natural frequency², tr(Y Γ Yᵀ) / M: normalised so that it
+        // never exceeds `bandwidth`.
+        let mut w2 = T::zero();
+        for (col, g) in y.column_iter().zip(self.gamma.iter()) {
+            w2 += col.norm_squared() * *g;
+        }
+        let cap = self.bandwidth * self.bandwidth;
+        let normal = T::one() + w2 / (inertia * cap);
+        if !normal.is_finite() {
+            return;
+        }
+        let scale = (T::one() - self.dead_zone / norm) * self.dt / normal;
         let step = self.gamma.component_mul(&(y.transpose() * s)) * scale;
         if !step.iter().all(|x| x.is_finite()) {
             return;

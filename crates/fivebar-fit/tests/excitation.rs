@@ -5,7 +5,8 @@
 
 use fivebar_core::nalgebra::{DMatrix, Vector2};
 use fivebar_core::{
-    Assembly, FiveBar, FourierSeries, FourierTrajectory, JointPath, Sign, WorkingMode,
+    AdaptiveComputedTorque, Assembly, Controller, FiveBar, FourierSeries, FourierTrajectory,
+    JointPath, JointState, Params, Sign, WorkingMode,
 };
 use fivebar_fit::{ExcitationError, ExcitationOptions, design_excitation, workspace_centre};
 
@@ -205,4 +206,90 @@ fn bad_arguments_are_refused() {
         "{e:?}"
     );
     assert!(e.to_string().contains("no excitation"), "{e}");
+}
+
+/// One RK4 step of the core's forward dynamics under a held torque.
+fn rk4(
+    rig: &FiveBar<f64>,
+    th: Vector2<f64>,
+    om: Vector2<f64>,
+    tau: Vector2<f64>,
+    h: f64,
+) -> (Vector2<f64>, Vector2<f64>) {
+    let f = |th: Vector2<f64>, om: Vector2<f64>| {
+        let q = rig.forward_kinematics(th, ASM).unwrap();
+        (om, rig.forward_dynamics(&q, om, tau).unwrap())
+    };
+    let (k1t, k1o) = f(th, om);
+    let (k2t, k2o) = f(th + k1t * (h / 2.0), om + k1o * (h / 2.0));
+    let (k3t, k3o) = f(th + k2t * (h / 2.0), om + k2o * (h / 2.0));
+    let (k4t, k4o) = f(th + k3t * h, om + k3o * h);
+    (
+        th + (k1t + k2t * 2.0 + k3t * 2.0 + k4t) * (h / 6.0),
+        om + (k1o + k2o * 2.0 + k3o * 2.0 + k4o) * (h / 6.0),
+    )
+}
+
+/// A designed excitation is what lets an adaptive law learn: on a plant much heavier than
+/// its prior (0.2 kg at P, distal links +20 %), run on a 40 s excitation designed on the
+/// prior with the default 60 % torque share (so the plant saturates the motors at times),
+/// the adaptive computed-torque law stays stable and ends with every inertial base
+/// parameter within 10 % of the plant's (on the paper's circle some stay tens of percent
+/// off), and tracks several times better at the end than at the start.
+#[test]
+fn adaptive_law_learns_every_base_parameter_on_a_designed_excitation() {
+    let prior = FiveBar::default_rig();
+    let mut p = Params::default_rig();
+    p.payload = 0.2;
+    for i in [1, 3] {
+        p.links[i].mass *= 1.2;
+        p.links[i].inertia *= 1.2;
+    }
+    let plant = FiveBar::new(p).unwrap();
+    let duration = 40.0;
+    let path = design_excitation(
+        &prior,
+        duration,
+        LIMIT,
+        MODE,
+        ASM,
+        0,
+        &ExcitationOptions::default(),
+    )
+    .unwrap();
+    let dt = 1.0 / 400.0;
+    let mut a = AdaptiveComputedTorque::new(prior, ASM, 2500.0, 100.0, LIMIT, dt).unwrap();
+    let j0 = path.sample(0.0).unwrap();
+    let (mut th, mut om) = (j0.theta, j0.omega);
+    let (mut saturated, mut errs) = (0, Vec::new());
+    let n = (duration / dt) as usize;
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let m = JointState {
+            theta: th,
+            omega: om,
+        };
+        let out = a.step(&m, &path.sample(t).unwrap()).unwrap();
+        saturated += out.saturated.iter().any(|s| *s) as usize;
+        for _ in 0..10 {
+            (th, om) = rk4(&plant, th, om, out.torque, dt / 10.0);
+        }
+        errs.push((path.sample(t + dt).unwrap().theta - th).amax());
+    }
+    let rms = |a: f64, b: f64| {
+        let w = &errs[(a / dt) as usize..(b / dt) as usize];
+        (w.iter().map(|x| x * x).sum::<f64>() / w.len() as f64).sqrt()
+    };
+    let truth = plant.base_parameters(a.set);
+    let est = a.base_parameters();
+    let rel: Vec<f64> = (0..a.set.k())
+        .map(|i| (est[i] - truth[i]) / truth[i])
+        .collect();
+    let (first, last) = (rms(0.0, 5.0), rms(duration - 5.0, duration));
+    eprintln!(
+        "[property] adaptive CT on a designed 40 s excitation, heavy plant: {saturated} of {n} ticks saturated, RMS angle error first 5 s {first:.2e} rad, last 5 s {last:.2e} rad; relative errors of {:?}: {rel:.3?}",
+        a.set.names()
+    );
+    assert!(rel.iter().all(|r| r.abs() < 0.1), "{rel:?}");
+    assert!(last * 3.0 < first, "{first} {last}");
 }

@@ -170,9 +170,9 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// `C(q, θ̇) θ̇_r` that the textbook law asks for; but the textbook proof uses `C` only
 /// through `sᵀ(Ṁ - 2C) s = 0`, and writing `C θ̇_r = h_a - C s` and replacing `C s` by
 /// `½ Ṁ s` leaves `V = ½ sᵀ M_a s + ½ φ̃ᵀ Γ⁻¹ φ̃` with `V̇ = -sᵀ K_D s` exactly as before. So
-/// `Y = Y_b(q, θ̇, θ̈_r) + ½ ∂/∂t[Y_b(q, 0, s) - Y_b(q, 0, 0)]`, the second term (the
-/// regressor of `Ṁ_a s`) a central difference of the inertia regressor along `θ̇` (a
-/// directional derivative in the active angles, step ∛ε rad). No acceleration is measured
+/// `Y = Y_b(q, θ̇, θ̈_r) + ½ ∂/∂t[Y_b(q, 0, s) - Y_b(q, 0, 0)]` (at fixed `s`), the second
+/// term (the regressor of `Ṁ_a s`) a central difference of the inertia regressor along
+/// `θ̇` (a directional derivative in the active angles, step ∛ε rad). No acceleration is measured
 /// and no model is inverted: the estimates need not stay physically consistent for the
 /// proof, only bounded.
 ///
@@ -181,22 +181,26 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// `M_a⁰` the prior's inertia, so that with an exact model the error obeys
 /// `ë + kd ė + kp e = 0` as under [`ComputedTorque`].
 ///
-/// Robustness: the update is divided by `1 + tr(Y Γ Yᵀ) / (M bandwidth²)` (a normalised
-/// gradient: on a fast, rich trajectory the plain gradient at 400 Hz outruns the tracking
-/// loop and diverges; where the divisor departs from 1 the cancellation in `V̇` above is
-/// only partial, the price of a bounded adaptation rate); the estimates are projected onto
-/// a box `[lower, upper]` around the prior (clamping, the projection for a diagonal Γ);
-/// the update is scaled by
-/// `max(0, 1 - dead_zone / |s|)` so that small residuals do not feed it; it only runs while
-/// the desired motion moves, `|θ̇_d| + |θ̈_d| / Λ >= motion_gate`, because a trajectory that
-/// holds still excites nothing and the estimator would only integrate sensor noise
-/// (quantised angles keep `|s| = Λ |e|` above any useful dead zone); and the estimates are
-/// held while a motor saturates (the torque applied is not the law's) or the law is
-/// degraded. Degraded mode: when the
-/// measured configuration is closer than `guard` to a singularity (or does not assemble),
-/// the current model's torque for `u = θ̈_d + kd ė + kp e` is evaluated at the desired
-/// configuration instead, and if that fails too the outer loop is scaled by the prior's
-/// inertia bound, as in [`ComputedTorque`]. The torque is finite and within the limits.
+/// Robustness:
+/// - the update is divided by `1 + tr(Y Γ Yᵀ) / (M bandwidth²)`, a normalised gradient: on
+///   a fast, rich trajectory the plain gradient at 400 Hz outruns the tracking loop and
+///   diverges. Where the divisor departs from 1 the cancellation in `V̇` above is only
+///   partial, the price of a bounded adaptation rate;
+/// - the estimates are projected onto a box `[lower, upper]` around the prior (clamping,
+///   the projection for a diagonal Γ);
+/// - the update is scaled by `max(0, 1 - dead_zone / |s|)`, so that small residuals do not
+///   feed it;
+/// - it only runs while the desired motion moves, `|θ̇_d| + |θ̈_d| / Λ >= motion_gate`: a
+///   trajectory that holds still excites nothing, and the estimator would only integrate
+///   sensor noise (quantised angles keep `|s| = Λ |e|` above any useful dead zone);
+/// - the estimates are held while a motor saturates (the torque applied is not the law's)
+///   or the law is degraded.
+///
+/// Degraded mode: when the measured configuration is closer than `guard` to a singularity
+/// (or does not assemble), the current model's torque for `u = θ̈_d + kd ė + kp e` is
+/// evaluated at the desired configuration instead, and if that fails too the outer loop is
+/// scaled by the prior's inertia bound, as in [`ComputedTorque`]. The torque is finite and
+/// within the limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptiveComputedTorque<T> {
     /// The prior's computed-torque law: its model (the prior), assembly, outer-loop gains

@@ -69,7 +69,10 @@ pub(crate) fn saturate<T: RealField + Copy>(
     }
 }
 
-fn check_inputs<T: RealField + Copy>(m: &JointState<T>, d: &JointPoint<T>) -> Result<(), Error> {
+pub(crate) fn check_inputs<T: RealField + Copy>(
+    m: &JointState<T>,
+    d: &JointPoint<T>,
+) -> Result<(), Error> {
     finite2(&m.theta, "measured theta")?;
     finite2(&m.omega, "measured omega")?;
     finite2(&d.theta, "desired theta")?;
@@ -107,7 +110,7 @@ pub(crate) fn check_gains<T: RealField + Copy>(
 }
 
 /// Position error `θ_d - θ`, wrapped so that a desired angle across ±π is not a full turn.
-fn angle_error<T: RealField + Copy>(d: &Vector2<T>, m: &Vector2<T>) -> Vector2<T> {
+pub(crate) fn angle_error<T: RealField + Copy>(d: &Vector2<T>, m: &Vector2<T>) -> Vector2<T> {
     Vector2::new(wrap_angle(d.x - m.x), wrap_angle(d.y - m.y))
 }
 
@@ -218,7 +221,7 @@ pub struct ComputedTorque<T> {
     pub limit: Vector2<T>,
     /// Singularity measure below which the law degrades (dimensionless). Default 0.02.
     pub guard: T,
-    fallback_inertia: Vector2<T>,
+    pub(crate) fallback_inertia: Vector2<T>,
 }
 
 impl<T: RealField + Copy> ComputedTorque<T> {

@@ -214,7 +214,7 @@ impl Arrow {
     /// An arrow from `at` along `f` (N), `ARROW_SCALE` m a newton; none for a zero force.
     fn force(at: [f64; 2], f: [f64; 2], color: Color) -> Option<Self> {
         let len = f[0].hypot(f[1]) * ARROW_SCALE;
-        if !(len > 1e-6) {
+        if len.is_nan() || len <= 1e-6 {
             return None;
         }
         let half = 0.5 * f[1].atan2(f[0]);

@@ -1,0 +1,513 @@
+//! Control that survives a wrong model: computed torque with integral action on the outer
+//! loop, and an adaptive computed-torque law that estimates the base parameters online.
+
+use nalgebra::{RealField, Vector2};
+
+use crate::control::{angle_error, check_gains, check_inputs, check_limit, saturate};
+use crate::util::{c, to_f64};
+use crate::{
+    Assembly, BaseRegressor, BaseSet, BaseVector, ComputedTorque, Configuration, ControlOutput,
+    Controller, Error, FiveBar, JointPoint, JointState,
+};
+
+/// Checks a control period.
+fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
+    if dt.is_finite() && dt > T::zero() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "dt",
+            expected: "a finite value > 0",
+            value: to_f64(dt),
+        })
+    }
+}
+
+/// Computed torque (the paper's law, [`ComputedTorque`]) with integral action on the outer
+/// loop:
+///
+/// $$u = \ddot\theta_d + K_d \dot e + K_p e + K_i \textstyle\int e\,dt, \qquad
+/// \tau_a = M_a u + h_a + \text{friction},$$
+///
+/// with `e = θ_d - θ` (wrapped). With an exact model the active joints obey
+/// $\dddot e + K_d \ddot e + K_p \dot e + K_i e = 0$; [`ComputedTorqueIntegral::new`] puts
+/// its three roots at one real pole $-\omega_n$: $K_p = 3\omega_n^2$, $K_d = 3\omega_n$,
+/// $K_i = \omega_n^3$. A wrong model leaves a disturbance $M_a^{-1}(\Delta M \ddot\theta +
+/// \Delta h)$ on that loop; the integrator removes its constant part and attenuates its slow
+/// part (the paper's circle runs at 1 Hz, far below $\omega_n$).
+///
+/// The inner law is a [`ComputedTorque`] fed the desired acceleration plus the integral
+/// term, so its degraded mode near singularities is reused as is. Anti-windup: the
+/// integrator only runs while neither motor saturates and the law is not degraded
+/// (conditional integration), and its contribution `Ki ∫e` is clamped to
+/// `±integral_limit` (rad/s²).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComputedTorqueIntegral<T> {
+    /// The computed-torque law it wraps: model, assembly, `Kp`, `Kd`, torque limit, guard.
+    pub ct: ComputedTorque<T>,
+    /// Integral gain per joint, 1/s³ (ωn³). Default rig at ωn = 50 rad/s: 125 000.
+    pub ki: Vector2<T>,
+    /// Bound on the integral term `|Ki ∫e|` per joint, rad/s². Default: the acceleration
+    /// that half the torque limit gives on the model's largest joint inertia
+    /// ([`ComputedTorqueIntegral::DEFAULT_INTEGRAL_SHARE`]); about 19 rad/s² on the
+    /// default rig with 1 N m motors.
+    pub integral_limit: Vector2<T>,
+    /// Control period, s (the paper: 1/400).
+    pub dt: T,
+    integral: Vector2<T>,
+}
+
+impl<T: RealField + Copy> ComputedTorqueIntegral<T> {
+    /// Share of the torque limit the integral term may command by default (dimensionless):
+    /// enough to cancel a model error of that size, leaving the rest for the trajectory
+    /// and the proportional-derivative feedback.
+    pub const DEFAULT_INTEGRAL_SHARE: f64 = 0.5;
+
+    /// A triple real pole at `-natural_frequency` (rad/s): `Kp = 3ωn²`, `Kd = 3ωn`,
+    /// `Ki = ωn³`, equal on both joints; `limit` in N m, `dt` in s.
+    pub fn new(
+        model: FiveBar<T>,
+        assembly: Assembly,
+        natural_frequency: T,
+        limit: T,
+        dt: T,
+    ) -> Result<Self, Error> {
+        let wn = natural_frequency;
+        let three: T = c(3.0);
+        Self::with_gains(
+            model,
+            assembly,
+            Vector2::repeat(three * wn * wn),
+            Vector2::repeat(three * wn),
+            Vector2::repeat(wn * wn * wn),
+            Vector2::repeat(limit),
+            dt,
+        )
+    }
+
+    /// Per-joint gains (`kp` in 1/s², `kd` in 1/s, `ki` in 1/s³), limits (N m) and the
+    /// period (s), validated; the integral clamp takes its default.
+    pub fn with_gains(
+        model: FiveBar<T>,
+        assembly: Assembly,
+        kp: Vector2<T>,
+        kd: Vector2<T>,
+        ki: Vector2<T>,
+        limit: Vector2<T>,
+        dt: T,
+    ) -> Result<Self, Error> {
+        check_gains("ki", &ki)?;
+        check_dt(dt)?;
+        let ct = ComputedTorque::with_gains(model, assembly, kp, kd, limit)?;
+        let share: T = c(Self::DEFAULT_INTEGRAL_SHARE);
+        let integral_limit = limit.component_div(&ct.fallback_inertia) * share;
+        check_limit(&integral_limit).map_err(|_| Error::InvalidParameter {
+            name: "integral_limit",
+            expected: "a finite value > 0 (torque limit over the model's inertia)",
+            value: to_f64(integral_limit.min()),
+        })?;
+        Ok(Self {
+            ct,
+            ki,
+            integral_limit,
+            dt,
+            integral: Vector2::zeros(),
+        })
+    }
+
+    /// The integral term `Ki ∫e` the next step adds to the desired acceleration, rad/s².
+    pub fn integral_term(&self) -> Vector2<T> {
+        self.ki.component_mul(&self.integral)
+    }
+
+    /// Keeps `|Ki ∫e| <= integral_limit` (a zero gain keeps a zero state).
+    fn clamp(&mut self) {
+        let one = |z: T, k: T, lim: T| -> T {
+            if k > T::zero() {
+                let zmax = lim / k;
+                z.max(-zmax).min(zmax)
+            } else {
+                T::zero()
+            }
+        };
+        let (z, k, l) = (self.integral, self.ki, self.integral_limit);
+        self.integral = Vector2::new(one(z.x, k.x, l.x), one(z.y, k.y, l.y));
+    }
+}
+
+impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
+    fn step(&mut self, m: &JointState<T>, d: &JointPoint<T>) -> Result<ControlOutput<T>, Error> {
+        check_inputs(m, d)?;
+        let e = angle_error(&d.theta, &m.theta);
+        let shifted = JointPoint {
+            alpha: d.alpha + self.integral_term(),
+            ..*d
+        };
+        let out = self.ct.step(m, &shifted)?;
+        if !(out.saturated[0] || out.saturated[1] || out.degraded) {
+            self.integral += e * self.dt;
+            self.clamp();
+        }
+        Ok(out)
+    }
+
+    fn reset(&mut self) {
+        self.integral = Vector2::zeros();
+    }
+}
+
+/// Adaptive computed torque on the closed chain (Slotine–Li), estimating the rig's base
+/// parameters online from a prior [`FiveBar`].
+///
+/// With `e = θ_d - θ`, the reference rates `θ̇_r = θ̇_d + Λ e`, `θ̈_r = θ̈_d + Λ ė` and the
+/// sliding variable `s = ė + Λ e = θ̇_r - θ̇`, the law and the estimator are
+///
+/// $$\tau_a = Y \hat\varphi + K_D s, \qquad \dot{\hat\varphi} = \Gamma Y^\top s, \qquad
+/// Y \varphi = M_a(q)\,\ddot\theta_r + h_a(q, \dot\theta) + \tfrac12 \dot M_a(q, \dot\theta)\, s,$$
+///
+/// with `Y` linear in the base parameters `φ` ([`FiveBar::base_parameters`]). Why this form:
+/// the base regressor gives `Y_b(q, θ̇, θ̈) φ = M_a θ̈ + h_a(q, θ̇)` only, not the split
+/// `C(q, θ̇) θ̇_r` that the textbook law asks for; but the textbook proof uses `C` only
+/// through `sᵀ(Ṁ - 2C) s = 0`, and writing `C θ̇_r = h_a - C s` and replacing `C s` by
+/// `½ Ṁ s` leaves `V = ½ sᵀ M_a s + ½ φ̃ᵀ Γ⁻¹ φ̃` with `V̇ = -sᵀ K_D s` exactly as before. So
+/// `Y = Y_b(q, θ̇, θ̈_r) + ½ ∂/∂t[Y_b(q, 0, s) - Y_b(q, 0, 0)]` (at fixed `s`), the second
+/// term (the regressor of `Ṁ_a s`) a central difference of the inertia regressor along
+/// `θ̇` (a directional derivative in the active angles, step ∛ε rad). No acceleration is measured
+/// and no model is inverted: the estimates need not stay physically consistent for the
+/// proof, only bounded.
+///
+/// Gains from the computed-torque ones (`kp` 1/s², `kd` 1/s): `Λ` is a root of
+/// `Λ² - kd Λ + kp = 0` (the smaller; `kd/2` if complex) and `K_D = (kd - Λ) M_a⁰(q)` with
+/// `M_a⁰` the prior's inertia, so that with an exact model the error obeys
+/// `ë + kd ė + kp e = 0` as under [`ComputedTorque`].
+///
+/// Robustness:
+/// - the update is divided by `1 + tr(Y Γ Yᵀ) / (M bandwidth²)`, a normalised gradient: on
+///   a fast, rich trajectory the plain gradient at 400 Hz outruns the tracking loop and
+///   diverges. Where the divisor departs from 1 the cancellation in `V̇` above is only
+///   partial, the price of a bounded adaptation rate;
+/// - the estimates are projected onto a box `[lower, upper]` around the prior (clamping,
+///   the projection for a diagonal Γ);
+/// - the update is scaled by `max(0, 1 - dead_zone / |s|)`, so that small residuals do not
+///   feed it;
+/// - it only runs while the desired motion moves, `|θ̇_d| + |θ̈_d| / Λ >= motion_gate`: a
+///   trajectory that holds still excites nothing, and the estimator would only integrate
+///   sensor noise (quantised angles keep `|s| = Λ |e|` above any useful dead zone);
+/// - the estimates are held while a motor saturates (the torque applied is not the law's)
+///   or the law is degraded.
+///
+/// Degraded mode: when the measured configuration is closer than `guard` to a singularity
+/// (or does not assemble), the current model's torque for `u = θ̈_d + kd ė + kp e` is
+/// evaluated at the desired configuration instead, and if that fails too the outer loop is
+/// scaled by the prior's inertia bound, as in [`ComputedTorque`]. The torque is finite and
+/// within the limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveComputedTorque<T> {
+    /// The prior's computed-torque law: its model (the prior), assembly, outer-loop gains
+    /// `kp`, `kd`, torque limit and singularity guard are this law's.
+    pub ct: ComputedTorque<T>,
+    /// Which base parameters are estimated (friction only if asked for).
+    pub set: BaseSet,
+    /// Adaptation gain per base parameter (Γ diagonal), in (parameter unit)² / (N m rad).
+    /// Default: [`AdaptiveComputedTorque::DEFAULT_ADAPTATION`] times the square of the
+    /// parameter's scale (prior value plus floor), so that all adapt at the same relative
+    /// rate.
+    pub gamma: BaseVector<T>,
+    /// Lower end of the box of estimates, in each parameter's unit.
+    pub lower: BaseVector<T>,
+    /// Upper end of the box of estimates.
+    pub upper: BaseVector<T>,
+    /// Dead zone on `|s|`, rad/s: no adaptation below it. Default
+    /// [`AdaptiveComputedTorque::DEFAULT_DEAD_ZONE`]; set it above the noise of the
+    /// measured rates.
+    pub dead_zone: T,
+    /// The desired motion's `|θ̇_d| + |θ̈_d| / Λ` below which the estimates are held, rad/s.
+    /// Default [`AdaptiveComputedTorque::DEFAULT_MOTION_GATE`]; 0 adapts always.
+    pub motion_gate: T,
+    /// Bound on the adaptation loop's natural frequency, rad/s: the update is divided by
+    /// `1 + tr(Y Γ Yᵀ) / (M bandwidth²)` (`M` the prior's smaller inertia eigenvalue), a
+    /// normalised gradient, so that a fast, rich trajectory does not drive the estimator
+    /// faster than the tracking loop it feeds. Default
+    /// [`AdaptiveComputedTorque::DEFAULT_BANDWIDTH`].
+    pub bandwidth: T,
+    /// Control period, s (the paper: 1/400).
+    pub dt: T,
+    lambda: Vector2<T>,
+    ks: Vector2<T>,
+    prior: BaseVector<T>,
+    estimate: BaseVector<T>,
+}
+
+impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
+    /// Default adaptation rate, 1/(N m rad): Γ's diagonal over the squared parameter
+    /// scales. Tuned on the default rig: a 0.2 kg payload is learnt within a few seconds of
+    /// the paper's circle.
+    pub const DEFAULT_ADAPTATION: f64 = 8000.0;
+    /// Default half-width of the box of estimates, relative to each parameter's scale: the
+    /// estimates may move by up to three times the scale from the prior either way (a 0.2 kg
+    /// payload on the default rig moves `ZZ4R` by 1.5 times its scale).
+    pub const DEFAULT_BOX: f64 = 3.0;
+    /// Default dead zone on `|s|`, rad/s: the residual of computed torque with an exact
+    /// model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad), so that learning
+    /// goes on down to that level. Noisier rate estimates need a larger one: white
+    /// noise above it makes the estimates wander (within their box).
+    pub const DEFAULT_DEAD_ZONE: f64 = 5e-4;
+    /// Default motion gate, rad/s: well below the rates of any trajectory worth learning
+    /// from (the paper's circle turns the motors at about 1.5 rad/s), well above zero.
+    pub const DEFAULT_MOTION_GATE: f64 = 0.05;
+    /// Default bound on the adaptation loop's natural frequency, rad/s: twice `Λ` of the
+    /// default gains. It leaves the paper's circle (a slow motion, small regressor) almost
+    /// unnormalised, and keeps the estimator stable on a designed excitation run at 60 % of
+    /// the torque limit on a plant much heavier than the prior, where the plain gradient
+    /// diverges.
+    pub const DEFAULT_BANDWIDTH: f64 = 100.0;
+
+    /// From a prior rig, with equal outer-loop gains `kp` (1/s², e.g. 2500) and `kd` (1/s,
+    /// e.g. 100) on both joints, `limit` N m, period `dt` s; the inertial base parameters
+    /// (and the first moments if the prior has gravity) are estimated, friction is the
+    /// prior's.
+    pub fn new(
+        prior: FiveBar<T>,
+        assembly: Assembly,
+        kp: T,
+        kd: T,
+        limit: T,
+        dt: T,
+    ) -> Result<Self, Error> {
+        Self::with_gains(
+            prior,
+            assembly,
+            Vector2::repeat(kp),
+            Vector2::repeat(kd),
+            Vector2::repeat(limit),
+            dt,
+            false,
+        )
+    }
+
+    /// Per-joint gains and limits, and whether friction is estimated too.
+    pub fn with_gains(
+        prior: FiveBar<T>,
+        assembly: Assembly,
+        kp: Vector2<T>,
+        kd: Vector2<T>,
+        limit: Vector2<T>,
+        dt: T,
+        estimate_friction: bool,
+    ) -> Result<Self, Error> {
+        check_dt(dt)?;
+        let ct = ComputedTorque::with_gains(prior, assembly, kp, kd, limit)?;
+        let root = |kp: T, kd: T| -> (T, T) {
+            let disc = kd * kd - c::<T>(4.0) * kp;
+            let lambda = if disc > T::zero() {
+                (kd - disc.sqrt()) * c(0.5)
+            } else {
+                kd * c(0.5)
+            };
+            (lambda, kd - lambda)
+        };
+        let (l1, k1) = root(kp.x, kd.x);
+        let (l2, k2) = root(kp.y, kd.y);
+        let set = prior.base_set(estimate_friction);
+        let phi0 = prior.base_parameters(set);
+        let names = set.names();
+        let mut scale = BaseVector::zeros();
+        for (i, s) in scale.iter_mut().enumerate() {
+            if let Some(name) = names.get(i) {
+                *s = phi0.get(i).copied().unwrap_or(T::zero()).abs() + scale_floor(name);
+            }
+        }
+        let half = scale * c::<T>(Self::DEFAULT_BOX);
+        Ok(Self {
+            ct,
+            set,
+            gamma: scale.component_mul(&scale) * c::<T>(Self::DEFAULT_ADAPTATION),
+            lower: phi0 - half,
+            upper: phi0 + half,
+            dead_zone: c(Self::DEFAULT_DEAD_ZONE),
+            motion_gate: c(Self::DEFAULT_MOTION_GATE),
+            bandwidth: c(Self::DEFAULT_BANDWIDTH),
+            dt,
+            lambda: Vector2::new(l1, l2),
+            ks: Vector2::new(k1, k2),
+            prior: phi0,
+            estimate: phi0,
+        })
+    }
+
+    /// The current estimate of the base parameters (in `set`'s order; see
+    /// [`FiveBar::base_parameters`]).
+    pub fn base_parameters(&self) -> BaseVector<T> {
+        self.estimate
+    }
+
+    /// The prior's base parameters, where [`Controller::reset`] returns.
+    pub fn prior_parameters(&self) -> BaseVector<T> {
+        self.prior
+    }
+
+    /// `Λ` per joint, 1/s.
+    pub fn lambda(&self) -> Vector2<T> {
+        self.lambda
+    }
+
+    /// The model's torque `Y_b(q, ω, a) φ̂` at a guarded configuration, plus the prior's
+    /// friction when friction is not estimated.
+    fn model_torque(
+        &self,
+        q: &Configuration<T>,
+        w: Vector2<T>,
+        a: Vector2<T>,
+    ) -> Option<Vector2<T>> {
+        let y = self.ct.model.base_regressor(self.set, q, w, a).ok()?;
+        let mut tau = y * self.estimate;
+        if !self.set.friction() {
+            tau += self.ct.model.friction(&w);
+        }
+        tau.iter().all(|x| x.is_finite()).then_some(tau)
+    }
+
+    /// A configuration at `theta` in the law's assembly, clear of the guard.
+    fn guarded(&self, theta: Vector2<T>) -> Option<Configuration<T>> {
+        let q = self
+            .ct
+            .model
+            .forward_kinematics(theta, self.ct.assembly)
+            .ok()?;
+        let (_, measure) = q.singularity().min();
+        (measure >= self.ct.guard && q.assembly() == self.ct.assembly).then_some(q)
+    }
+
+    /// The inertia regressor `Y_b(q, 0, x) - Y_b(q, 0, 0)` at active angles `theta`.
+    fn inertia_regressor(&self, theta: Vector2<T>, x: Vector2<T>) -> Option<BaseRegressor<T>> {
+        let m = &self.ct.model;
+        let q = m.forward_kinematics(theta, self.ct.assembly).ok()?;
+        let z = Vector2::zeros();
+        let a = m.base_regressor(self.set, &q, z, x).ok()?;
+        let b = m.base_regressor(self.set, &q, z, z).ok()?;
+        Some(a - b)
+    }
+
+    /// The Slotine–Li regressor and the torque `K_D s` at a guarded configuration.
+    fn regressor(
+        &self,
+        q: &Configuration<T>,
+        m: &JointState<T>,
+        ddr: Vector2<T>,
+        s: Vector2<T>,
+    ) -> Option<(BaseRegressor<T>, Vector2<T>, T)> {
+        let model = &self.ct.model;
+        let mut y = model.base_regressor(self.set, q, m.omega, ddr).ok()?;
+        let speed = m.omega.norm();
+        if speed > T::zero() {
+            // ½ Ṁ s: the inertia regressor's derivative along θ̇, by central differences.
+            let h = T::default_epsilon().cbrt();
+            let dir = m.omega / speed;
+            let ahead = self.inertia_regressor(m.theta + dir * h, s)?;
+            let behind = self.inertia_regressor(m.theta - dir * h, s)?;
+            y += (ahead - behind) * (speed / (h * c(4.0)));
+        }
+        let g = model.passive_jacobian(q).ok()?;
+        let ma = model.reduced_with(q, &g, &m.omega).ma;
+        let damping = ma * s.component_mul(&self.ks);
+        // The smaller eigenvalue of the prior's M_a: the inertia the adaptation loop acts on.
+        let half = (ma.m11 + ma.m22) * c(0.5);
+        let det = ma.m11 * ma.m22 - ma.m12 * ma.m21;
+        let inertia = half - (half * half - det).max(T::zero()).sqrt();
+        (y.iter().chain(damping.iter()).all(|x| x.is_finite()) && inertia > T::zero())
+            .then_some((y, damping, inertia))
+    }
+}
+
+/// A floor under a base parameter's scale, by its kind (from its name): what a small
+/// desktop rig's parameters of that kind are, so that a parameter the prior puts at zero
+/// still gets a box and an adaptation rate.
+fn scale_floor<T: RealField + Copy>(name: &str) -> T {
+    c(match name.get(..2) {
+        Some("ZZ") => 1e-3,
+        Some("MX") => 1e-2,
+        _ => 1e-2,
+    })
+}
+
+impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
+    fn step(&mut self, m: &JointState<T>, d: &JointPoint<T>) -> Result<ControlOutput<T>, Error> {
+        check_inputs(m, d)?;
+        let e = angle_error(&d.theta, &m.theta);
+        let de = d.omega - m.omega;
+        let s = de + self.lambda.component_mul(&e);
+        let ddr = d.alpha + self.lambda.component_mul(&de);
+        let law = self
+            .guarded(m.theta)
+            .and_then(|q| self.regressor(&q, m, ddr, s));
+        if let Some((y, damping, inertia)) = law {
+            let mut tau = y * self.estimate + damping;
+            if !self.set.friction() {
+                tau += self.ct.model.friction(&m.omega);
+            }
+            let out = saturate(tau, &self.ct.limit);
+            let lam = (self.lambda.x + self.lambda.y) * c(0.5);
+            let acc = if lam > T::zero() {
+                d.alpha.norm() / lam
+            } else {
+                T::zero()
+            };
+            let moving = d.omega.norm() + acc >= self.motion_gate;
+            if moving && !(out.saturated[0] || out.saturated[1]) {
+                self.adapt(&y, &s, inertia);
+            }
+            return Ok(out);
+        }
+        let fb = self.ct.kp.component_mul(&e) + self.ct.kd.component_mul(&de);
+        let u = d.alpha + fb;
+        let tau = self
+            .guarded(d.theta)
+            .and_then(|q| self.model_torque(&q, d.omega, u))
+            .unwrap_or_else(|| self.ct.fallback_inertia.component_mul(&fb));
+        let mut out = saturate(tau, &self.ct.limit);
+        out.degraded = true;
+        Ok(out)
+    }
+
+    /// Back to the prior's estimates.
+    fn reset(&mut self) {
+        self.estimate = self.prior;
+    }
+}
+
+impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
+    /// One estimator step: `φ̂ += dt Γ Yᵀ s` outside the dead zone, projected on the box.
+    fn adapt(&mut self, y: &BaseRegressor<T>, s: &Vector2<T>, inertia: T) {
+        let norm = s.norm();
+        if norm <= self.dead_zone || !norm.is_finite() {
+            return;
+        }
+        // The adaptation loop's natural frequency², tr(Y Γ Yᵀ) / M: normalised so that it
+        // never exceeds `bandwidth`.
+        let mut w2 = T::zero();
+        for (col, g) in y.column_iter().zip(self.gamma.iter()) {
+            w2 += col.norm_squared() * *g;
+        }
+        let cap = self.bandwidth * self.bandwidth;
+        let normal = T::one() + w2 / (inertia * cap);
+        if !normal.is_finite() {
+            return;
+        }
+        let scale = (T::one() - self.dead_zone / norm) * self.dt / normal;
+        let step = self.gamma.component_mul(&(y.transpose() * s)) * scale;
+        if !step.iter().all(|x| x.is_finite()) {
+            return;
+        }
+        let next = self.estimate + step;
+        for i in 0..self.set.k() {
+            if let (Some(x), Some(lo), Some(hi), Some(v)) = (
+                self.estimate.get_mut(i),
+                self.lower.get(i),
+                self.upper.get(i),
+                next.get(i),
+            ) {
+                *x = v.max(*lo).min(*hi);
+            }
+        }
+    }
+}

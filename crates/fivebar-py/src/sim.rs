@@ -9,8 +9,7 @@ use fivebar_core::nalgebra::Vector2;
 use fivebar_sim::log::read_log;
 use fivebar_sim::record::{COLUMNS, Kind, Values};
 use fivebar_sim::{
-    ControllerSpec, CtGains, PdGains, Scenario, ScoreWindow, Series, TrajectorySpec,
-    VelocityEstimate,
+    ControllerSpec, CtGains, PdGains, Scenario, ScoreWindow, Series, VelocityEstimate,
 };
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -224,29 +223,13 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
             },
         )?
         .into_any(),
-        ControllerSpec::Impedance(_) => {
-            return Err(PyTypeError::new_err(
-                "impedance scenarios are not yet exposed to Python",
-            ));
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "{} scenarios are not exposed to Python yet",
+                other.name()
+            )));
         }
     })
-}
-
-/// The default scoring window of a path over a run of `duration` seconds.
-fn default_score(t: &TrajectorySpec, duration: f64) -> ScoreWindow {
-    match t {
-        TrajectorySpec::Circle(c) => {
-            let w = ScoreWindow::for_circle(c);
-            ScoreWindow {
-                start: w.start.min(duration),
-                end: w.end.min(duration).max(w.start.min(duration)),
-            }
-        }
-        TrajectorySpec::PointToPoint(_) => ScoreWindow {
-            start: 0.0,
-            end: duration,
-        },
-    }
 }
 
 /// A closed-loop run on the rapier plant: rig, model, path, controller, sensors and rates.
@@ -296,15 +279,12 @@ impl PyScenario {
         }
         if let Some(t) = trajectory {
             s.trajectory = path_from_py(t)?;
-            s.duration = match s.trajectory {
-                TrajectorySpec::Circle(c) => c.duration,
-                TrajectorySpec::PointToPoint(p) => p.duration,
-            };
+            s.duration = s.trajectory.duration();
         }
         if let Some(d) = duration {
             s.duration = d;
         }
-        s.score = default_score(&s.trajectory, s.duration);
+        s.score = ScoreWindow::default_for(&s.trajectory, s.duration);
         if let Some(w) = score {
             let [start, end] = numbers::<2>(w, "score")?;
             s.score = ScoreWindow { start, end };

@@ -20,6 +20,11 @@ pub(crate) fn path_to_py(path: Path, py: Python<'_>) -> PyResult<Bound<'_, PyAny
     Ok(match path {
         Path::Circle(inner) => Bound::new(py, PyCircle { inner })?.into_any(),
         Path::PointToPoint(inner) => Bound::new(py, PyPointToPoint { inner })?.into_any(),
+        Path::Excitation { .. } => {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "excitation scenarios are not exposed to Python yet",
+            ));
+        }
     })
 }
 

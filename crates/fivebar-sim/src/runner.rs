@@ -4,7 +4,8 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use fivebar_core::{
-    Assembly, ComputedTorque, ControlOutput, Controller, Encoder, FiveBar, Impedance, JointPath,
+    AdaptiveComputedTorque, Assembly, ComputedTorque, ComputedTorqueIntegral, ControlOutput,
+    Controller, Encoder, ExcitationCheck, FiveBar, FourierTrajectory, Impedance, JointPath,
     JointPoint, JointState, JointTrajectory, Pd, TaskController, TaskPoint, TaskTrajectory,
     TrackingObserver,
 };
@@ -66,18 +67,23 @@ pub struct Progress {
     pub steps: usize,
 }
 
+/// The task-space paths as one type. An [`TrajectorySpec::Excitation`] is a joint-space
+/// path with no task-space form of its own (its P depends on the rig): sampled here it is
+/// NaN, so a [`JointTrajectory`] refuses it as non-finite; the runner samples it directly.
 impl TaskTrajectory<f64> for TrajectorySpec {
     fn duration(&self) -> f64 {
-        match self {
-            Self::Circle(c) => c.duration(),
-            Self::PointToPoint(p) => p.duration(),
-        }
+        TrajectorySpec::duration(self)
     }
 
     fn sample(&self, t: f64) -> TaskPoint<f64> {
         match self {
             Self::Circle(c) => c.sample(t),
             Self::PointToPoint(p) => p.sample(t),
+            Self::Excitation { .. } => TaskPoint {
+                p: Vector2::repeat(f64::NAN),
+                v: Vector2::repeat(f64::NAN),
+                a: Vector2::repeat(f64::NAN),
+            },
         }
     }
 }
@@ -291,13 +297,29 @@ pub fn run_with(
 /// The scenario's path, checked on the model up front.
 fn make_path(s: &Scenario, model: &FiveBar<f64>) -> Result<Box<dyn JointPath<f64>>, SimError> {
     let step = 0.5 * s.control_period();
-    Ok(Box::new(JointTrajectory::new(
-        *model,
-        s.trajectory,
-        s.mode,
-        s.path_margin,
-        step,
-    )?))
+    Ok(match s.trajectory {
+        TrajectorySpec::Excitation { series, assembly } => {
+            let mut check = ExcitationCheck::new(s.torque_limit);
+            check.margin = s.path_margin;
+            Box::new(FourierTrajectory::new(
+                *model, series, s.mode, assembly, check,
+            )?)
+        }
+        TrajectorySpec::Circle(c) => Box::new(JointTrajectory::new(
+            *model,
+            c,
+            s.mode,
+            s.path_margin,
+            step,
+        )?),
+        TrajectorySpec::PointToPoint(p) => Box::new(JointTrajectory::new(
+            *model,
+            p,
+            s.mode,
+            s.path_margin,
+            step,
+        )?),
+    })
 }
 
 /// A control law of either kind: on the desired joint point or on the desired point of P.
@@ -342,6 +364,12 @@ fn make_controller(
             g.damping,
             s.torque_limit,
         )?)),
+        ControllerSpec::ComputedTorqueIntegral(g) => Law::Joint(Box::new(
+            ComputedTorqueIntegral::new(*model, assembly, g.natural_frequency, s.torque_limit, dt)?,
+        )),
+        ControllerSpec::AdaptiveComputedTorque(g) => Law::Joint(Box::new(
+            AdaptiveComputedTorque::new(*model, assembly, g.kp(), g.kd(), s.torque_limit, dt)?,
+        )),
         ControllerSpec::Impedance(g) => Law::Task(Box::new(
             Impedance::new(
                 *model,

@@ -1,7 +1,9 @@
 //! What a run simulates: the plant, the controller's model of it, the path, the controller
 //! and its gains, the sensors and the rates.
 
-use fivebar_core::{Circle, Compensation, Params, PointToPoint, WorkingMode};
+use fivebar_core::{
+    Assembly, Circle, Compensation, FourierSeries, Params, PointToPoint, WorkingMode,
+};
 use nalgebra::Vector2;
 
 use crate::{ForceField, HardStops, SimError};
@@ -13,6 +15,27 @@ pub enum TrajectorySpec {
     Circle(Circle<f64>),
     /// A straight move with quintic time scaling, from rest to rest.
     PointToPoint(PointToPoint<f64>),
+    /// A joint-space path: a Fourier series of the active angles from rest to rest (an
+    /// excitation for identification, e.g. from `fivebar_fit::design_excitation`), in the
+    /// given assembly mode; checked on the model like the others, and within the torque
+    /// limit with room for feedback (`fivebar_core::ExcitationCheck`).
+    Excitation {
+        /// The series of θ1 and θ3.
+        series: FourierSeries<f64>,
+        /// The assembly mode it runs in.
+        assembly: Assembly,
+    },
+}
+
+impl TrajectorySpec {
+    /// Length of the path, s.
+    pub fn duration(&self) -> f64 {
+        match self {
+            Self::Circle(c) => c.duration,
+            Self::PointToPoint(p) => p.duration,
+            Self::Excitation { series, .. } => series.duration,
+        }
+    }
 }
 
 /// Gains of the joint-independent PD(+I) law, `τ = Kp e + Kd ė + Ki ∫e` per motor.
@@ -104,6 +127,13 @@ pub enum ControllerSpec {
     /// Task-space impedance at P (`fivebar_core::Impedance`): `F = K (p_d - p) +
     /// D (ṗ_d - ṗ)`, `τ = Jᵀ F` plus the chosen compensation, on the scenario's `model`.
     Impedance(ImpedanceGains),
+    /// Computed torque with integral action on the outer loop and anti-windup
+    /// (`fivebar_core::ComputedTorqueIntegral`), a triple pole at the natural frequency;
+    /// the gains' damping is not used.
+    ComputedTorqueIntegral(CtGains),
+    /// Adaptive computed torque (`fivebar_core::AdaptiveComputedTorque`): the scenario's
+    /// `model` is its prior, the base parameters are estimated online.
+    AdaptiveComputedTorque(CtGains),
 }
 
 impl ControllerSpec {
@@ -115,13 +145,20 @@ impl ControllerSpec {
     pub const COMPUTED_TORQUE: Self = Self::ComputedTorque(CtGains::TUNED);
     /// [`ImpedanceGains::STIFF`].
     pub const IMPEDANCE: Self = Self::Impedance(ImpedanceGains::STIFF);
+    /// Integral computed torque with a triple pole at [`CtGains::TUNED`]'s ωn.
+    pub const COMPUTED_TORQUE_INTEGRAL: Self = Self::ComputedTorqueIntegral(CtGains::TUNED);
+    /// Adaptive computed torque with [`CtGains::TUNED`]'s outer loop.
+    pub const ADAPTIVE: Self = Self::AdaptiveComputedTorque(CtGains::TUNED);
 
-    /// A short name for tables and logs: `"PD"`, `"PID"`, `"CT"` or `"Impedance"`.
+    /// A short name for tables and logs: `"PD"`, `"PID"`, `"CT"`, `"CT+I"`, `"Adaptive CT"`
+    /// or `"Impedance"`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Pd(g) if g.ki > 0.0 => "PID",
             Self::Pd(_) => "PD",
             Self::ComputedTorque(_) => "CT",
+            Self::ComputedTorqueIntegral(_) => "CT+I",
+            Self::AdaptiveComputedTorque(_) => "Adaptive CT",
             Self::Impedance(_) => "Impedance",
         }
     }
@@ -135,8 +172,11 @@ impl std::fmt::Display for ControllerSpec {
                 write!(f, "Kp {kp} N m/rad, Kd {kd} N m s/rad, Ki {ki} N m/(rad s)")
             }
             Self::Pd(PdGains { kp, kd, .. }) => write!(f, "Kp {kp} N m/rad, Kd {kd} N m s/rad"),
-            Self::ComputedTorque(g) => {
+            Self::ComputedTorque(g) | Self::AdaptiveComputedTorque(g) => {
                 write!(f, "wn {} rad/s, zeta {}", g.natural_frequency, g.damping)
+            }
+            Self::ComputedTorqueIntegral(g) => {
+                write!(f, "triple pole at {} rad/s", g.natural_frequency)
             }
             Self::Impedance(g) => write!(
                 f,
@@ -191,6 +231,24 @@ pub struct ScoreWindow {
 }
 
 impl ScoreWindow {
+    /// The window a path is scored over in a run of `duration` seconds: for a circle
+    /// [`ScoreWindow::for_circle`] (cut to the run), for any other path the whole run.
+    pub fn default_for(trajectory: &TrajectorySpec, duration: f64) -> Self {
+        match trajectory {
+            TrajectorySpec::Circle(c) => {
+                let w = Self::for_circle(c);
+                Self {
+                    start: w.start.min(duration),
+                    end: w.end.min(duration).max(w.start.min(duration)),
+                }
+            }
+            TrajectorySpec::PointToPoint(_) | TrajectorySpec::Excitation { .. } => Self {
+                start: 0.0,
+                end: duration,
+            },
+        }
+    }
+
     /// The window for a circle: from one full turn after the speed ramp has ended to the
     /// start of the ramp down, so neither the start from rest nor the settling after it
     /// counts.
@@ -330,6 +388,18 @@ impl Scenario {
         s
     }
 
+    /// This scenario on another path, run for the path's duration and scored over its
+    /// default window ([`ScoreWindow::default_for`]).
+    pub fn with_trajectory(self, trajectory: TrajectorySpec) -> Self {
+        let duration = trajectory.duration();
+        Self {
+            trajectory,
+            duration,
+            score: ScoreWindow::default_for(&trajectory, duration),
+            ..self
+        }
+    }
+
     /// Control period, s.
     pub fn control_period(&self) -> f64 {
         1.0 / self.control_rate
@@ -425,6 +495,14 @@ impl Scenario {
                 }
             }
             ControllerSpec::ComputedTorque(CtGains {
+                natural_frequency,
+                damping,
+            })
+            | ControllerSpec::ComputedTorqueIntegral(CtGains {
+                natural_frequency,
+                damping,
+            })
+            | ControllerSpec::AdaptiveComputedTorque(CtGains {
                 natural_frequency,
                 damping,
             }) => {

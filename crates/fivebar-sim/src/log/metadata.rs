@@ -41,11 +41,26 @@ pub fn scenario_json(s: &Scenario) -> Value {
             "kind": "point_to_point", "start": [p.start.x, p.start.y],
             "end": [p.end.x, p.end.y], "duration": p.duration,
         }),
+        TrajectorySpec::Excitation { series, assembly } => json!({
+            "kind": "excitation", "base_frequency": series.base_frequency,
+            "offset": [series.offset.x, series.offset.y],
+            "sin": series.sin.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>(),
+            "cos": series.cos.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>(),
+            "duration": series.duration, "fade": series.fade,
+            "assembly": assembly.sign().as_i8(),
+        }),
     };
     let controller = match s.controller {
         ControllerSpec::Pd(g) => json!({"kind": "pd", "kp": g.kp, "kd": g.kd, "ki": g.ki}),
         ControllerSpec::ComputedTorque(g) => json!({
             "kind": "computed_torque", "natural_frequency": g.natural_frequency,
+            "damping": g.damping, "kp": g.kp(), "kd": g.kd(),
+        }),
+        ControllerSpec::ComputedTorqueIntegral(g) => json!({
+            "kind": "computed_torque_integral", "natural_frequency": g.natural_frequency,
+        }),
+        ControllerSpec::AdaptiveComputedTorque(g) => json!({
+            "kind": "adaptive_computed_torque", "natural_frequency": g.natural_frequency,
             "damping": g.damping, "kp": g.kp(), "kd": g.kd(),
         }),
         ControllerSpec::Impedance(g) => json!({

@@ -4,7 +4,7 @@
 //! intermediate JSON tree. Arrays of primitives the drawing does not use are written empty,
 //! as Foxglove's schema requires every field.
 
-use fivebar_core::Params;
+use fivebar_core::{FiveBar, Params};
 use serde::Serialize;
 
 use super::nanos;
@@ -263,6 +263,18 @@ impl Scene {
             TrajectorySpec::PointToPoint(p) => {
                 vec![V3::at([p.start.x, p.start.y]), V3::at([p.end.x, p.end.y])]
             }
+            // The joint path drawn through P on the plant (only where it assembles).
+            TrajectorySpec::Excitation { series, assembly } => FiveBar::new(s.plant)
+                .map(|rig| {
+                    (0..=400)
+                        .filter_map(|i| {
+                            let t = series.duration * f64::from(i) / 400.0;
+                            let q = rig.forward_kinematics(series.eval(t).theta, assembly);
+                            q.ok().map(|q| V3::at([q.p.x, q.p.y]))
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
         };
         Self {
             rig: s.plant,

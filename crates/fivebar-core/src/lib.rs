@@ -47,6 +47,7 @@ mod error;
 mod kinematics;
 mod params;
 mod sensor;
+mod tick;
 mod trajectory;
 mod util;
 
@@ -56,6 +57,7 @@ pub use error::{Error, PathCause, SingularityKind};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
 pub use sensor::{Encoder, TrackingObserver};
+pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
 };

@@ -30,13 +30,24 @@ fn main() -> ! {
     // cannot be specialised to the default rig's numbers.
     #[cfg(feature = "fk")]
     let rig = black_box(eval::rig::<Real>());
+    // A configuration from opaque numbers rather than from FK, so that FK is not counted.
     #[cfg(feature = "id")]
     let (rig, q) = {
-        let rig = black_box(eval::rig::<Real>());
-        let th = eval::path::<Real>()
-            .and_then(|p| fivebar_core::JointPath::sample(&p, black_box(0.0)).ok());
-        let q = th.and_then(|j| rig.forward_kinematics(j.theta, eval::ASSEMBLY).ok());
-        (rig, black_box(q))
+        use fivebar_core::nalgebra::Vector2;
+        let v: [Real; 14] = black_box([0.0; 14]);
+        let q = fivebar_core::Configuration {
+            theta_a: Vector2::new(v[0], v[1]),
+            p: Vector2::new(v[2], v[3]),
+            b: Vector2::new(v[4], v[5]),
+            d: Vector2::new(v[6], v[7]),
+            e: [
+                Vector2::new(v[8], v[9]),
+                Vector2::new(v[10], v[11]),
+                Vector2::new(v[12], v[13]),
+                Vector2::new(v[1], v[0]),
+            ],
+        };
+        (black_box(eval::rig::<Real>()), Some(q))
     };
     #[cfg(feature = "ct")]
     let mut law = black_box(eval::ct::<Real>());

@@ -325,7 +325,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let half: T = c(0.5);
         // P = B + u a/s + n h with n = u⊥/s: every division is one by s², done once.
         let along = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) * half * inv_s2;
-        let across = h2s2.sqrt() * half * inv_s2 * assembly.sign().value::<T>();
+        let across = crate::maths::sqrt(h2s2) * half * inv_s2 * assembly.sign().value::<T>();
         let p = b + u * along + Vector2::new(-u.y, u.x) * across;
         Ok(Configuration::from_points(
             self, theta_a.x, theta_a.y, e1, e3, p,
@@ -403,7 +403,7 @@ fn chain_ik<T: RealField + Copy>(
         return Err(Error::Unreachable);
     }
     let cos2 = (rho2 - la * la - lb * lb) / two_ab;
-    let sin2 = elbow.value::<T>() * sin_sq.sqrt() / two_ab;
+    let sin2 = elbow.value::<T>() * crate::maths::sqrt(sin_sq) / two_ab;
     // (k1, k2) = (la + lb cos q2, lb sin q2) has the length of r: e1 is r turned back by
     // its angle, with no trigonometry.
     let (k1, k2) = (la + lb * cos2, lb * sin2);

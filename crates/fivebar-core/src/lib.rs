@@ -45,6 +45,7 @@ mod differential;
 mod dynamics;
 mod error;
 mod kinematics;
+mod maths;
 mod params;
 mod sensor;
 mod tick;

@@ -31,7 +31,7 @@ pub(crate) fn perp<T: RealField + Copy>(a: &Vector2<T>) -> Vector2<T> {
 /// Unit vector at angle `a`.
 #[inline(always)]
 pub(crate) fn unit<T: RealField + Copy>(a: T) -> Vector2<T> {
-    let (s, co) = a.sin_cos();
+    let (s, co) = crate::maths::sin_cos(a);
     Vector2::new(co, s)
 }
 

@@ -193,8 +193,8 @@ impl<T: RealField + Copy> Configuration<T> {
     pub fn theta_p(&self) -> Vector2<T> {
         let [e1, e2, e3, e4] = &self.e;
         Vector2::new(
-            wrap_angle(cross(e1, e2).atan2(e1.dot(e2))),
-            wrap_angle(cross(e3, e4).atan2(e3.dot(e4))),
+            wrap_angle(crate::maths::atan2(cross(e1, e2), e1.dot(e2))),
+            wrap_angle(crate::maths::atan2(cross(e3, e4), e3.dot(e4))),
         )
     }
 
@@ -409,5 +409,5 @@ fn chain_ik<T: RealField + Copy>(
     let (k1, k2) = (la + lb * cos2, lb * sin2);
     let inv = T::one() / rho2;
     let e1 = Vector2::new((k1 * r.x + k2 * r.y) * inv, (k1 * r.y - k2 * r.x) * inv);
-    Ok((wrap_angle(e1.y.atan2(e1.x)), e1))
+    Ok((wrap_angle(crate::maths::atan2(e1.y, e1.x)), e1))
 }

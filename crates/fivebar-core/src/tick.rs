@@ -15,6 +15,7 @@
 
 use nalgebra::{RealField, Vector2};
 
+use crate::maths::from_count;
 use crate::util::{c, finite2, to_f64};
 use crate::{
     ControlOutput, Controller, Encoder, Error, JointPath, JointPoint, JointState, TrackingObserver,
@@ -73,6 +74,7 @@ pub struct TickOutput<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tick<T, P, C> {
     encoder: Encoder,
+    resolution: T,
     rates: Rates<T>,
     path: P,
     controller: C,
@@ -118,6 +120,7 @@ where
         }
         Ok(Self {
             encoder,
+            resolution: encoder.resolution(),
             rates,
             path,
             controller,
@@ -129,8 +132,9 @@ where
 
     /// Tick `k` (time `k·dt` on the path) with the encoders reading `counts` (`[A, C]`).
     pub fn step(&mut self, k: u64, counts: [i64; 2]) -> TickOutput<T> {
-        let [a, b] = counts;
-        let theta = Vector2::new(self.encoder.angle::<T>(a), self.encoder.angle::<T>(b));
+        // `Encoder::angle`, with its resolution computed once rather than every call.
+        let angle = |n: i64| from_count::<T>(n) * self.resolution;
+        let theta = Vector2::new(angle(counts[0]), angle(counts[1]));
         self.step_angles(k, theta, None)
     }
 

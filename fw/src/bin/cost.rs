@@ -1,5 +1,5 @@
 //! Instructions per item on the chip, to be run under `qemu-system-arm -icount shift=0`:
-//! FK, ID, one computed-torque step and one whole tick, in f32 and f64, each averaged over
+//! FK, ID, one computed-torque step, one whole tick and one path sample, in f32 and f64, each averaged over
 //! the conformance table's inputs of its kind (the tick over its stretch of the circle).
 //! Prints `COST <item> <precision> <instructions per call> <calls>`, after a calibration
 //! line: the harness's own cost (an empty call) is subtracted, and a block of 1000 `nop`s
@@ -70,7 +70,7 @@ fn empty<T: Copy>(x: T) -> T {
 }
 
 /// (instructions per call, calls) of each item in precision T, harness cost subtracted.
-fn costs<T: RealField + Copy>(c: &mut Counter) -> [(u64, u64); 4] {
+fn costs<T: RealField + Copy>(c: &mut Counter) -> [(u64, u64); 5] {
     let rig = black_box(eval::rig::<T>());
     let n_of = |k| inputs(k).count() as u64 * REPS as u64;
 
@@ -186,7 +186,25 @@ fn costs<T: RealField + Copy>(c: &mut Counter) -> [(u64, u64); 4] {
         let calls = (n * REPS) as u64;
         tick_cost = (per(total, harness, calls), calls);
     }
-    [fk_cost, id_cost, ct_cost, tick_cost]
+    // One sample of the path (IK of both chains and the joint rates and accelerations),
+    // which a tick takes twice.
+    let mut path_cost = (0, 0);
+    if let Some(path) = eval::path::<T>() {
+        let path = black_box(path);
+        let ts: [T; 240] = core::array::from_fn(|i| eval::r(i as f64 * eval::DT));
+        let harness = c.measure(|| {
+            for t in ts.iter() {
+                black_box(empty(black_box(*t)));
+            }
+        });
+        let total = c.measure(|| {
+            for t in ts.iter() {
+                black_box(fivebar_core::JointPath::sample(&path, black_box(*t)).ok());
+            }
+        });
+        path_cost = (per(total, harness, 240), 240);
+    }
+    [fk_cost, id_cost, ct_cost, tick_cost, path_cost]
 }
 
 #[entry]
@@ -203,7 +221,7 @@ fn main() -> ! {
     hprintln!("CAL nop1000 {} empty {}", nops.saturating_sub(zero), zero);
     let mut ok = true;
     for (prec, rows) in [("f32", costs::<f32>(&mut c)), ("f64", costs::<f64>(&mut c))] {
-        for (item, (insns, calls)) in ["FK", "ID", "CT", "tick"].iter().zip(rows) {
+        for (item, (insns, calls)) in ["FK", "ID", "CT", "tick", "path"].iter().zip(rows) {
             hprintln!("COST {} {} {} {}", item, prec, insns, calls);
             ok &= calls > 0 && insns > 0;
         }

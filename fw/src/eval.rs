@@ -108,11 +108,17 @@ pub fn ct<T: RealField + Copy>() -> Option<ComputedTorque<T>> {
     ComputedTorque::new(rig(), ASSEMBLY, r(50.0), r(1.0), r(1.0)).ok()
 }
 
-/// The paper's circle, checked in joint space in the outward mode.
+/// The paper's circle over 3 s, checked in joint space in the outward mode.
 pub fn path<T: RealField + Copy>() -> Option<JointTrajectory<T, Circle<T>>> {
+    path_for(3.0)
+}
+
+/// The paper's circle lasting `duration` s (ramps included), checked as the simulator's
+/// runner checks it: outward mode, margin 0.05, every half period.
+pub fn path_for<T: RealField + Copy>(duration: f64) -> Option<JointTrajectory<T, Circle<T>>> {
     JointTrajectory::new(
         rig(),
-        Circle::paper(r(3.0)),
+        Circle::paper(r(duration)),
         WorkingMode::OUTWARD,
         r(0.05),
         r(DT * 0.5),
@@ -124,13 +130,18 @@ pub fn path<T: RealField + Copy>() -> Option<JointTrajectory<T, Circle<T>>> {
 /// the circle, computed torque, feed-forward half a period ahead.
 pub type PaperTick<T> = Tick<T, JointTrajectory<T, Circle<T>>, ComputedTorque<T>>;
 
-/// A fresh [`PaperTick`].
+/// A fresh [`PaperTick`] on the 3 s circle.
 pub fn tick<T: RealField + Copy>() -> Option<PaperTick<T>> {
+    tick_for(3.0)
+}
+
+/// A fresh [`PaperTick`] on the circle lasting `duration` s.
+pub fn tick_for<T: RealField + Copy>(duration: f64) -> Option<PaperTick<T>> {
     let obs = TrackingObserver::new(r(DT), r(100.0)).ok()?;
     Tick::new(
         Encoder::default(),
         Rates::Observer(obs),
-        path()?,
+        path_for(duration)?,
         ct()?,
         r(DT),
         r(0.5),

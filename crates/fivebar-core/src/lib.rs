@@ -49,10 +49,12 @@ mod force;
 mod homing;
 mod impedance;
 mod kinematics;
+mod maths;
 mod params;
 mod regressor;
 mod robust;
 mod sensor;
+mod tick;
 mod trajectory;
 mod util;
 
@@ -69,6 +71,7 @@ pub use regressor::{
 };
 pub use robust::{AdaptiveComputedTorque, ComputedTorqueIntegral};
 pub use sensor::{Encoder, TrackingObserver};
+pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
 };

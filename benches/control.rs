@@ -200,11 +200,15 @@ fn impedance(c: &mut Criterion) {
     ] {
         let mut law = impedance_law::<f64>(comp);
         g.bench_function(format!("{name}_f64"), |b| {
-            walk(b, &set, |(m, d)| law.step(m, d, Vector2::zeros()))
+            walk(b, &set, |(m, d)| {
+                TaskController::step(&mut law, m, d, Vector2::zeros())
+            })
         });
         let mut law = impedance_law::<f32>(comp);
         g.bench_function(format!("{name}_f32"), |b| {
-            walk(b, &set32, |(m, d)| law.step(m, d, Vector2::zeros()))
+            walk(b, &set32, |(m, d)| {
+                TaskController::step(&mut law, m, d, Vector2::zeros())
+            })
         });
     }
     g.finish();

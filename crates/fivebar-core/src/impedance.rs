@@ -30,7 +30,9 @@ use nalgebra::{Matrix2, RealField, Vector2};
 
 use crate::control::{check_limit, saturate};
 use crate::util::{c, finite2, to_f64};
-use crate::{Assembly, ControlOutput, Error, FiveBar, JointState, TaskPoint};
+use crate::{
+    Assembly, ControlOutput, Controller, Error, FiveBar, JointPoint, JointState, TaskPoint,
+};
 
 /// A control law whose desired motion is a point of P in task space, with a force to add.
 ///
@@ -376,6 +378,48 @@ impl<T: RealField + Copy> TaskController<T> for Impedance<T> {
         };
         out.degraded |= degraded;
         Ok(out)
+    }
+
+    fn reset(&mut self) {}
+}
+
+/// The impedance law behind the joint-space [`Controller`] trait, so that a [`crate::Tick`]
+/// (a firmware's timer interrupt, the simulator's runner) can run it on a joint path: the
+/// desired joint point is turned into the desired point of P by the model's kinematics,
+/// `p_d = FK(θ_d)`, `ṗ_d = J θ̇_d`, `p̈_d = J θ̈_d + J̇ θ̇_d`, and no feed-forward force is added.
+/// Where the desired point does not map (a singular or unassembled desired pose, which a
+/// checked path avoids) the output is zero torque flagged degraded.
+impl<T: RealField + Copy> Controller<T> for Impedance<T> {
+    fn step(
+        &mut self,
+        measured: &JointState<T>,
+        desired: &JointPoint<T>,
+    ) -> Result<ControlOutput<T>, Error> {
+        finite2(&desired.theta, "desired theta")?;
+        finite2(&desired.omega, "desired omega")?;
+        finite2(&desired.alpha, "desired alpha")?;
+        let task = self
+            .model
+            .forward_kinematics(desired.theta, self.assembly)
+            .and_then(|q| {
+                let j = self.model.jacobian(&q)?;
+                let bias = self.model.jacobian_bias(&q, desired.omega)?;
+                Ok(TaskPoint {
+                    p: q.p,
+                    v: j * desired.omega,
+                    a: j * desired.alpha + bias,
+                })
+            });
+        match task {
+            Ok(task) => TaskController::step(self, measured, &task, Vector2::zeros()),
+            Err(_) => {
+                finite2(&measured.theta, "measured theta")?;
+                finite2(&measured.omega, "measured omega")?;
+                let mut out = saturate(Vector2::zeros(), &self.limit);
+                out.degraded = true;
+                Ok(out)
+            }
+        }
     }
 
     fn reset(&mut self) {}

@@ -246,6 +246,12 @@ where
         Ok(omega)
     }
 
+    /// The rate estimator in its current state (e.g. the observer's acceleration estimate,
+    /// for a force estimate at P).
+    pub fn rate_estimator(&self) -> &Rates<T> {
+        &self.rates
+    }
+
     /// The path being followed (e.g. for the desired P at a tick: `path().task(t)`).
     pub fn path(&self) -> &P {
         &self.path

@@ -6,7 +6,7 @@ use std::path::Path;
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, ComputedTorque, ComputedTorqueIntegral, ControlOutput,
     Controller, Encoder, ExcitationCheck, FiveBar, FourierTrajectory, Impedance, JointPath,
-    JointPoint, JointState, JointTrajectory, Pd, TaskController, TaskPoint, TaskTrajectory,
+    JointPoint, JointState, JointTrajectory, Pd, Rates, TaskPoint, TaskTrajectory, Tick,
     TrackingObserver,
 };
 use nalgebra::Vector2;
@@ -117,10 +117,11 @@ pub fn run_with(
     let dt = s.control_period();
     let path = make_path(s, &model)?;
     let start = path.sample(0.0)?;
+    let assembly = path.assembly();
     let mut plant = Plant::new(
         &s.plant,
         start.theta,
-        path.assembly(),
+        assembly,
         PlantConfig {
             dt: s.physics_step(),
             solver_iterations: s.solver_iterations,
@@ -129,17 +130,27 @@ pub fn run_with(
     if s.hard_stops != HardStops::default() {
         plant = plant.with_stops(s.hard_stops)?;
     }
-    let mut controller = make_controller(s, &model, path.assembly())?;
+    let controller = make_controller(s, &model, assembly)?;
+    let rates = match s.velocity {
+        VelocityEstimate::Observer { bandwidth_hz } => {
+            Rates::Observer(TrackingObserver::new(dt, bandwidth_hz)?)
+        }
+        // Exact rates replace the estimate tick by tick (`step_angles` below).
+        VelocityEstimate::Difference | VelocityEstimate::Exact => Rates::Difference,
+    };
+    // The controller runs exactly as a firmware runs it: the core's whole tick.
     let encoder = match s.encoder_counts {
         0 => None,
         n => Some(Encoder::new(n)?),
     };
-    let mut observer = match s.velocity {
-        VelocityEstimate::Observer { bandwidth_hz } => {
-            Some(TrackingObserver::new(dt, bandwidth_hz)?)
-        }
-        _ => None,
-    };
+    let mut tick = Tick::new(
+        encoder.unwrap_or_default(),
+        rates,
+        AnyPath(path),
+        AnyLaw(controller),
+        dt,
+        s.feedforward_lead,
+    )?;
     let mut log = match log {
         Some(p) => Some(RunLog::create(p, s)?),
         None => None,
@@ -149,7 +160,6 @@ pub fn run_with(
     // finishes the file, so every error leaves a readable log of the ticks before it.
     let steps = s.steps();
     let mut series = Series::default();
-    let mut previous: Option<Vector2<f64>> = None;
     let mut previous_omega = Vector2::zeros();
     let mut applied = Vector2::zeros();
     let mut f_ext = Vector2::zeros();
@@ -174,64 +184,50 @@ pub fn run_with(
         let true_omega = Vector2::new(state.omega[0], state.omega[1]);
         // The encoders count from their own zero: they read the true angle less the offset.
         let zeroed = true_theta - s.encoder_offset;
-        let measured = match &encoder {
-            Some(e) => Vector2::new(
-                e.angle::<f64>(e.counts(zeroed.x)?),
-                e.angle::<f64>(e.counts(zeroed.y)?),
-            ),
-            None => zeroed,
-        };
-        let omega = match (&mut observer, s.velocity) {
-            (Some(o), _) => {
-                if k == 0 {
-                    o.reset_to(measured, Vector2::zeros());
-                    Vector2::zeros()
-                } else {
-                    o.update(measured)?.omega
-                }
+        let exact = (s.velocity == VelocityEstimate::Exact).then_some(true_omega);
+        let out = match &encoder {
+            Some(e) if exact.is_none() => {
+                tick.step(k as u64, [e.counts(zeroed.x)?, e.counts(zeroed.y)?])
             }
-            (None, VelocityEstimate::Exact) => true_omega,
-            (None, _) => previous.map_or(Vector2::zeros(), |p| (measured - p) / dt),
+            Some(e) => {
+                let read = |x: f64| e.counts(x).map(|n| e.angle::<f64>(n));
+                tick.step_angles(
+                    k as u64,
+                    Vector2::new(read(zeroed.x)?, read(zeroed.y)?),
+                    exact,
+                )
+            }
+            None => tick.step_angles(k as u64, zeroed, exact),
         };
-        let alpha = match &observer {
-            Some(o) => o.acceleration(),
-            None if k > 0 => (omega - previous_omega) / dt,
-            None => Vector2::zeros(),
+        if let Some(e) = out.status.error {
+            if let Some(l) = log.take() {
+                l.finish()?;
+            }
+            return Err(e.into());
+        }
+        let joint = out.measured;
+        let alpha = match tick.rate_estimator() {
+            Rates::Observer(o) => o.acceleration(),
+            Rates::Difference if k > 0 => (joint.omega - previous_omega) / dt,
+            Rates::Difference => Vector2::zeros(),
         };
-        previous = Some(measured);
-        previous_omega = omega;
-        let lead = t + s.feedforward_lead * dt;
-        let now = path.sample(t)?;
-        let desired = JointPoint {
-            alpha: path.sample(lead)?.alpha,
-            ..now
-        };
-        let task = TaskPoint {
-            a: path.task(lead).a,
-            ..path.task(t)
-        };
-        let joint = JointState {
-            theta: measured,
-            omega,
-        };
-        let out = controller.step(&joint, &desired, &task)?;
-        let pd = task.p;
+        previous_omega = joint.omega;
+        let pd = tick.path().task(t).p;
         // What the model makes of the torques at P: the static force the motors exert, and
         // the outside force they balance (held torque of the interval just ended).
-        let (f_cmd, f_est) =
-            task_forces(&model, path.assembly(), &joint, alpha, out.torque, applied);
+        let (f_cmd, f_est) = task_forces(&model, assembly, &joint, alpha, out.torque, applied);
         let sample = Sample {
             t,
             theta1: state.theta[0],
             theta3: state.theta[1],
             theta2: state.theta[2],
             theta4: state.theta[3],
-            theta1_meas: measured.x,
-            theta3_meas: measured.y,
+            theta1_meas: joint.theta.x,
+            theta3_meas: joint.theta.y,
             omega1: true_omega.x,
             omega3: true_omega.y,
-            omega1_est: omega.x,
-            omega3_est: omega.y,
+            omega1_est: joint.omega.x,
+            omega3_est: joint.omega.y,
             tau1_cmd: out.demanded.x,
             tau3_cmd: out.demanded.y,
             tau1: out.torque.x,
@@ -241,9 +237,9 @@ pub fn run_with(
             p_x: state.p.x,
             p_y: state.p.y,
             error: (pd - state.p).norm(),
-            degraded: out.degraded,
-            saturated1: out.saturated[0],
-            saturated3: out.saturated[1],
+            degraded: out.status.degraded,
+            saturated1: out.status.saturated[0],
+            saturated3: out.status.saturated[1],
             gap: state.gap,
             f_ext_x: f_ext.x,
             f_ext_y: f_ext.y,
@@ -294,6 +290,43 @@ pub fn run_with(
     Ok(RunResult { series, summary })
 }
 
+/// The scenario's path behind one type, for the tick.
+struct AnyPath(Box<dyn JointPath<f64>>);
+
+impl JointPath<f64> for AnyPath {
+    fn duration(&self) -> f64 {
+        self.0.duration()
+    }
+    fn sample(&self, t: f64) -> Result<JointPoint<f64>, fivebar_core::Error> {
+        self.0.sample(t)
+    }
+    fn task(&self, t: f64) -> TaskPoint<f64> {
+        self.0.task(t)
+    }
+    fn mode(&self) -> fivebar_core::WorkingMode {
+        self.0.mode()
+    }
+    fn assembly(&self) -> Assembly {
+        self.0.assembly()
+    }
+}
+
+/// The scenario's control law behind one type, for the tick.
+struct AnyLaw(Box<dyn Controller<f64>>);
+
+impl Controller<f64> for AnyLaw {
+    fn step(
+        &mut self,
+        measured: &JointState<f64>,
+        desired: &JointPoint<f64>,
+    ) -> Result<ControlOutput<f64>, fivebar_core::Error> {
+        self.0.step(measured, desired)
+    }
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+}
+
 /// The scenario's path, checked on the model up front.
 fn make_path(s: &Scenario, model: &FiveBar<f64>) -> Result<Box<dyn JointPath<f64>>, SimError> {
     let step = 0.5 * s.control_period();
@@ -322,55 +355,44 @@ fn make_path(s: &Scenario, model: &FiveBar<f64>) -> Result<Box<dyn JointPath<f64
     })
 }
 
-/// A control law of either kind: on the desired joint point or on the desired point of P.
-enum Law {
-    Joint(Box<dyn Controller<f64>>),
-    Task(Box<dyn TaskController<f64>>),
-}
-
-impl Law {
-    fn step(
-        &mut self,
-        measured: &JointState<f64>,
-        joint: &JointPoint<f64>,
-        task: &TaskPoint<f64>,
-    ) -> Result<ControlOutput<f64>, fivebar_core::Error> {
-        match self {
-            Self::Joint(c) => c.step(measured, joint),
-            Self::Task(c) => c.step(measured, task, Vector2::zeros()),
-        }
-    }
-}
-
 fn make_controller(
     s: &Scenario,
     model: &FiveBar<f64>,
     assembly: Assembly,
-) -> Result<Law, SimError> {
+) -> Result<Box<dyn Controller<f64>>, SimError> {
     let dt = s.control_period();
     let limit = Vector2::repeat(s.torque_limit);
     Ok(match s.controller {
-        ControllerSpec::Pd(g) => Law::Joint(Box::new(Pd::with_gains(
+        ControllerSpec::Pd(g) => Box::new(Pd::with_gains(
             Vector2::repeat(g.kp),
             Vector2::repeat(g.kd),
             Vector2::repeat(g.ki),
             limit,
             dt,
-        )?)),
-        ControllerSpec::ComputedTorque(g) => Law::Joint(Box::new(ComputedTorque::new(
+        )?),
+        ControllerSpec::ComputedTorque(g) => Box::new(ComputedTorque::new(
             *model,
             assembly,
             g.natural_frequency,
             g.damping,
             s.torque_limit,
-        )?)),
-        ControllerSpec::ComputedTorqueIntegral(g) => Law::Joint(Box::new(
-            ComputedTorqueIntegral::new(*model, assembly, g.natural_frequency, s.torque_limit, dt)?,
-        )),
-        ControllerSpec::AdaptiveComputedTorque(g) => Law::Joint(Box::new(
-            AdaptiveComputedTorque::new(*model, assembly, g.kp(), g.kd(), s.torque_limit, dt)?,
-        )),
-        ControllerSpec::Impedance(g) => Law::Task(Box::new(
+        )?),
+        ControllerSpec::ComputedTorqueIntegral(g) => Box::new(ComputedTorqueIntegral::new(
+            *model,
+            assembly,
+            g.natural_frequency,
+            s.torque_limit,
+            dt,
+        )?),
+        ControllerSpec::AdaptiveComputedTorque(g) => Box::new(AdaptiveComputedTorque::new(
+            *model,
+            assembly,
+            g.kp(),
+            g.kd(),
+            s.torque_limit,
+            dt,
+        )?),
+        ControllerSpec::Impedance(g) => Box::new(
             Impedance::new(
                 *model,
                 assembly,
@@ -379,7 +401,7 @@ fn make_controller(
                 limit,
             )?
             .with_compensation(g.compensation),
-        )),
+        ),
     })
 }
 

@@ -7,6 +7,10 @@ use crate::kinematics::guard;
 use crate::util::{cross, finite_result, finite2, perp};
 use crate::{Configuration, Error, FiveBar, SingularityKind};
 
+/// # Velocities: Jacobian (§2.3, eqs. 7–10) and W (§3.1, eq. 12)
+///
+/// `J`, `J⁻¹`, `G = ∂θ_p/∂θ_a`, `W = [I; G]`, and the bias terms `Ẇ θ̇_a`, `J̇ θ̇_a`
+/// that accelerations need.
 impl<T: RealField + Copy> FiveBar<T> {
     /// The Jacobian `J`, `Ṗ = J θ̇_a` (2x2, m/rad), by the orthogonality of position and
     /// velocity vectors (paper eqs. 9-10): dotting `Ṗ` with `r2 = BP` and `r4 = DP` removes

@@ -84,6 +84,10 @@ impl<T: RealField + Copy> ArmTerms<T> {
     }
 }
 
+/// # Dynamics (§3.1–3.2, eqs. 11–15)
+///
+/// The two serial arms of the virtual cut, the closed chain's inverse dynamics through `Wᵀ`,
+/// the reduced model and forward dynamics.
 impl<T: RealField + Copy> FiveBar<T> {
     #[inline]
     fn arms(&self, q: &Configuration<T>, dtheta: &Vector4<T>) -> (ArmTerms<T>, ArmTerms<T>) {

@@ -5,6 +5,7 @@ use nalgebra::{RealField, Vector2};
 use crate::util::{finite_result, finite2};
 use crate::{Configuration, Error, FiveBar};
 
+/// # External force on P (beyond the paper)
 impl<T: RealField + Copy> FiveBar<T> {
     /// The external force acting on P (N, world frame): the force applied **on** the rig at
     /// P from outside (a hand, a wall), estimated from the motor torques `tau_a` (N m) and

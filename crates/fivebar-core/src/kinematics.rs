@@ -286,6 +286,9 @@ pub(crate) fn guard<T: RealField + Copy>(
     }
 }
 
+/// # Kinematics (paper §2.1–2.2, eqs. 1–5, Table 1)
+///
+/// Forward and inverse position kinematics, general geometry.
 impl<T: RealField + Copy> FiveBar<T> {
     /// Forward kinematics (paper §2.1, general geometry): the configuration, with P and the
     /// passive angles, for active angles `theta_a = [θ1, θ3]` (rad) in the given assembly mode.

@@ -192,6 +192,9 @@ fn check<T: RealField + Copy>(
     }
 }
 
+/// # Construction and geometry (paper §2, Fig. 1)
+///
+/// A validated rig, its singularity margin and the motor axes A and C.
 impl<T: RealField + Copy> FiveBar<T> {
     /// Validates `params` (docs/conventions.md, "Valid values") and builds the rig.
     ///

@@ -199,6 +199,7 @@ fn arm_columns<T: RealField + Copy>(
     )
 }
 
+/// # Regressor and base parameters (beyond the paper: eq. 15 is linear in the masses)
 impl<T: RealField + Copy> FiveBar<T> {
     /// The full regressor `Y_a = Wᵀ Y0` (2 x 14): `τ_a = Y_a φ` with `φ` =
     /// [`FiveBar::parameters`], friction included, equal to [`FiveBar::inverse_dynamics`].

@@ -182,6 +182,7 @@ impl<T: RealField + Copy> TaskTrajectory<T> for PointToPoint<T> {
     }
 }
 
+/// # Task space to joint space (§2.2–2.3: eq. 5, eq. 9 and its derivative)
 impl<T: RealField + Copy> FiveBar<T> {
     /// Turns a task-space point into joint space in `mode`: IK for the angles,
     /// `θ̇_a = J⁻¹ Ṗ`, and `θ̈_a` from differentiating eq. (9) once more per chain,

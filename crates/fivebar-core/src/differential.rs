@@ -16,7 +16,7 @@ impl<T: RealField + Copy> FiveBar<T> {
     /// velocity vectors (paper eqs. 9-10): dotting `Ṗ` with `r2 = BP` and `r4 = DP` removes
     /// the passive rates, so `[r2ᵀ; r4ᵀ] Ṗ = diag(l1 l2 sin θ2, l3 l4 sin θ4) θ̇_a` and
     ///
-    /// $$J = \frac{1}{\sin(\phi_4-\phi_2)}\begin{bmatrix} l_1 S_2 S_{34} & -l_3 S_4 S_{12} \\
+    /// $$J = \frac{1}{\sin(\phi_4-\phi_2)}\begin{bmatrix} l_1 S_2 S_{34} & -l_3 S_4 S_{12} \\\\
     /// -l_1 S_2 C_{34} & l_3 S_4 C_{12}\end{bmatrix}.$$
     ///
     /// Errors: [`Error::Singular`] (type II) below the margin.

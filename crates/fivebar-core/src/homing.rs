@@ -7,7 +7,7 @@
 //! at its bound in the pushing direction: a stall is that push with the reading still (within
 //! a tolerance) for a number of ticks. The offset follows from the stop's known angle:
 //!
-//! $$o = \theta_\text{stop} + s\,\tau_\text{bound}\,k - \hat\theta_\text{stall},$$
+//! $$o = \theta_\text{stop} + s\\,\tau_\text{bound}\\,k - \hat\theta_\text{stall},$$
 //!
 //! with s the direction of approach (±1), k the stop's compliance (rad per N m: the stop
 //! gives that much under the homing torque) and $\hat\theta$ the reading, so that the true

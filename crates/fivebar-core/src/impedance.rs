@@ -4,7 +4,7 @@
 //! The law is evaluated on the controller's model of the rig, from the forward kinematics
 //! of the measured motor angles: `p = FK(θ_a)`, `ṗ = J θ̇_a`, and
 //!
-//! $$F = K (p_d - p) + D (\dot p_d - \dot p) + F_{ff}, \qquad \tau = J^\top F\,(+\ \text{compensation}).$$
+//! $$F = K (p_d - p) + D (\dot p_d - \dot p) + F_{ff}, \qquad \tau = J^\top F\\,(+\\ \text{compensation}).$$
 //!
 //! `Jᵀ` maps a force at P to the motor torques that balance it, by virtual work:
 //! `δW = Fᵀ δp = Fᵀ J δθ_a = (Jᵀ F)ᵀ δθ_a`.

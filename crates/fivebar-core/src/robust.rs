@@ -26,7 +26,7 @@ fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
 /// Computed torque (the paper's law, [`ComputedTorque`]) with integral action on the outer
 /// loop:
 ///
-/// $$u = \ddot\theta_d + K_d \dot e + K_p e + K_i \textstyle\int e\,dt, \qquad
+/// $$u = \ddot\theta_d + K_d \dot e + K_p e + K_i \textstyle\int e\\,dt, \qquad
 /// \tau_a = M_a u + h_a + \text{friction},$$
 ///
 /// with `e = θ_d - θ` (wrapped). With an exact model the active joints obey
@@ -163,7 +163,7 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// sliding variable `s = ė + Λ e = θ̇_r - θ̇`, the law and the estimator are
 ///
 /// $$\tau_a = Y \hat\varphi + K_D s, \qquad \dot{\hat\varphi} = \Gamma Y^\top s, \qquad
-/// Y \varphi = M_a(q)\,\ddot\theta_r + h_a(q, \dot\theta) + \tfrac12 \dot M_a(q, \dot\theta)\, s,$$
+/// Y \varphi = M_a(q)\\,\ddot\theta_r + h_a(q, \dot\theta) + \tfrac12 \dot M_a(q, \dot\theta)\\, s,$$
 ///
 /// with `Y` linear in the base parameters `φ` ([`FiveBar::base_parameters`]). Why this form:
 /// the base regressor gives `Y_b(q, θ̇, θ̈) φ = M_a θ̈ + h_a(q, θ̇)` only, not the split

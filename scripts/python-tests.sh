@@ -14,7 +14,7 @@ py="$venv/bin/python"
 # Quiet installs keep CI logs readable; pip still prints errors. mypy is for stubtest, which
 # checks the type stubs against the compiled module.
 "$py" -m pip install --quiet --disable-pip-version-check --upgrade pip
-"$py" -m pip install --quiet --disable-pip-version-check \
+"$py" -m pip install --quiet --disable-pip-version-check -c scripts/python-constraints.txt \
     "numpy>=1.21" "pytest>=7" "hypothesis>=6" "mcap>=1.1" "jsonschema>=4" "matplotlib>=3.5" \
     "mypy>=2"
 # maturin comes in through the build backend (pyproject.toml); the wheel is built in

@@ -22,13 +22,16 @@ use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
     Circle, ComputedTorque, Encoder, FiveBar, JointTrajectory, Rates, Tick, TrackingObserver,
 };
+use fivebar_sim::log::RunLog;
 use fivebar_sim::{
-    ControllerSpec, DIVERGED_GAP, Plant, PlantConfig, Scenario, Series, Summary, TrajectorySpec,
-    run, summarize,
+    ControllerSpec, DIVERGED_GAP, Plant, PlantConfig, Sample, Scenario, Series, Summary,
+    TrajectorySpec, run, summarize,
 };
 
 /// Full-speed turns scored, as in `examples/circle.rs`.
 const SCORED_TURNS: u32 = 8;
+/// Where the chip's run is logged.
+const LOG: &str = "runs/pil.mcap";
 
 /// A frame that does not arrive within this is a hung emulator.
 const FRAME_TIMEOUT: Duration = Duration::from_secs(10);
@@ -80,6 +83,7 @@ fn answer_of(o: &fivebar_core::TickOutput<f32>) -> Answer {
 fn closed_loop(
     s: &Scenario,
     control: &mut dyn FnMut(u64, [i64; 2]) -> Result<Answer, String>,
+    log: Option<&std::path::Path>,
 ) -> Result<Summary, String> {
     let model = FiveBar::new(s.model).map_err(|e| e.to_string())?;
     let TrajectorySpec::Circle(circle) = s.trajectory else {
@@ -98,6 +102,10 @@ fn closed_loop(
     let enc = Encoder::new(s.encoder_counts).map_err(|e| e.to_string())?;
     let steps = s.steps();
     let mut series = Series::default();
+    let mut log = match log {
+        Some(p) => Some(RunLog::create(p, s).map_err(|e| e.to_string())?),
+        None => None,
+    };
     for k in 0..steps {
         let t = k as f64 * dt;
         let state = plant.state();
@@ -116,6 +124,37 @@ fn closed_loop(
         series.saturated1.push(flags & 2 != 0);
         series.saturated3.push(flags & 4 != 0);
         series.gap.push(state.gap);
+        if let Some(l) = log.as_mut() {
+            // The chip answers with torques and flags only: its rate estimate and the law's
+            // demand before saturation are not on the wire, so those columns hold the
+            // applied torque and zero rates.
+            let sample = Sample {
+                t,
+                theta1: state.theta[0],
+                theta3: state.theta[1],
+                theta2: state.theta[2],
+                theta4: state.theta[3],
+                theta1_meas: enc.angle(counts[0]),
+                theta3_meas: enc.angle(counts[1]),
+                omega1: state.omega[0],
+                omega3: state.omega[1],
+                tau1_cmd: tau.x,
+                tau3_cmd: tau.y,
+                tau1: tau.x,
+                tau3: tau.y,
+                pd_x: pd.x,
+                pd_y: pd.y,
+                p_x: state.p.x,
+                p_y: state.p.y,
+                error: (pd - state.p).norm(),
+                degraded: flags & 1 != 0,
+                saturated1: flags & 2 != 0,
+                saturated3: flags & 4 != 0,
+                gap: state.gap,
+                ..Sample::default()
+            };
+            l.write(&sample).map_err(|e| e.to_string())?;
+        }
         if flags & 8 != 0 {
             return Err(format!("the tick reported an error at t = {t:.3} s"));
         }
@@ -123,6 +162,9 @@ fn closed_loop(
             plant.set_torque(tau);
             plant.advance(s.substeps);
         }
+    }
+    if let Some(l) = log {
+        l.finish().map_err(|e| e.to_string())?;
     }
     Ok(summarize(&series, s.score))
 }
@@ -287,20 +329,30 @@ fn pil() -> Result<bool, String> {
     let runner = run(&s, None).map_err(|e| e.to_string())?.summary;
 
     let mut host = host_tick(&s, circle.duration)?;
-    let host_run = closed_loop(&s, &mut |k, counts| Ok(answer_of(&host.step(k, counts))))?;
+    let host_run = closed_loop(
+        &s,
+        &mut |k, counts| Ok(answer_of(&host.step(k, counts))),
+        None,
+    )?;
 
     let mut chip = Chip::start(&image, circle.duration)?;
     // The host's f32 tick fed the chip's counts, to compare torques tick by tick.
     let mut shadow = host_tick(&s, circle.duration)?;
     let (mut worst, mut identical, mut ticks) = (0.0f64, 0usize, 0usize);
-    let chip_run = closed_loop(&s, &mut |k, counts| {
-        let got = chip.tick(k, counts)?;
-        let (want, _) = answer_of(&shadow.step(k, counts));
-        worst = worst.max((got.0 - want).amax());
-        identical += usize::from(got.0 == want);
-        ticks += 1;
-        Ok(got)
-    });
+    std::fs::create_dir_all("runs").map_err(|e| e.to_string())?;
+    let log = std::path::Path::new(LOG);
+    let chip_run = closed_loop(
+        &s,
+        &mut |k, counts| {
+            let got = chip.tick(k, counts)?;
+            let (want, _) = answer_of(&shadow.step(k, counts));
+            worst = worst.max((got.0 - want).amax());
+            identical += usize::from(got.0 == want);
+            ticks += 1;
+            Ok(got)
+        },
+        Some(log),
+    );
     let clean_exit = chip.finish();
     let chip_run = chip_run?;
 
@@ -318,6 +370,7 @@ fn pil() -> Result<bool, String> {
         "\nChip against the host's f32 tick on the same counts: {identical} of {ticks} ticks \
          bit-identical, largest torque difference {worst:.2e} N m."
     );
+    println!("The PIL run's log: {LOG}");
     if !clean_exit {
         eprintln!("the firmware did not exit cleanly");
     }

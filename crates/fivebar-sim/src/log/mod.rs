@@ -22,7 +22,7 @@ mod writer;
 pub use metadata::{params_json, scenario_json};
 pub use reader::{LogContents, read_log};
 pub use schema::record_schema;
-pub(crate) use writer::RunLog;
+pub use writer::RunLog;
 
 /// Topic of the run record channel.
 pub const RECORD: &str = "/record";

@@ -25,8 +25,9 @@ struct RecordMsg<'a> {
     sample: &'a Sample,
 }
 
-/// An open log.
-pub(crate) struct RunLog {
+/// An open log, written tick by tick: what [`crate::run`] writes, for loops of your own (a
+/// processor-in-the-loop run, a real rig) that want the same file.
+pub struct RunLog {
     path: PathBuf,
     writer: Writer<BufWriter<File>>,
     buf: Vec<u8>,
@@ -50,7 +51,7 @@ impl RunLog {
     }
 
     /// Creates the file and writes schemas, channels and metadata; fails before any run.
-    pub(crate) fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
+    pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
         let err = |e: &dyn std::fmt::Display| Self::err(path, e);
         let file = File::create(path).map_err(|e| err(&e))?;
         let mut writer = WriteOptions::new()
@@ -118,7 +119,7 @@ impl RunLog {
 
     /// Writes one tick (and the scene when it is due), closing the chunk once a simulated
     /// second is full.
-    pub(crate) fn write(&mut self, x: &Sample) -> Result<(), SimError> {
+    pub fn write(&mut self, x: &Sample) -> Result<(), SimError> {
         let log_time = nanos(x.t);
         self.buf.clear();
         let msg = RecordMsg {
@@ -147,7 +148,7 @@ impl RunLog {
     }
 
     /// Writes the summary and footer.
-    pub(crate) fn finish(mut self) -> Result<(), SimError> {
+    pub fn finish(mut self) -> Result<(), SimError> {
         self.writer
             .finish()
             .map_err(|e| Self::err(&self.path, &e))?;

@@ -155,6 +155,36 @@ pub(crate) fn pairs(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Batch<Vector
     }
 }
 
+/// A table of N rows of two numbers, shape (N, 2) (an empty sequence is zero rows): the
+/// samples of a fit, where one row is not a single call.
+pub(crate) fn rows2(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
+    let arr = float_array(obj, name)?;
+    match arr.shape() {
+        [_, 2] => Ok(arr
+            .to_owned_array()
+            .outer_iter()
+            .map(|r| [r[[0]], r[[1]]])
+            .collect()),
+        [0] => Ok(Vec::new()),
+        s => Err(PyValueError::new_err(format!(
+            "{name} must have shape (N, 2), got shape {}",
+            shape_text(s)
+        ))),
+    }
+}
+
+/// A column of N numbers, shape (N,).
+pub(crate) fn column(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let arr = float_array(obj, name)?;
+    match arr.shape() {
+        [_] => Ok(arr.to_owned_array().iter().copied().collect()),
+        s => Err(PyValueError::new_err(format!(
+            "{name} must have shape (N,), got shape {}",
+            shape_text(s)
+        ))),
+    }
+}
+
 /// A scalar-valued input: a number, or a 1-D array of them.
 pub(crate) fn scalars(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Batch<f64>> {
     if let Some(x) = plain_number(obj) {

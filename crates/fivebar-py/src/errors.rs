@@ -1,6 +1,7 @@
 //! The exception classes and the one place where core errors become Python exceptions.
 
 use fivebar_core::{Error, PathCause, SingularityKind};
+use fivebar_sim::fivebar_fit::{CalibrationError as CalError, IdentifyError};
 use fivebar_sim::SimError;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -55,6 +56,21 @@ create_exception!(
     "A simulation could not be set up or run."
 );
 
+create_exception!(
+    fivebar,
+    IdentificationError,
+    FiveBarError,
+    "The data cannot identify the base parameters (too few samples, non-uniform time, a \
+     NaN row, mismatched lengths, a base parameter not excited)."
+);
+create_exception!(
+    fivebar,
+    CalibrationError,
+    FiveBarError,
+    "The measurements cannot calibrate the geometry (too few points, a NaN row, mismatched \
+     lengths, a quantity the poses cannot identify, no convergence)."
+);
+
 /// Where an error happened, for the message and the exception's attributes.
 pub(crate) struct Site<'a> {
     /// The Python-facing function or method, e.g. `"FiveBar.inverse_kinematics"`.
@@ -93,6 +109,11 @@ pub(crate) fn core_error(py: Python<'_>, e: Error, site: &Site<'_>) -> PyErr {
         format!(" [{}]", site.input)
     };
     let msg = format!("{}: {at}{e}{input}", site.func);
+    core_error_msg(py, e, msg, site.index)
+}
+
+/// A core error as its exception class, with a message of the caller's and `index`.
+pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Option<usize>) -> PyErr {
     let err = match e {
         Error::NonFinite { .. } => NonFiniteError::new_err(msg),
         Error::InvalidParameter { .. } => InvalidParameterError::new_err(msg),
@@ -102,9 +123,13 @@ pub(crate) fn core_error(py: Python<'_>, e: Error, site: &Site<'_>) -> PyErr {
         Error::PathRefused { .. } => PathRefusedError::new_err(msg),
         _ => FiveBarError::new_err(msg),
     };
-    set(&err, py, "index", site.index);
+    set(&err, py, "index", index);
     match e {
         Error::NonFinite { what } => set(&err, py, "what", what),
+        Error::Infeasible { name, value } => {
+            set(&err, py, "name", name);
+            set(&err, py, "value", value);
+        }
         Error::InvalidParameter {
             name,
             expected,
@@ -189,6 +214,7 @@ pub(crate) fn invalid(
 pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
     let err = match e {
         SimError::Core(c) => return simple(py, c, func),
+        SimError::Identify(ie) => return identify_error(py, ie, func),
         SimError::InvalidScenario {
             name,
             expected,
@@ -217,6 +243,128 @@ pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
     err
 }
 
+/// The one conversion from an identification error: the core's refusal of a sample as the
+/// core's class (with `index` the row), the rest as `IdentificationError` with `cause` and
+/// the variant's fields as attributes.
+pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> PyErr {
+    let msg = format!("{func}: {e}");
+    let (cause, index) = match e {
+        IdentifyError::Core { row, source } => return core_error_msg(py, source, msg, Some(row)),
+        IdentifyError::TooFewSamples { .. } => ("too_few_samples", None),
+        IdentifyError::LengthMismatch { .. } => ("length_mismatch", None),
+        IdentifyError::NonUniformTime { index, .. } => ("non_uniform_time", Some(index)),
+        IdentifyError::NonFinite { row, .. } => ("non_finite", Some(row)),
+        IdentifyError::InvalidOption { .. } => ("invalid_option", None),
+        IdentifyError::NotExcited { .. } => ("not_excited", None),
+        _ => ("other", None),
+    };
+    let err = IdentificationError::new_err(msg);
+    set(&err, py, "cause", cause);
+    set(&err, py, "index", index);
+    match e {
+        IdentifyError::TooFewSamples { got, need } => {
+            set(&err, py, "got", got);
+            set(&err, py, "need", need);
+        }
+        IdentifyError::LengthMismatch {
+            what,
+            len,
+            expected,
+        } => {
+            set(&err, py, "what", what);
+            set(&err, py, "len", len);
+            set(&err, py, "expected", expected);
+        }
+        IdentifyError::NonUniformTime { step, expected, .. } => {
+            set(&err, py, "step", step);
+            set(&err, py, "expected", expected);
+        }
+        IdentifyError::NonFinite { what, .. } => set(&err, py, "what", what),
+        IdentifyError::InvalidOption { name, .. } => set(&err, py, "name", name),
+        IdentifyError::NotExcited {
+            name,
+            relative_singular_value,
+        } => {
+            set(&err, py, "name", name);
+            set(&err, py, "relative_singular_value", relative_singular_value);
+        }
+        _ => {}
+    }
+    err
+}
+
+/// The one conversion from a calibration error: bad arguments as `InvalidParameterError`,
+/// the core's refusals as the core's classes, the rest as `CalibrationError` with `cause`
+/// and the variant's fields as attributes.
+pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyErr {
+    let msg = format!("{func}: {e}");
+    let (cause, index) = match e {
+        CalError::ForwardKinematics { row, source } => {
+            return core_error_msg(py, source, msg, Some(row));
+        }
+        CalError::InvalidRig(source) => return core_error_msg(py, source, msg, None),
+        CalError::InvalidArgument {
+            name,
+            expected,
+            value,
+        } => {
+            let err = InvalidParameterError::new_err(msg);
+            set(&err, py, "index", None::<usize>);
+            set(&err, py, "name", name);
+            set(&err, py, "expected", expected);
+            set(&err, py, "value", value);
+            return err;
+        }
+        CalError::TooFewPoints { .. } => ("too_few_points", None),
+        CalError::LengthMismatch { .. } => ("length_mismatch", None),
+        CalError::NonFinite { row, .. } => ("non_finite", Some(row)),
+        CalError::NothingToFit => ("nothing_to_fit", None),
+        CalError::UnknownQuantity { .. } => ("unknown_quantity", None),
+        CalError::Unidentifiable { .. } => ("unidentifiable", None),
+        CalError::NotConverged { .. } => ("not_converged", None),
+        CalError::WrongMode { row } => ("wrong_mode", Some(row)),
+        CalError::NotEnoughPoses { .. } => ("not_enough_poses", None),
+        _ => ("other", None),
+    };
+    let err = CalibrationError::new_err(msg);
+    set(&err, py, "cause", cause);
+    set(&err, py, "index", index);
+    match e {
+        CalError::TooFewPoints {
+            given,
+            needed,
+            fitted,
+        } => {
+            set(&err, py, "given", given);
+            set(&err, py, "needed", needed);
+            set(&err, py, "fitted", fitted);
+        }
+        CalError::LengthMismatch { theta_a, p } => {
+            set(&err, py, "theta_a", theta_a);
+            set(&err, py, "p", p);
+        }
+        CalError::NonFinite { what, .. } => set(&err, py, "what", what),
+        CalError::UnknownQuantity { name } => set(&err, py, "name", name),
+        CalError::Unidentifiable { quantity, rcond } => {
+            set(&err, py, "name", quantity.name());
+            set(&err, py, "rcond", rcond);
+        }
+        CalError::NotConverged { iterations, rms } => {
+            set(&err, py, "iterations", iterations);
+            set(&err, py, "rms", rms);
+        }
+        CalError::NotEnoughPoses {
+            requested,
+            available,
+        } => {
+            set(&err, py, "requested", requested);
+            set(&err, py, "available", available);
+        }
+        _ => {}
+    }
+    err
+}
+
 /// Registers the exception classes on the module.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -234,5 +382,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SingularError", py.get_type::<SingularError>())?;
     m.add("PathRefusedError", py.get_type::<PathRefusedError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("IdentificationError", py.get_type::<IdentificationError>())?;
+    m.add("CalibrationError", py.get_type::<CalibrationError>())?;
     Ok(())
 }

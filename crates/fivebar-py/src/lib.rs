@@ -6,6 +6,7 @@
 mod control;
 mod convert;
 mod errors;
+mod fit;
 mod rig;
 mod sim;
 mod traj;
@@ -58,6 +59,13 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SERIES_COLUMNS", sim::series_columns(m.py())?)?;
     m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
+    m.add_class::<fit::PyIdentification>()?;
+    m.add_class::<fit::PyCalibration>()?;
+    m.add_class::<fit::PyPosePlan>()?;
+    m.add_function(wrap_pyfunction!(fit::py_identify, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::identify_log, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::py_calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::plan_calibration_poses, m)?)?;
     m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -54,3 +54,16 @@ def test_simulation_releases_the_gil():
     sc = fivebar.Scenario.circle(fivebar.PdGains(), scored_turns=10)
     ticks, elapsed = ticks_during(lambda: fivebar.simulate(sc))
     assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"
+
+
+def test_identification_releases_the_gil(rig):
+    fb = rig.replace(gravity=(0.0, -9.81), viscous=(0.01, 0.01), coulomb=(0.003, 0.003))
+    n = 200_000
+    t = np.arange(n) / 400.0
+    c = fb.inverse_kinematics([0.0, 0.25])
+    theta = c + 0.1 * np.column_stack(
+        [np.sin(2.1 * t) + 0.3 * np.sin(5.3 * t), np.sin(1.7 * t + 1) + 0.3 * np.cos(4.1 * t)]
+    )
+    tau = np.random.default_rng(0).normal(0.0, 0.1, (n, 2))
+    ticks, elapsed = ticks_during(lambda: fivebar.identify(t, theta, tau, fb))
+    assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"

@@ -26,11 +26,14 @@ attribute name that point; nothing is returned for the batch, and NaN is never r
 Errors: every failure of the model is a :class:`FiveBarError` (a ``ValueError``), through
 its subclasses :class:`NonFiniteError`, :class:`InvalidParameterError`,
 :class:`ImpossibleGeometryError`, :class:`UnreachableError`, :class:`SingularError`,
-:class:`PathRefusedError` and :class:`SimulationError`. Arrays of the wrong shape raise
+:class:`PathRefusedError`, :class:`SimulationError`, :class:`IdentificationError` and
+:class:`CalibrationError`. Arrays of the wrong shape raise
 ``ValueError``; values that are not real numbers raise ``TypeError``.
 """
 
 from ._native import (
+    Calibration,
+    CalibrationError,
     Circle,
     ComputedTorque,
     ComputedTorqueGains,
@@ -38,6 +41,8 @@ from ._native import (
     Encoder,
     FiveBar,
     FiveBarError,
+    Identification,
+    IdentificationError,
     ImpossibleGeometryError,
     InvalidParameterError,
     JointTrajectory,
@@ -46,12 +51,17 @@ from ._native import (
     Pd,
     PdGains,
     PointToPoint,
+    PosePlan,
     Scenario,
     SimulationError,
     SingularError,
     TrackingObserver,
     UnreachableError,
     __version__,
+    calibrate,
+    identify,
+    identify_log,
+    plan_calibration_poses,
     wrap_angle,
 )
 from ._run import Run, RunLog, Series, Summary, read_run, simulate
@@ -73,6 +83,8 @@ SINGULARITY_KINDS = ("type1_right", "type1_left", "type2")
 
 __all__ = [
     "ASSEMBLY_MODES",
+    "Calibration",
+    "CalibrationError",
     "Circle",
     "ComputedTorque",
     "ComputedTorqueGains",
@@ -80,6 +92,8 @@ __all__ = [
     "Encoder",
     "FiveBar",
     "FiveBarError",
+    "Identification",
+    "IdentificationError",
     "ImpossibleGeometryError",
     "InvalidParameterError",
     "JointTrajectory",
@@ -90,6 +104,7 @@ __all__ = [
     "Pd",
     "PdGains",
     "PointToPoint",
+    "PosePlan",
     "Run",
     "RunLog",
     "SINGULARITY_KINDS",
@@ -102,6 +117,10 @@ __all__ = [
     "UnreachableError",
     "WORKING_MODES",
     "__version__",
+    "calibrate",
+    "identify",
+    "identify_log",
+    "plan_calibration_poses",
     "read_run",
     "simulate",
     "wrap_angle",

@@ -32,6 +32,8 @@ __all__ = [
     "SingularError",
     "PathRefusedError",
     "SimulationError",
+    "IdentificationError",
+    "CalibrationError",
     "FiveBar",
     "Circle",
     "PointToPoint",
@@ -50,6 +52,13 @@ __all__ = [
     "_scenario_from_kwargs",
     "wrap_angle",
     "_fivebar_from_kwargs",
+    "Identification",
+    "Calibration",
+    "PosePlan",
+    "identify",
+    "identify_log",
+    "calibrate",
+    "plan_calibration_poses",
     "__version__",
 ]
 
@@ -128,6 +137,49 @@ class SimulationError(FiveBarError):
     """A simulation could not be set up or run: the MCAP log could not be written (``path``
     is set; raised before the run starts when the file cannot be created), or the plant
     diverged (``time`` and ``gap`` are set)."""
+
+class IdentificationError(FiveBarError):
+    """The data cannot identify the base parameters (:func:`identify`, :func:`identify_log`).
+
+    ``cause`` says why, with the variant's fields as attributes:
+
+    - ``"too_few_samples"``: ``got`` samples given, ``need`` at least.
+    - ``"length_mismatch"``: input ``what`` has ``len`` rows, ``expected`` expected.
+    - ``"non_uniform_time"``: the step ``t[index + 1] - t[index]`` is ``step`` s,
+      ``expected`` the first step.
+    - ``"non_finite"``: input ``what`` holds NaN or an infinity, first at row ``index``.
+    - ``"not_excited"``: the data do not excite base parameter ``name`` (its direction has
+      relative singular value ``relative_singular_value``).
+
+    A sample the model refuses (unreachable angles, a singular configuration) raises the
+    model's own class (:class:`SingularError`...) with ``index`` the row.
+    """
+
+    cause: str
+
+class CalibrationError(FiveBarError):
+    """The measurements cannot calibrate the geometry (:func:`calibrate`,
+    :func:`plan_calibration_poses`).
+
+    ``cause`` says why, with the variant's fields as attributes:
+
+    - ``"too_few_points"``: ``given`` rows (or poses), ``needed`` for ``fitted`` quantities.
+    - ``"length_mismatch"``: ``theta_a`` and ``p`` rows differ.
+    - ``"non_finite"``: input ``what`` holds NaN or an infinity, first at row ``index``.
+    - ``"nothing_to_fit"``: the fit set is empty.
+    - ``"unknown_quantity"``: ``name`` is not one of the ``fit`` names.
+    - ``"unidentifiable"``: the poses cannot pin down quantity ``name`` (reciprocal
+      condition ``rcond``).
+    - ``"not_converged"``: no convergence in ``iterations`` (residual RMS ``rms``, m).
+    - ``"wrong_mode"``: row ``index`` is not in the working mode given.
+    - ``"not_enough_poses"``: ``requested`` poses, only ``available`` candidates.
+
+    Bad arguments (a margin outside [0, 1), a negative noise) raise
+    :class:`InvalidParameterError`; the model's refusals (forward kinematics at a row, a
+    fitted geometry that is no rig) raise the model's own class with ``index`` the row.
+    """
+
+    cause: str
 
 # ----------------------------------------------------------------------------- the rig
 
@@ -837,3 +889,182 @@ def _fivebar_from_kwargs(kwargs: Dict[str, Any]) -> FiveBar:
 
 def _scenario_from_kwargs(kwargs: Dict[str, Any]) -> Scenario:
     """Rebuilds a scenario from its keyword arguments (used by pickle)."""
+
+# ----------------------------------------------------------------------------- model from data
+
+@final
+class Identification:
+    """The result of :func:`identify`: the base parameters of the closed chain's dynamics
+    (``tau_a = Y_b phi_b``), their spread, and a rig that has them. Immutable."""
+
+    @property
+    def model(self) -> FiveBar:
+        """The model's geometry with a physically consistent set of mass properties and
+        friction having the identified base parameters. Raises the model's error (a
+        :class:`FiveBarError` naming the base parameter) when no such rig exists."""
+    @property
+    def base_names(self) -> list[str]:
+        """Names of the K base parameters, e.g. ``["ZZ1R", "MX2R", ..., "FS3"]``: ``ZZ*R``
+        inertias (kg m^2), ``MX*R`` first moments (kg m, with gravity only), ``FV1, FV3``
+        viscous (N m s/rad) and ``FS1, FS3`` Coulomb friction (N m) when asked for."""
+    @property
+    def base_parameters(self) -> _FloatArray:
+        """The K base parameters, shape (K,), SI units."""
+    @property
+    def std(self) -> _FloatArray:
+        """Their standard deviations, shape (K,) (white-residual lower bounds)."""
+    @property
+    def relative_residual(self) -> float:
+        """``||tau - Y phi|| / ||tau||`` over the rows used (torques filtered)."""
+    @property
+    def residual_std(self) -> _FloatArray:
+        """Residual standard deviation per motor (A, C), N m, shape (2,)."""
+    @property
+    def condition(self) -> float:
+        """Condition number of the column-scaled regressor (>= 1; below ~100 is a
+        well-exciting run)."""
+    @property
+    def samples_used(self) -> int:
+        """Number of sample instants that gave equations (2 rows each)."""
+    @property
+    def friction(self) -> bool:
+        """Whether the friction terms were identified."""
+
+def identify(
+    t: _ArrayLike,
+    theta_a: _ArrayLike,
+    tau: _ArrayLike,
+    model: FiveBar,
+    *,
+    assembly: int = -1,
+    friction: bool = True,
+) -> Identification:
+    """Identifies the base parameters (inertias, first moments, payload, rotor inertia,
+    friction) of ``model``'s geometry from a run as logged.
+
+    ``t`` (N,) s, uniform (the control instants); ``theta_a`` (N, 2) rad as the encoders
+    read them (unwrapped, quantized); ``tau`` (N, 2) N m the motors applied, ``tau[k]``
+    held from ``t[k]`` to ``t[k+1]``. Rates and accelerations are estimated offline (a
+    centred Savitzky-Golay fit, 0.1 s window) and the regressor and torques filtered alike.
+    ``model`` gives the geometry and gravity (and the friction, taken as known, when
+    ``friction`` is False); ``assembly`` is the run's assembly mode. Runs with the GIL
+    released.
+
+    Raises :class:`IdentificationError` for too few samples, non-uniform ``t``, NaN/inf
+    rows (naming the first), mismatched lengths, and data that do not excite some base
+    parameter (naming it); ``ValueError`` for arrays of the wrong shape.
+    """
+
+def identify_log(
+    path: Union[str, PathLike[str]],
+    model: FiveBar,
+    *,
+    assembly: int = -1,
+    friction: bool = True,
+) -> Identification:
+    """:func:`identify` on a run's MCAP log as :func:`fivebar.simulate` writes it (also one
+    cut short): the record's ``t``, encoder readings ``theta1_meas``, ``theta3_meas`` and
+    applied torques ``tau1``, ``tau3``; the plant's true states are not used.
+
+    Raises :class:`IdentificationError` as :func:`identify`, :class:`SimulationError` for
+    a file that is not such a log, ``OSError`` when it cannot be read.
+    """
+
+@final
+class Calibration:
+    """The result of :func:`calibrate`. Immutable."""
+
+    @property
+    def model(self) -> FiveBar:
+        """The rig with the fitted lengths and d (every other parameter the nominal's)."""
+    @property
+    def offsets(self) -> _FloatArray:
+        """Encoder offsets (A, C), rad, shape (2,): true theta_a = reading + offsets (zero
+        when not fitted)."""
+    @property
+    def frame(self) -> Tuple[float, float, float]:
+        """The outside frame ``(x0, y0, phi)`` (m, m, rad):
+        ``p_robot = R(phi) @ p_outside + (x0, y0)`` (the identity when not fitted)."""
+    @property
+    def residual_rms(self) -> float:
+        """Residual RMS per coordinate after the fit, m."""
+    @property
+    def std(self) -> Dict[str, float]:
+        """Standard deviation (m or rad) of each fitted quantity by name: ``"l1"``,
+        ``"l2"``, ``"l3"``, ``"l4"``, ``"d"``, ``"offset_A"``, ``"offset_C"`` (the
+        ``"offsets"`` of ``fit``), ``"frame_x"``, ``"frame_y"``, ``"frame_phi"`` (x0, y0,
+        phi of ``frame``)."""
+    @property
+    def fitted(self) -> list[str]:
+        """Names of the fitted quantities (the keys of :attr:`std`), in the model's order."""
+    @property
+    def condition(self) -> float:
+        """Condition number of the column-scaled Jacobian at the solution."""
+    @property
+    def iterations(self) -> int:
+        """Levenberg-Marquardt iterations used."""
+
+def calibrate(
+    theta_a: _ArrayLike,
+    p: _ArrayLike,
+    model: FiveBar,
+    *,
+    mode: _Mode = (1, -1),
+    assembly: int = -1,
+    fit: Sequence[str] = ("l1", "l2", "l3", "l4", "d", "offsets", "frame"),
+) -> Calibration:
+    """Fits the link lengths, d, the encoder offsets and the frame of an outside
+    instrument to encoder readings ``theta_a`` (N, 2) rad and points ``p`` (N, 2) m of P
+    measured in that frame (camera, probe), by Levenberg-Marquardt from the nominal
+    ``model`` (offsets zero, frame the identity). ``fit`` names the quantities to fit
+    (``"offsets"`` both offsets, ``"frame"`` x0, y0 and phi); the others are held.
+    ``mode`` is the working mode the rig runs in (every row is checked to lie in it),
+    ``assembly`` the forward kinematics branch. Runs with the GIL released.
+
+    Raises :class:`CalibrationError` (too few points, mismatched lengths, NaN rows naming
+    the first, an unknown name, poses that cannot identify a quantity, no convergence, a
+    row in another mode), the model's errors for a row whose forward kinematics fails.
+    """
+
+@final
+class PosePlan:
+    """Calibration poses planned by :func:`plan_calibration_poses`. Immutable."""
+
+    @property
+    def theta_a(self) -> _FloatArray:
+        """Motor angles of each pose on the nominal rig, (N, 2) rad."""
+    @property
+    def p(self) -> _FloatArray:
+        """P at each pose on the nominal rig, (N, 2) m, robot frame."""
+    @property
+    def expected_std(self) -> Dict[str, float]:
+        """Expected standard deviation of each fitted quantity by name (as
+        :attr:`Calibration.std`) for the noise given, from the Jacobian at the nominal."""
+    @property
+    def fitted(self) -> list[str]:
+        """Names of the quantities the plan was made for."""
+    @property
+    def condition(self) -> float:
+        """Condition number of the column-scaled Jacobian of the plan."""
+    def __len__(self) -> int: ...
+
+def plan_calibration_poses(
+    model: FiveBar,
+    n: int,
+    *,
+    margin: float,
+    noise: float,
+    mode: _Mode = (1, -1),
+    assembly: int = -1,
+    fit: Sequence[str] = ("l1", "l2", "l3", "l4", "d", "offsets", "frame"),
+) -> PosePlan:
+    """Plans ``n`` calibration poses on the nominal rig: grid candidates over the
+    workspace of ``mode`` in ``assembly`` whose singularity measures are all at least
+    ``margin`` (in [0, 1); the rig's own margin is the floor), then a greedy D-optimal
+    choice for the quantities of ``fit``. ``noise`` is the standard deviation (m) of each
+    measured coordinate, for :attr:`PosePlan.expected_std`. Runs with the GIL released.
+
+    Raises :class:`InvalidParameterError` for a margin outside [0, 1) or a negative or
+    non-finite noise, :class:`CalibrationError` for too few poses for the fit, fewer
+    admissible candidates than ``n``, or a plan that cannot identify the set.
+    """

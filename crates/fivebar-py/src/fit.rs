@@ -1,0 +1,353 @@
+//! The model from data: `identify`, `identify_log`, `calibrate`, `plan_calibration_poses`
+//! and their result classes. Conversion and error reporting only: every check and default
+//! is `fivebar_fit`'s (and `fivebar_sim`'s for logs).
+
+use std::path::PathBuf;
+
+use fivebar_core::WorkingMode;
+use fivebar_sim::fivebar_fit::{
+    Calibration, FitSet, Identification, IdentifyOptions, PosePlan, Quantity, calibrate, identify,
+    plan_poses,
+};
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{array2, assembly as parse_assembly, column, integer, mode, rows2};
+use crate::errors::{calibration_error, core_error_msg, identify_error};
+use crate::rig::PyFiveBar;
+
+/// The result of [`identify`]: the base parameters, their spread and the identified rig.
+#[pyclass(module = "fivebar._native", name = "Identification", frozen)]
+pub(crate) struct PyIdentification {
+    inner: Identification,
+}
+
+#[pymethods]
+impl PyIdentification {
+    /// The identified rig; raises the core's error when no physically consistent rig has
+    /// these base parameters.
+    #[getter]
+    fn model(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
+        self.inner
+            .model
+            .map(|inner| PyFiveBar { inner })
+            .map_err(|e| {
+                core_error_msg(
+                    py,
+                    e,
+                    format!("Identification.model: no rig has these base parameters: {e}"),
+                    None,
+                )
+            })
+    }
+    /// Names of the K base parameters.
+    #[getter]
+    fn base_names(&self) -> Vec<&'static str> {
+        self.inner.base_names.clone()
+    }
+    /// The K base parameters, SI units.
+    #[getter]
+    fn base_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.inner
+            .base_parameters
+            .clone()
+            .into_pyarray(py)
+            .into_any()
+    }
+    /// Their standard deviations.
+    #[getter]
+    fn std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.inner.std.clone().into_pyarray(py).into_any()
+    }
+    /// ||tau - Y phi|| / ||tau|| over the rows used.
+    #[getter]
+    fn relative_residual(&self) -> f64 {
+        self.inner.relative_residual
+    }
+    /// Residual standard deviation per motor (A, C), N m.
+    #[getter]
+    fn residual_std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        let [a, c] = self.inner.residual_std;
+        vec![a, c].into_pyarray(py).into_any()
+    }
+    /// Condition number of the column-scaled regressor.
+    #[getter]
+    fn condition(&self) -> f64 {
+        self.inner.condition
+    }
+    /// Sample instants that gave equations.
+    #[getter]
+    fn samples_used(&self) -> usize {
+        self.inner.samples_used
+    }
+    /// Whether the friction terms were identified.
+    #[getter]
+    fn friction(&self) -> bool {
+        self.inner.base_set.friction()
+    }
+
+    fn __repr__(&self) -> String {
+        let i = &self.inner;
+        let params: Vec<String> = i
+            .base_names
+            .iter()
+            .zip(&i.base_parameters)
+            .map(|(n, v)| format!("{n}={v:.6e}"))
+            .collect();
+        format!(
+            "Identification({}, relative_residual={:.3e}, condition={:.3e}, samples_used={})",
+            params.join(", "),
+            i.relative_residual,
+            i.condition,
+            i.samples_used
+        )
+    }
+}
+
+/// Identifies the base parameters from a run as logged (see `fivebar_fit::identify`).
+#[pyfunction]
+#[pyo3(name = "identify", signature = (t, theta_a, tau, model, *, assembly = None, friction = true),
+    text_signature = "(t, theta_a, tau, model, *, assembly=-1, friction=True)")]
+pub(crate) fn py_identify(
+    py: Python<'_>,
+    t: &Bound<'_, PyAny>,
+    theta_a: &Bound<'_, PyAny>,
+    tau: &Bound<'_, PyAny>,
+    model: PyRef<'_, PyFiveBar>,
+    assembly: Option<&Bound<'_, PyAny>>,
+    friction: bool,
+) -> PyResult<PyIdentification> {
+    let t = column(t, "t")?;
+    let theta = rows2(theta_a, "theta_a")?;
+    let tau = rows2(tau, "tau")?;
+    let (asm, _) = parse_assembly(assembly)?;
+    let rig = model.inner;
+    py.detach(|| identify(&t, &theta, &tau, &rig, asm, friction))
+        .map(|inner| PyIdentification { inner })
+        .map_err(|e| identify_error(py, e, "identify"))
+}
+
+/// Identifies the base parameters from a run's MCAP log (see `fivebar_sim::identify_log`).
+#[pyfunction]
+#[pyo3(signature = (path, model, *, assembly = None, friction = true),
+    text_signature = "(path, model, *, assembly=-1, friction=True)")]
+pub(crate) fn identify_log(
+    py: Python<'_>,
+    path: PathBuf,
+    model: PyRef<'_, PyFiveBar>,
+    assembly: Option<&Bound<'_, PyAny>>,
+    friction: bool,
+) -> PyResult<PyIdentification> {
+    let (asm, _) = parse_assembly(assembly)?;
+    let rig = model.inner;
+    let bytes = py.detach(|| std::fs::read(&path))?;
+    py.detach(|| {
+        fivebar_sim::identify_log(&bytes, &rig, asm, friction, &IdentifyOptions::default())
+    })
+    .map(|inner| PyIdentification { inner })
+    .map_err(|e| crate::errors::sim_error(py, e, "identify_log"))
+}
+
+/// A dict name -> value over the fitted quantities.
+fn by_name<'py>(
+    py: Python<'py>,
+    names: &[Quantity],
+    values: &[f64],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (q, v) in names.iter().zip(values) {
+        d.set_item(q.name(), v)?;
+    }
+    Ok(d)
+}
+
+/// An (N, 2) array from rows.
+fn table<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let arr = Array2::from_shape_vec((rows.len(), 2), flat)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    Ok(arr.into_pyarray(py).into_any())
+}
+
+/// The fit set from Python names (None: the Rust default, everything).
+fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<FitSet> {
+    match fit {
+        None => Ok(FitSet::default()),
+        Some(names) => FitSet::from_names(&names).map_err(|e| calibration_error(py, e, func)),
+    }
+}
+
+fn parse_mode(m: Option<&Bound<'_, PyAny>>) -> PyResult<WorkingMode> {
+    m.map(mode)
+        .transpose()
+        .map(|m| m.unwrap_or(WorkingMode::OUTWARD))
+}
+
+/// The result of [`calibrate`]: the fitted rig, encoder offsets and outside frame.
+#[pyclass(module = "fivebar._native", name = "Calibration", frozen)]
+pub(crate) struct PyCalibration {
+    inner: Calibration,
+}
+
+#[pymethods]
+impl PyCalibration {
+    /// The fitted rig (inertial terms the nominal's).
+    #[getter]
+    fn model(&self) -> PyFiveBar {
+        PyFiveBar {
+            inner: self.inner.rig,
+        }
+    }
+    /// Encoder offsets (A, C), rad: true theta_a = reading + offsets.
+    #[getter]
+    fn offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        array2(py, &self.inner.offsets)
+    }
+    /// The outside frame (x0, y0, phi): p_robot = R(phi) p_outside + (x0, y0).
+    #[getter]
+    fn frame(&self) -> (f64, f64, f64) {
+        let f = self.inner.frame;
+        (f.x0, f.y0, f.phi)
+    }
+    /// Residual RMS per coordinate after the fit, m.
+    #[getter]
+    fn residual_rms(&self) -> f64 {
+        self.inner.rms
+    }
+    /// Standard deviation of each fitted quantity by name, m or rad.
+    #[getter]
+    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        by_name(py, &self.inner.fitted, &self.inner.std)
+    }
+    /// Names of the fitted quantities, in the model's order.
+    #[getter]
+    fn fitted(&self) -> Vec<&'static str> {
+        self.inner.fitted.iter().map(|q| q.name()).collect()
+    }
+    /// Condition number of the column-scaled Jacobian at the solution.
+    #[getter]
+    fn condition(&self) -> f64 {
+        self.inner.condition
+    }
+    /// Levenberg-Marquardt iterations used.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.inner;
+        let f = c.frame;
+        format!(
+            "Calibration(offsets=[{}, {}], frame=({}, {}, {}), residual_rms={:.3e}, fitted={:?})",
+            c.offsets.x,
+            c.offsets.y,
+            f.x0,
+            f.y0,
+            f.phi,
+            c.rms,
+            self.fitted()
+        )
+    }
+}
+
+/// Fits the geometry, encoder offsets and outside frame (see `fivebar_fit::calibrate`).
+#[pyfunction]
+#[pyo3(name = "calibrate", signature = (theta_a, p, model, *, mode = None, assembly = None, fit = None),
+    text_signature = "(theta_a, p, model, *, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
+pub(crate) fn py_calibrate(
+    py: Python<'_>,
+    theta_a: &Bound<'_, PyAny>,
+    p: &Bound<'_, PyAny>,
+    model: PyRef<'_, PyFiveBar>,
+    mode: Option<&Bound<'_, PyAny>>,
+    assembly: Option<&Bound<'_, PyAny>>,
+    fit: Option<Vec<String>>,
+) -> PyResult<PyCalibration> {
+    let f = "calibrate";
+    let theta = rows2(theta_a, "theta_a")?;
+    let pts = rows2(p, "p")?;
+    let wm = parse_mode(mode)?;
+    let (asm, _) = parse_assembly(assembly)?;
+    let set = fit_set(py, fit, f)?;
+    let rig = model.inner;
+    py.detach(|| calibrate(&theta, &pts, &rig, wm, asm, &set))
+        .map(|inner| PyCalibration { inner })
+        .map_err(|e| calibration_error(py, e, f))
+}
+
+/// Planned calibration poses (see `fivebar_fit::plan_poses`).
+#[pyclass(module = "fivebar._native", name = "PosePlan", frozen)]
+pub(crate) struct PyPosePlan {
+    inner: PosePlan,
+}
+
+#[pymethods]
+impl PyPosePlan {
+    /// Motor angles of each pose on the nominal rig (N, 2), rad.
+    #[getter]
+    fn theta_a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        table(py, &self.inner.theta_a)
+    }
+    /// P at each pose on the nominal rig (N, 2), m, robot frame.
+    #[getter]
+    fn p<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        table(py, &self.inner.p)
+    }
+    /// Expected standard deviation of each fitted quantity by name, m or rad.
+    #[getter]
+    fn expected_std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        by_name(py, &self.inner.fitted, &self.inner.expected_std)
+    }
+    /// Names of the quantities the plan was made for.
+    #[getter]
+    fn fitted(&self) -> Vec<&'static str> {
+        self.inner.fitted.iter().map(|q| q.name()).collect()
+    }
+    /// Condition number of the column-scaled Jacobian of the plan.
+    #[getter]
+    fn condition(&self) -> f64 {
+        self.inner.condition
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.theta_a.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "PosePlan({} poses, condition={:.3e}, fitted={:?})",
+            self.inner.theta_a.len(),
+            self.inner.condition,
+            self.fitted()
+        )
+    }
+}
+
+/// Plans `n` calibration poses on the nominal rig (see `fivebar_fit::plan_poses`).
+#[pyfunction]
+#[pyo3(signature = (model, n, *, margin, noise, mode = None, assembly = None, fit = None),
+    text_signature = "(model, n, *, margin, noise, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn plan_calibration_poses(
+    py: Python<'_>,
+    model: PyRef<'_, PyFiveBar>,
+    n: &Bound<'_, PyAny>,
+    margin: f64,
+    noise: f64,
+    mode: Option<&Bound<'_, PyAny>>,
+    assembly: Option<&Bound<'_, PyAny>>,
+    fit: Option<Vec<String>>,
+) -> PyResult<PyPosePlan> {
+    let f = "plan_calibration_poses";
+    let n: usize = integer(n, "n", "a count >= 0")?;
+    let wm = parse_mode(mode)?;
+    let (asm, _) = parse_assembly(assembly)?;
+    let set = fit_set(py, fit, f)?;
+    let rig = model.inner;
+    py.detach(|| plan_poses(&rig, n, wm, asm, margin, noise, &set))
+        .map(|inner| PyPosePlan { inner })
+        .map_err(|e| calibration_error(py, e, f))
+}

@@ -1,14 +1,16 @@
 //! One control step, from the measured active angles and rates and the desired point to
-//! saturated torques, for PD and computed torque, in f64 and in f32; and a whole tick that
-//! also computes the desired point on the paper's circle.
+//! saturated torques, for PD and computed torque, in f64 and in f32, beside it the laws
+//! that survive a wrong model (computed torque with integral action, adaptive computed
+//! torque); and a whole tick that also computes the desired point on the paper's circle.
 
 use criterion::Criterion;
 use fivebar_core::nalgebra::{RealField, Vector2, convert};
 use fivebar_core::{
-    Assembly, Circle, ComputedTorque, Controller, FiveBar, JointPoint, JointState, JointTrajectory,
-    Pd, WorkingMode,
+    AdaptiveComputedTorque, Assembly, Circle, Compensation, ComputedTorque, ComputedTorqueIntegral,
+    Controller, FiveBar, Impedance, JointPoint, JointState, JointTrajectory, Pd, TaskController,
+    TaskPoint, WorkingMode,
 };
-use fivebar_sim::ControllerSpec;
+use fivebar_sim::{CtGains, PdGains};
 
 use crate::inputs::{Rng, SET, samples, walk};
 
@@ -21,9 +23,7 @@ fn to_f32(v: &Vector2<f64>) -> Vector2<f32> {
 
 /// PD with the gains tuned on the default rig's plant, 1 N m limit.
 fn pd<T: RealField + Copy>() -> Pd<T> {
-    let ControllerSpec::Pd { kp, kd, ki } = ControllerSpec::PD else {
-        panic!("ControllerSpec::PD is a PD law");
-    };
+    let PdGains { kp, kd, ki } = PdGains::TUNED;
     let g = |x: f64| Vector2::repeat(convert::<f64, T>(x));
     Pd::with_gains(g(kp), g(kd), g(ki), Vector2::repeat(T::one()), convert(DT))
         .expect("valid gains")
@@ -31,19 +31,45 @@ fn pd<T: RealField + Copy>() -> Pd<T> {
 
 /// Computed torque with the outer loop tuned on the default rig's plant, 1 N m limit.
 fn ct<T: RealField + Copy>() -> ComputedTorque<T> {
-    let ControllerSpec::ComputedTorque {
+    let CtGains {
         natural_frequency,
         damping,
-    } = ControllerSpec::COMPUTED_TORQUE
-    else {
-        panic!("ControllerSpec::COMPUTED_TORQUE is a computed-torque law");
-    };
+    } = CtGains::TUNED;
     ComputedTorque::new(
         FiveBar::default_rig(),
         Assembly::Negative,
         convert(natural_frequency),
         convert(damping),
         T::one(),
+    )
+    .expect("valid gains")
+}
+
+/// Computed torque with integral action, the triple pole at the natural frequency of the
+/// computed-torque spec, 1 N m limit.
+fn cti<T: RealField + Copy>() -> ComputedTorqueIntegral<T> {
+    let natural_frequency = CtGains::TUNED.natural_frequency;
+    ComputedTorqueIntegral::new(
+        FiveBar::default_rig(),
+        Assembly::Negative,
+        convert(natural_frequency),
+        T::one(),
+        convert(DT),
+    )
+    .expect("valid gains")
+}
+
+/// Adaptive computed torque from the default rig as prior, the computed-torque spec's
+/// outer loop, 1 N m limit.
+fn act<T: RealField + Copy>() -> AdaptiveComputedTorque<T> {
+    let g = CtGains::TUNED;
+    AdaptiveComputedTorque::new(
+        FiveBar::default_rig(),
+        Assembly::Negative,
+        convert(g.kp()),
+        convert(g.kd()),
+        T::one(),
+        convert(DT),
     )
     .expect("valid gains")
 }
@@ -78,6 +104,22 @@ pub fn bench(c: &mut Criterion) {
     g.bench_function("ct_f64", |b| walk(b, &pairs, |(m, d)| ct64.step(m, d)));
     let mut ct32 = ct::<f32>();
     g.bench_function("ct_f32", |b| walk(b, &pairs32, |(m, d)| ct32.step(m, d)));
+    let mut cti64 = cti::<f64>();
+    g.bench_function("ct_integral_f64", |b| {
+        walk(b, &pairs, |(m, d)| cti64.step(m, d))
+    });
+    let mut cti32 = cti::<f32>();
+    g.bench_function("ct_integral_f32", |b| {
+        walk(b, &pairs32, |(m, d)| cti32.step(m, d))
+    });
+    let mut act64 = act::<f64>();
+    g.bench_function("ct_adaptive_f64", |b| {
+        walk(b, &pairs, |(m, d)| act64.step(m, d))
+    });
+    let mut act32 = act::<f32>();
+    g.bench_function("ct_adaptive_f32", |b| {
+        walk(b, &pairs32, |(m, d)| act32.step(m, d))
+    });
 
     // A whole tick: the desired point on the circle at time t, then the step, from a
     // measured state a small tracking error away from that point.
@@ -107,5 +149,67 @@ pub fn bench(c: &mut Criterion) {
             path.sample(*t).and_then(|d| ct64.step(m, &d))
         })
     });
+    g.finish();
+    impedance(c);
+}
+
+/// Impedance with typical gains on the default rig (K = 1500 N/m, D = 20 N s/m), 1 N m limit.
+fn impedance_law<T: RealField + Copy>(compensation: Compensation) -> Impedance<T> {
+    let g = |x: f64| Vector2::repeat(convert::<f64, T>(x));
+    let rig = FiveBar::new(fivebar_core::Params::default_rig()).expect("valid rig");
+    Impedance::new(rig, Assembly::Negative, g(1500.0), g(20.0), g(1.0))
+        .expect("valid gains")
+        .with_compensation(compensation)
+}
+
+/// One impedance step (forward kinematics, J, the law, optional compensation), f64 and f32:
+/// the desired point a few mm from the measured P, moving.
+fn impedance(c: &mut Criterion) {
+    let mut rng = Rng(0x1A9E_D000);
+    let set: Vec<(JointState<f64>, TaskPoint<f64>)> = samples()
+        .iter()
+        .map(|s| {
+            let d = TaskPoint {
+                p: s.p + rng.vec2(5e-3),
+                v: rng.vec2(0.3),
+                a: rng.vec2(3.0),
+            };
+            (s.measured, d)
+        })
+        .collect();
+    let set32: Vec<(JointState<f32>, TaskPoint<f32>)> = set
+        .iter()
+        .map(|(m, d)| {
+            (
+                JointState {
+                    theta: to_f32(&m.theta),
+                    omega: to_f32(&m.omega),
+                },
+                TaskPoint {
+                    p: to_f32(&d.p),
+                    v: to_f32(&d.v),
+                    a: to_f32(&d.a),
+                },
+            )
+        })
+        .collect();
+    let mut g = c.benchmark_group("control");
+    for (name, comp) in [
+        ("impedance", Compensation::None),
+        ("impedance_dynamics", Compensation::Dynamics),
+    ] {
+        let mut law = impedance_law::<f64>(comp);
+        g.bench_function(format!("{name}_f64"), |b| {
+            walk(b, &set, |(m, d)| {
+                TaskController::step(&mut law, m, d, Vector2::zeros())
+            })
+        });
+        let mut law = impedance_law::<f32>(comp);
+        g.bench_function(format!("{name}_f32"), |b| {
+            walk(b, &set32, |(m, d)| {
+                TaskController::step(&mut law, m, d, Vector2::zeros())
+            })
+        });
+    }
     g.finish();
 }

@@ -193,8 +193,8 @@ impl<T: RealField + Copy> Configuration<T> {
     pub fn theta_p(&self) -> Vector2<T> {
         let [e1, e2, e3, e4] = &self.e;
         Vector2::new(
-            wrap_angle(cross(e1, e2).atan2(e1.dot(e2))),
-            wrap_angle(cross(e3, e4).atan2(e3.dot(e4))),
+            wrap_angle(crate::maths::atan2(cross(e1, e2), e1.dot(e2))),
+            wrap_angle(crate::maths::atan2(cross(e3, e4), e3.dot(e4))),
         )
     }
 
@@ -325,7 +325,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let half: T = c(0.5);
         // P = B + u a/s + n h with n = u⊥/s: every division is one by s², done once.
         let along = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) * half * inv_s2;
-        let across = h2s2.sqrt() * half * inv_s2 * assembly.sign().value::<T>();
+        let across = crate::maths::sqrt(h2s2) * half * inv_s2 * assembly.sign().value::<T>();
         let p = b + u * along + Vector2::new(-u.y, u.x) * across;
         Ok(Configuration::from_points(
             self, theta_a.x, theta_a.y, e1, e3, p,
@@ -403,11 +403,11 @@ fn chain_ik<T: RealField + Copy>(
         return Err(Error::Unreachable);
     }
     let cos2 = (rho2 - la * la - lb * lb) / two_ab;
-    let sin2 = elbow.value::<T>() * sin_sq.sqrt() / two_ab;
+    let sin2 = elbow.value::<T>() * crate::maths::sqrt(sin_sq) / two_ab;
     // (k1, k2) = (la + lb cos q2, lb sin q2) has the length of r: e1 is r turned back by
     // its angle, with no trigonometry.
     let (k1, k2) = (la + lb * cos2, lb * sin2);
     let inv = T::one() / rho2;
     let e1 = Vector2::new((k1 * r.x + k2 * r.y) * inv, (k1 * r.y - k2 * r.x) * inv);
-    Ok((wrap_angle(e1.y.atan2(e1.x)), e1))
+    Ok((wrap_angle(crate::maths::atan2(e1.y, e1.x)), e1))
 }

@@ -44,24 +44,34 @@ mod control;
 mod differential;
 mod dynamics;
 mod error;
+mod excitation;
+mod force;
 mod homing;
+mod impedance;
 mod kinematics;
+mod maths;
 mod params;
 mod regressor;
+mod robust;
 mod sensor;
+mod tick;
 mod trajectory;
 mod util;
 
 pub use control::{ComputedTorque, ControlOutput, Controller, JointState, Pd};
 pub use dynamics::{ReducedModel, SerialDynamics};
 pub use error::{Error, PathCause, SingularityKind};
+pub use excitation::{ExcitationCheck, FourierSeries, FourierTrajectory, MAX_HARMONICS};
 pub use homing::{Homing, HomingConfig, HomingOutput, HomingPhase};
+pub use impedance::{Compensation, Impedance, TaskController};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
 pub use regressor::{
     BaseRegressor, BaseSet, BaseVector, FULL_NAMES, FULL_PARAMETERS, FullRegressor, MAX_BASE,
 };
+pub use robust::{AdaptiveComputedTorque, ComputedTorqueIntegral};
 pub use sensor::{Encoder, TrackingObserver};
+pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
 };

@@ -8,6 +8,10 @@ pub mod identify;
 pub use identify::{
     Identification, IdentifyError, IdentifyOptions, identify, identify_states, identify_with,
 };
+pub mod excitation;
+pub use excitation::{
+    ExcitationError, ExcitationOptions, condition_number, design_excitation, workspace_centre,
+};
 
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;

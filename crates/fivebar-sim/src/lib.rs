@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod force;
 mod identify;
 pub mod log;
 mod plant;
@@ -10,11 +11,15 @@ mod runner;
 mod scenario;
 
 pub use error::SimError;
+pub use force::ForceField;
 pub use identify::{identify_log, identify_series};
 pub use plant::{HardStops, Plant, PlantConfig, PlantState};
 pub use record::{Sample, Series};
 pub use runner::{DIVERGED_GAP, Progress, RunResult, Summary, run, run_with, summarize};
-pub use scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+pub use scenario::{
+    ControllerSpec, CtGains, ImpedanceGains, PdGains, Scenario, ScoreWindow, TrajectorySpec,
+    VelocityEstimate,
+};
 
 /// The core this crate is built on, re-exported so users match its version.
 pub use fivebar_core;

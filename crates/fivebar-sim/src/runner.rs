@@ -4,16 +4,18 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use fivebar_core::{
-    ComputedTorque, Controller, Encoder, FiveBar, JointPoint, JointState, JointTrajectory, Pd,
-    TaskPoint, TaskTrajectory, TrackingObserver,
+    AdaptiveComputedTorque, Assembly, ComputedTorque, ComputedTorqueIntegral, ControlOutput,
+    Controller, Encoder, ExcitationCheck, FiveBar, FourierTrajectory, Impedance, JointPath,
+    JointPoint, JointState, JointTrajectory, Pd, Rates, TaskPoint, TaskTrajectory, Tick,
+    TrackingObserver,
 };
 use nalgebra::Vector2;
 
-use crate::SimError;
 use crate::log::RunLog;
 use crate::plant::{Plant, PlantConfig};
 use crate::record::{Sample, Series};
 use crate::scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+use crate::{ForceField, HardStops, SimError};
 
 /// A loop gap at P above this (m) means the physics has come apart: the run stops.
 pub const DIVERGED_GAP: f64 = 1e-3;
@@ -65,18 +67,23 @@ pub struct Progress {
     pub steps: usize,
 }
 
+/// The task-space paths as one type. An [`TrajectorySpec::Excitation`] is a joint-space
+/// path with no task-space form of its own (its P depends on the rig): sampled here it is
+/// NaN, so a [`JointTrajectory`] refuses it as non-finite; the runner samples it directly.
 impl TaskTrajectory<f64> for TrajectorySpec {
     fn duration(&self) -> f64 {
-        match self {
-            Self::Circle(c) => c.duration(),
-            Self::PointToPoint(p) => p.duration(),
-        }
+        TrajectorySpec::duration(self)
     }
 
     fn sample(&self, t: f64) -> TaskPoint<f64> {
         match self {
             Self::Circle(c) => c.sample(t),
             Self::PointToPoint(p) => p.sample(t),
+            Self::Excitation { .. } => TaskPoint {
+                p: Vector2::repeat(f64::NAN),
+                v: Vector2::repeat(f64::NAN),
+                a: Vector2::repeat(f64::NAN),
+            },
         }
     }
 }
@@ -108,28 +115,42 @@ pub fn run_with(
     let model = FiveBar::new(s.model)?;
     FiveBar::new(s.plant)?;
     let dt = s.control_period();
-    let path = JointTrajectory::new(model, s.trajectory, s.mode, s.path_margin, dt * 0.5)?;
+    let path = make_path(s, &model)?;
     let start = path.sample(0.0)?;
+    let assembly = path.assembly();
     let mut plant = Plant::new(
         &s.plant,
         start.theta,
-        path.assembly(),
+        assembly,
         PlantConfig {
             dt: s.physics_step(),
             solver_iterations: s.solver_iterations,
         },
     )?;
-    let mut controller = make_controller(s, &model, &path)?;
+    if s.hard_stops != HardStops::default() {
+        plant = plant.with_stops(s.hard_stops)?;
+    }
+    let controller = make_controller(s, &model, assembly)?;
+    let rates = match s.velocity {
+        VelocityEstimate::Observer { bandwidth_hz } => {
+            Rates::Observer(TrackingObserver::new(dt, bandwidth_hz)?)
+        }
+        // Exact rates replace the estimate tick by tick (`step_angles` below).
+        VelocityEstimate::Difference | VelocityEstimate::Exact => Rates::Difference,
+    };
+    // The controller runs exactly as a firmware runs it: the core's whole tick.
     let encoder = match s.encoder_counts {
         0 => None,
         n => Some(Encoder::new(n)?),
     };
-    let mut observer = match s.velocity {
-        VelocityEstimate::Observer { bandwidth_hz } => {
-            Some(TrackingObserver::new(dt, bandwidth_hz)?)
-        }
-        _ => None,
-    };
+    let mut tick = Tick::new(
+        encoder.unwrap_or_default(),
+        rates,
+        AnyPath(path),
+        AnyLaw(controller),
+        dt,
+        s.feedforward_lead,
+    )?;
     let mut log = match log {
         Some(p) => Some(RunLog::create(p, s)?),
         None => None,
@@ -139,7 +160,9 @@ pub fn run_with(
     // finishes the file, so every error leaves a readable log of the ticks before it.
     let steps = s.steps();
     let mut series = Series::default();
-    let mut previous: Option<Vector2<f64>> = None;
+    let mut previous_omega = Vector2::zeros();
+    let mut applied = Vector2::zeros();
+    let mut f_ext = Vector2::zeros();
     for k in 0..steps {
         let t = k as f64 * dt;
         let state = plant.state();
@@ -159,52 +182,52 @@ pub fn run_with(
         }
         let true_theta = Vector2::new(state.theta[0], state.theta[1]);
         let true_omega = Vector2::new(state.omega[0], state.omega[1]);
-        let measured = match &encoder {
-            Some(e) => Vector2::new(
-                e.angle::<f64>(e.counts(true_theta.x)?),
-                e.angle::<f64>(e.counts(true_theta.y)?),
-            ),
-            None => true_theta,
-        };
-        let omega = match (&mut observer, s.velocity) {
-            (Some(o), _) => {
-                if k == 0 {
-                    o.reset_to(measured, Vector2::zeros());
-                    Vector2::zeros()
-                } else {
-                    o.update(measured)?.omega
-                }
+        // The encoders count from their own zero: they read the true angle less the offset.
+        let zeroed = true_theta - s.encoder_offset;
+        let exact = (s.velocity == VelocityEstimate::Exact).then_some(true_omega);
+        let out = match &encoder {
+            Some(e) if exact.is_none() => {
+                tick.step(k as u64, [e.counts(zeroed.x)?, e.counts(zeroed.y)?])
             }
-            (None, VelocityEstimate::Exact) => true_omega,
-            (None, _) => previous.map_or(Vector2::zeros(), |p| (measured - p) / dt),
+            Some(e) => {
+                let read = |x: f64| e.counts(x).map(|n| e.angle::<f64>(n));
+                tick.step_angles(
+                    k as u64,
+                    Vector2::new(read(zeroed.x)?, read(zeroed.y)?),
+                    exact,
+                )
+            }
+            None => tick.step_angles(k as u64, zeroed, exact),
         };
-        previous = Some(measured);
-        let now = path.sample(t)?;
-        let ahead = path.sample(t + s.feedforward_lead * dt)?;
-        let desired = JointPoint {
-            alpha: ahead.alpha,
-            ..now
+        if let Some(e) = out.status.error {
+            if let Some(l) = log.take() {
+                l.finish()?;
+            }
+            return Err(e.into());
+        }
+        let joint = out.measured;
+        let alpha = match tick.rate_estimator() {
+            Rates::Observer(o) => o.acceleration(),
+            Rates::Difference if k > 0 => (joint.omega - previous_omega) / dt,
+            Rates::Difference => Vector2::zeros(),
         };
-        let out = controller.step(
-            &JointState {
-                theta: measured,
-                omega,
-            },
-            &desired,
-        )?;
-        let pd = path.task(t).p;
+        previous_omega = joint.omega;
+        let pd = tick.path().task(t).p;
+        // What the model makes of the torques at P: the static force the motors exert, and
+        // the outside force they balance (held torque of the interval just ended).
+        let (f_cmd, f_est) = task_forces(&model, assembly, &joint, alpha, out.torque, applied);
         let sample = Sample {
             t,
             theta1: state.theta[0],
             theta3: state.theta[1],
             theta2: state.theta[2],
             theta4: state.theta[3],
-            theta1_meas: measured.x,
-            theta3_meas: measured.y,
+            theta1_meas: joint.theta.x,
+            theta3_meas: joint.theta.y,
             omega1: true_omega.x,
             omega3: true_omega.y,
-            omega1_est: omega.x,
-            omega3_est: omega.y,
+            omega1_est: joint.omega.x,
+            omega3_est: joint.omega.y,
             tau1_cmd: out.demanded.x,
             tau3_cmd: out.demanded.y,
             tau1: out.torque.x,
@@ -214,10 +237,16 @@ pub fn run_with(
             p_x: state.p.x,
             p_y: state.p.y,
             error: (pd - state.p).norm(),
-            degraded: out.degraded,
-            saturated1: out.saturated[0],
-            saturated3: out.saturated[1],
+            degraded: out.status.degraded,
+            saturated1: out.status.saturated[0],
+            saturated3: out.status.saturated[1],
             gap: state.gap,
+            f_ext_x: f_ext.x,
+            f_ext_y: f_ext.y,
+            f_cmd_x: f_cmd.x,
+            f_cmd_y: f_cmd.y,
+            f_est_x: f_est.x,
+            f_est_y: f_est.y,
         };
         series.push(&sample);
         if let Some(l) = log.as_mut() {
@@ -225,7 +254,21 @@ pub fn run_with(
         }
         if k + 1 < steps {
             plant.set_torque(out.torque);
-            plant.advance(s.substeps);
+            applied = out.torque;
+            if s.external_force == ForceField::None {
+                plant.advance(s.substeps);
+            } else {
+                // The outside force follows P within the tick (a wall reacts at the physics
+                // rate, not the control rate).
+                for _ in 0..s.substeps {
+                    let st = plant.state();
+                    f_ext = s
+                        .external_force
+                        .at(st.time, st.p, tip_velocity(&s.plant, &st));
+                    plant.set_external_force(f_ext);
+                    plant.step();
+                }
+            }
         }
         let flow = progress(&Progress {
             time: t,
@@ -247,34 +290,152 @@ pub fn run_with(
     Ok(RunResult { series, summary })
 }
 
-fn make_controller<Tr>(
-    s: &Scenario,
-    model: &FiveBar<f64>,
-    path: &JointTrajectory<f64, Tr>,
-) -> Result<Box<dyn Controller<f64>>, SimError>
-where
-    Tr: TaskTrajectory<f64>,
-{
-    let dt = s.control_period();
-    Ok(match s.controller {
-        ControllerSpec::Pd { kp, kd, ki } => Box::new(Pd::with_gains(
-            Vector2::repeat(kp),
-            Vector2::repeat(kd),
-            Vector2::repeat(ki),
-            Vector2::repeat(s.torque_limit),
-            dt,
-        )?),
-        ControllerSpec::ComputedTorque {
-            natural_frequency,
-            damping,
-        } => Box::new(ComputedTorque::new(
+/// The scenario's path behind one type, for the tick.
+struct AnyPath(Box<dyn JointPath<f64>>);
+
+impl JointPath<f64> for AnyPath {
+    fn duration(&self) -> f64 {
+        self.0.duration()
+    }
+    fn sample(&self, t: f64) -> Result<JointPoint<f64>, fivebar_core::Error> {
+        self.0.sample(t)
+    }
+    fn task(&self, t: f64) -> TaskPoint<f64> {
+        self.0.task(t)
+    }
+    fn mode(&self) -> fivebar_core::WorkingMode {
+        self.0.mode()
+    }
+    fn assembly(&self) -> Assembly {
+        self.0.assembly()
+    }
+}
+
+/// The scenario's control law behind one type, for the tick.
+struct AnyLaw(Box<dyn Controller<f64>>);
+
+impl Controller<f64> for AnyLaw {
+    fn step(
+        &mut self,
+        measured: &JointState<f64>,
+        desired: &JointPoint<f64>,
+    ) -> Result<ControlOutput<f64>, fivebar_core::Error> {
+        self.0.step(measured, desired)
+    }
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+}
+
+/// The scenario's path, checked on the model up front.
+fn make_path(s: &Scenario, model: &FiveBar<f64>) -> Result<Box<dyn JointPath<f64>>, SimError> {
+    let step = 0.5 * s.control_period();
+    Ok(match s.trajectory {
+        TrajectorySpec::Excitation { series, assembly } => {
+            let mut check = ExcitationCheck::new(s.torque_limit);
+            check.margin = s.path_margin;
+            Box::new(FourierTrajectory::new(
+                *model, series, s.mode, assembly, check,
+            )?)
+        }
+        TrajectorySpec::Circle(c) => Box::new(JointTrajectory::new(
             *model,
-            path.assembly(),
-            natural_frequency,
-            damping,
-            s.torque_limit,
+            c,
+            s.mode,
+            s.path_margin,
+            step,
+        )?),
+        TrajectorySpec::PointToPoint(p) => Box::new(JointTrajectory::new(
+            *model,
+            p,
+            s.mode,
+            s.path_margin,
+            step,
         )?),
     })
+}
+
+fn make_controller(
+    s: &Scenario,
+    model: &FiveBar<f64>,
+    assembly: Assembly,
+) -> Result<Box<dyn Controller<f64>>, SimError> {
+    let dt = s.control_period();
+    let limit = Vector2::repeat(s.torque_limit);
+    Ok(match s.controller {
+        ControllerSpec::Pd(g) => Box::new(Pd::with_gains(
+            Vector2::repeat(g.kp),
+            Vector2::repeat(g.kd),
+            Vector2::repeat(g.ki),
+            limit,
+            dt,
+        )?),
+        ControllerSpec::ComputedTorque(g) => Box::new(ComputedTorque::new(
+            *model,
+            assembly,
+            g.natural_frequency,
+            g.damping,
+            s.torque_limit,
+        )?),
+        ControllerSpec::ComputedTorqueIntegral(g) => Box::new(ComputedTorqueIntegral::new(
+            *model,
+            assembly,
+            g.natural_frequency,
+            s.torque_limit,
+            dt,
+        )?),
+        ControllerSpec::AdaptiveComputedTorque(g) => Box::new(AdaptiveComputedTorque::new(
+            *model,
+            assembly,
+            g.kp(),
+            g.kd(),
+            s.torque_limit,
+            dt,
+        )?),
+        ControllerSpec::Impedance(g) => Box::new(
+            Impedance::new(
+                *model,
+                assembly,
+                Vector2::from(g.stiffness),
+                Vector2::from(g.damping),
+                limit,
+            )?
+            .with_compensation(g.compensation),
+        ),
+    })
+}
+
+/// The forces at P the model sees at a tick: the static force of the torques just
+/// commanded, `J⁻ᵀ τ`, and the outside force estimated from the torque held over the interval
+/// just ended ([`FiveBar::estimate_force`] with the observer's acceleration). Zero where
+/// the model cannot give them (near a singularity).
+fn task_forces(
+    model: &FiveBar<f64>,
+    assembly: Assembly,
+    m: &JointState<f64>,
+    alpha: Vector2<f64>,
+    tau: Vector2<f64>,
+    held: Vector2<f64>,
+) -> (Vector2<f64>, Vector2<f64>) {
+    let Ok(q) = model.forward_kinematics(m.theta, assembly) else {
+        return (Vector2::zeros(), Vector2::zeros());
+    };
+    let f_cmd = model
+        .inverse_jacobian(&q)
+        .map(|ji| ji.transpose() * tau)
+        .unwrap_or_else(|_| Vector2::zeros());
+    let f_est = model
+        .estimate_force(&q, m.omega, alpha, held)
+        .unwrap_or_else(|_| Vector2::zeros());
+    (f_cmd, f_est)
+}
+
+/// Velocity of P on the plant, from link 2's tip: `l1 θ̇1 e1⊥ + l2 (θ̇1 + θ̇2) e2⊥`.
+fn tip_velocity(p: &fivebar_core::Params<f64>, st: &crate::PlantState) -> Vector2<f64> {
+    let (t1, t2) = (st.theta[0], st.theta[0] + st.theta[2]);
+    let (w1, w2) = (st.omega[0], st.omega[0] + st.omega[2]);
+    Vector2::new(-t1.sin(), t1.cos()) * (p.l1 * w1)
+        + Vector2::new(-t2.sin(), t2.cos()) * (p.l2 * w2)
 }
 
 /// The summary of `series` over `window` (the gap over everything). If no sample falls in

@@ -2,10 +2,11 @@
 
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
-    ComputedTorque, ControlOutput, Controller, Encoder, JointPoint, JointState, Pd,
-    TrackingObserver,
+    AdaptiveComputedTorque, ComputedTorque, ControlOutput, Controller, Encoder, JointPoint,
+    JointState, Pd, TrackingObserver,
 };
-use pyo3::exceptions::PyValueError;
+use numpy::IntoPyArray;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::convert::{Batch, assembly as parse_assembly, pair_or_scalar, pairs, run_batch};
@@ -13,8 +14,19 @@ use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 use crate::traj::hash_floats;
 
+/// The controllers' defaults in the Python API (its spec): a 1 N m torque limit (the
+/// paper's motors), an outer loop critically damped at 50 rad/s (Kp = 50^2, Kd = 2 * 50),
+/// and the paper's 400 Hz control period. The Rust constructors take them explicitly.
+pub(crate) const DEFAULT_LIMIT: f64 = 1.0;
+/// See [`DEFAULT_LIMIT`].
+pub(crate) const DEFAULT_KP: f64 = 2500.0;
+/// See [`DEFAULT_LIMIT`].
+pub(crate) const DEFAULT_KD: f64 = 100.0;
+/// See [`DEFAULT_LIMIT`].
+pub(crate) const DEFAULT_DT: f64 = 0.0025;
+
 /// One state pair (shape (2,)); batches make no sense for a stateful step.
-fn one_pair(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector2<f64>> {
+pub(crate) fn one_pair(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector2<f64>> {
     let Some(obj) = obj else {
         return Ok(Vector2::zeros());
     };
@@ -26,14 +38,14 @@ fn one_pair(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector2<f64>
     }
 }
 
-fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
+pub(crate) fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
     (v.x, v.y)
 }
 
 /// What a control step returns: saturated torques and the step's status.
 #[pyclass(module = "fivebar._native", name = "ControlOutput", frozen)]
 pub(crate) struct PyControlOutput {
-    inner: ControlOutput<f64>,
+    pub(crate) inner: ControlOutput<f64>,
 }
 
 #[pymethods]
@@ -130,7 +142,7 @@ impl PyPd {
             kp,
             kd,
             ki.unwrap_or_else(Vector2::zeros),
-            limit.unwrap_or_else(|| Vector2::repeat(1.0)),
+            limit.unwrap_or_else(|| Vector2::repeat(DEFAULT_LIMIT)),
             dt,
         )
         .map(|inner| Self { inner })
@@ -258,15 +270,15 @@ impl PyComputedTorque {
         let kp = kp
             .map(|k| pair_or_scalar(k, "kp"))
             .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(2500.0));
+            .unwrap_or_else(|| Vector2::repeat(DEFAULT_KP));
         let kd = kd
             .map(|k| pair_or_scalar(k, "kd"))
             .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(100.0));
+            .unwrap_or_else(|| Vector2::repeat(DEFAULT_KD));
         let limit = limit
             .map(|l| pair_or_scalar(l, "limit"))
             .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(1.0));
+            .unwrap_or_else(|| Vector2::repeat(DEFAULT_LIMIT));
         let guard = check_guard(py, f, guard)?;
         let mut inner =
             ComputedTorque::with_gains(model.inner, parse_assembly(assembly)?.0, kp, kd, limit)
@@ -583,5 +595,191 @@ impl PyTrackingObserver {
     #[getter]
     fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         crate::convert::array2(py, &self.inner.acceleration())
+    }
+}
+
+/// Computed torque with an on-line estimate of the base parameters (Slotine-Li).
+#[pyclass(module = "fivebar._native", name = "AdaptiveComputedTorque")]
+pub(crate) struct PyAdaptiveComputedTorque {
+    pub(crate) inner: AdaptiveComputedTorque<f64>,
+}
+
+fn base_array<'py>(
+    py: Python<'py>,
+    v: &fivebar_core::BaseVector<f64>,
+    k: usize,
+) -> Bound<'py, PyAny> {
+    v.iter()
+        .take(k)
+        .copied()
+        .collect::<Vec<f64>>()
+        .into_pyarray(py)
+        .into_any()
+}
+
+#[pymethods]
+impl PyAdaptiveComputedTorque {
+    #[new]
+    #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),
+        text_signature = "(model, kp=2500.0, kd=100.0, limit=1.0, assembly=-1, dt=0.0025, friction=False)")]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: PyRef<'_, PyFiveBar>,
+        kp: Option<&Bound<'_, PyAny>>,
+        kd: Option<&Bound<'_, PyAny>>,
+        limit: Option<&Bound<'_, PyAny>>,
+        assembly: Option<&Bound<'_, PyAny>>,
+        dt: f64,
+        friction: bool,
+    ) -> PyResult<Self> {
+        let pair = |o: Option<&Bound<'_, PyAny>>, name: &str, default: f64| {
+            o.map(|k| pair_or_scalar(k, name))
+                .transpose()
+                .map(|v| v.unwrap_or_else(|| Vector2::repeat(default)))
+        };
+        let kp = pair(kp, "kp", DEFAULT_KP)?;
+        let kd = pair(kd, "kd", DEFAULT_KD)?;
+        let limit = pair(limit, "limit", DEFAULT_LIMIT)?;
+        AdaptiveComputedTorque::with_gains(
+            model.inner,
+            parse_assembly(assembly)?.0,
+            kp,
+            kd,
+            limit,
+            dt,
+            friction,
+        )
+        .map(|inner| Self { inner })
+        .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
+    }
+
+    /// One control step (as `ComputedTorque.step`), updating the estimate.
+    #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        theta: &Bound<'_, PyAny>,
+        omega: &Bound<'_, PyAny>,
+        theta_d: &Bound<'_, PyAny>,
+        omega_d: Option<&Bound<'_, PyAny>>,
+        alpha_d: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyControlOutput> {
+        step(
+            py,
+            &mut self.inner,
+            "AdaptiveComputedTorque.step",
+            theta,
+            omega,
+            theta_d,
+            omega_d,
+            alpha_d,
+        )
+    }
+
+    /// Back to the prior's base parameters.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// The current estimate of the K base parameters.
+    #[getter]
+    fn base_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        base_array(py, &self.inner.base_parameters(), self.inner.set.k())
+    }
+    /// The prior's base parameters (where `reset` returns).
+    #[getter]
+    fn prior_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        base_array(py, &self.inner.prior_parameters(), self.inner.set.k())
+    }
+    /// Names of the K base parameters.
+    #[getter]
+    fn base_names(&self) -> Vec<&'static str> {
+        self.inner.set.names().to_vec()
+    }
+    /// Whether friction is estimated.
+    #[getter]
+    fn friction(&self) -> bool {
+        self.inner.set.friction()
+    }
+    /// The prior rig.
+    #[getter]
+    fn model(&self) -> PyFiveBar {
+        PyFiveBar {
+            inner: self.inner.ct.model,
+        }
+    }
+    /// Outer-loop stiffness per joint, 1/s^2.
+    #[getter]
+    fn kp(&self) -> (f64, f64) {
+        tuple2(&self.inner.ct.kp)
+    }
+    /// Outer-loop damping per joint, 1/s.
+    #[getter]
+    fn kd(&self) -> (f64, f64) {
+        tuple2(&self.inner.ct.kd)
+    }
+    /// Torque limit per motor, N m.
+    #[getter]
+    fn limit(&self) -> (f64, f64) {
+        tuple2(&self.inner.ct.limit)
+    }
+    /// Assembly mode the rig runs in.
+    #[getter]
+    fn assembly(&self) -> i8 {
+        self.inner.ct.assembly.sign().as_i8()
+    }
+    /// Control period, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "AdaptiveComputedTorque(<model>, kp={:?}, kd={:?}, limit={:?}, assembly={}, dt={}, \
+             friction={})",
+            self.kp(),
+            self.kd(),
+            self.limit(),
+            self.assembly(),
+            self.inner.dt,
+            py_bool(self.friction())
+        )
+    }
+
+    /// Pickles the settings. The core offers no way to set an estimate, so a controller
+    /// whose estimate has moved from the prior refuses to pickle rather than lose it.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (PyFiveBar, (f64, f64), (f64, f64), (f64, f64), i8, f64, bool),
+    )> {
+        let me = slf.borrow();
+        if me.inner.base_parameters() != me.inner.prior_parameters() {
+            return Err(PyTypeError::new_err(
+                "cannot pickle an AdaptiveComputedTorque whose estimate has moved from its \
+                 prior: the estimate cannot be restored (reset() first, or pickle \
+                 base_parameters separately)",
+            ));
+        }
+        Ok((
+            slf.get_type().into_any(),
+            (
+                me.model(),
+                me.kp(),
+                me.kd(),
+                me.limit(),
+                me.assembly(),
+                me.inner.dt,
+                me.friction(),
+            ),
+        ))
     }
 }

@@ -1,7 +1,7 @@
 //! Conversions at the edge: Python values and numpy arrays in, numpy arrays out, and the
 //! batch loop that runs with the GIL released.
 
-use fivebar_core::nalgebra::Vector2;
+use fivebar_core::nalgebra::{Matrix2, Vector2};
 use fivebar_core::{Assembly, Error, Sign, WorkingMode};
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{
@@ -180,6 +180,44 @@ pub(crate) fn column(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
         [_] => Ok(arr.to_owned_array().iter().copied().collect()),
         s => Err(PyValueError::new_err(format!(
             "{name} must have shape (N,), got shape {}",
+            shape_text(s)
+        ))),
+    }
+}
+
+/// A gain given as one number (both axes), a 2-vector (the diagonal) or a (2, 2) matrix.
+pub(crate) enum Gain {
+    Diagonal(Vector2<f64>),
+    Matrix(Matrix2<f64>),
+}
+
+impl Gain {
+    /// The gain as a matrix (a diagonal one for a vector).
+    pub(crate) fn matrix(&self) -> Matrix2<f64> {
+        match self {
+            Self::Diagonal(v) => Matrix2::from_diagonal(v),
+            Self::Matrix(m) => *m,
+        }
+    }
+}
+
+/// A [`Gain`] from a number, a 2-vector or a (2, 2) matrix.
+pub(crate) fn gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Gain> {
+    if let Some(x) = plain_number(obj) {
+        return Ok(Gain::Diagonal(Vector2::repeat(x)));
+    }
+    let arr = float_array(obj, name)?;
+    let v = arr.to_owned_array();
+    match v.shape() {
+        [2] => Ok(Gain::Diagonal(Vector2::new(v[[0]], v[[1]]))),
+        [2, 2] => Ok(Gain::Matrix(Matrix2::new(
+            v[[0, 0]],
+            v[[0, 1]],
+            v[[1, 0]],
+            v[[1, 1]],
+        ))),
+        s => Err(PyValueError::new_err(format!(
+            "{name} must be a number, a 2-vector or a (2, 2) matrix, got shape {}",
             shape_text(s)
         ))),
     }

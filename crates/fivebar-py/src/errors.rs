@@ -1,8 +1,8 @@
 //! The exception classes and the one place where core errors become Python exceptions.
 
 use fivebar_core::{Error, PathCause, SingularityKind};
-use fivebar_sim::fivebar_fit::{CalibrationError as CalError, IdentifyError};
 use fivebar_sim::SimError;
+use fivebar_sim::fivebar_fit::{CalibrationError as CalError, ExcitationError, IdentifyError};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -164,6 +164,17 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
                 ),
                 PathCause::AssemblyChange => ("assembly_change", None, None, None),
                 PathCause::NonFinite => ("non_finite", None, None, None),
+                PathCause::ModeChange => ("mode_change", None, None, None),
+                PathCause::TorqueLimit {
+                    motor,
+                    torque,
+                    allowed,
+                } => {
+                    set(&err, py, "motor", motor);
+                    set(&err, py, "torque", torque);
+                    set(&err, py, "allowed", allowed);
+                    ("torque_limit", None, None, None)
+                }
                 _ => ("other", None, None, None),
             };
             set(&err, py, "cause", name);
@@ -363,6 +374,30 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
         _ => {}
     }
     err
+}
+
+/// The one conversion from an excitation design error: bad arguments as
+/// `InvalidParameterError`, a rest point or a last candidate the model refused as the
+/// model's class (for a candidate, `PathRefusedError` with its time and cause).
+pub(crate) fn excitation_error(py: Python<'_>, e: ExcitationError, func: &str) -> PyErr {
+    let msg = format!("{func}: {e}");
+    match e {
+        ExcitationError::InvalidOption {
+            name,
+            expected,
+            value,
+        } => {
+            let err = InvalidParameterError::new_err(msg);
+            set(&err, py, "index", None::<usize>);
+            set(&err, py, "name", name);
+            set(&err, py, "expected", expected);
+            set(&err, py, "value", value);
+            err
+        }
+        ExcitationError::NoRestPoint(source) => core_error_msg(py, source, msg, None),
+        ExcitationError::NoFeasibleTrajectory { last, .. } => core_error_msg(py, last, msg, None),
+        _ => FiveBarError::new_err(msg),
+    }
 }
 
 /// Registers the exception classes on the module.

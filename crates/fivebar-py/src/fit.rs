@@ -1,21 +1,25 @@
-//! The model from data: `identify`, `identify_log`, `calibrate`, `plan_calibration_poses`
-//! and their result classes. Conversion and error reporting only: every check and default
+//! The model from data: `identify`, `identify_log`, `calibrate`, `plan_calibration_poses`,
+//! `excitation` and their result classes. Conversion and error reporting only: every check and default
 //! is `fivebar_fit`'s (and `fivebar_sim`'s for logs).
 
 use std::path::PathBuf;
 
-use fivebar_core::WorkingMode;
+use fivebar_core::{FourierTrajectory, JointPath, WorkingMode};
 use fivebar_sim::fivebar_fit::{
-    Calibration, FitSet, Identification, IdentifyOptions, PosePlan, Quantity, calibrate, identify,
-    plan_poses,
+    Calibration, ExcitationOptions, FitSet, Identification, IdentifyOptions, PosePlan, Quantity,
+    calibrate, design_excitation, identify, plan_poses,
 };
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array2, assembly as parse_assembly, column, integer, mode, rows2};
-use crate::errors::{calibration_error, core_error_msg, identify_error};
+use crate::control::DEFAULT_LIMIT;
+use crate::convert::{
+    Batch, array2, assembly as parse_assembly, column, common_len, fmt_mode, integer, len_of, mode,
+    mode_tuple, rows2, run_batch, scalars,
+};
+use crate::errors::{calibration_error, core_error_msg, excitation_error, identify_error};
 use crate::rig::PyFiveBar;
 
 /// The result of [`identify`]: the base parameters, their spread and the identified rig.
@@ -350,4 +354,175 @@ pub(crate) fn plan_calibration_poses(
     py.detach(|| plan_poses(&rig, n, wm, asm, margin, noise, &set))
         .map(|inner| PyPosePlan { inner })
         .map_err(|e| calibration_error(py, e, f))
+}
+
+/// The spec's default length of an excitation run, s (`fivebar_fit::design_excitation`
+/// takes it explicitly).
+const EXCITATION_DURATION: f64 = 20.0;
+
+/// An exciting joint trajectory: a Fourier series checked on the rig.
+#[pyclass(module = "fivebar._native", name = "Excitation", frozen)]
+pub(crate) struct PyExcitation {
+    inner: FourierTrajectory<f64>,
+}
+
+/// The three outputs of a sample.
+type Three<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
+
+fn three(v: Vec<Bound<'_, PyAny>>) -> PyResult<Three<'_>> {
+    let mut it = v.into_iter();
+    match (it.next(), it.next(), it.next()) {
+        (Some(a), Some(b), Some(c)) => Ok((a, b, c)),
+        _ => Err(pyo3::exceptions::PyValueError::new_err(
+            "internal: no output",
+        )),
+    }
+}
+
+#[pymethods]
+impl PyExcitation {
+    /// Desired motor angles, rates and accelerations at time(s) t.
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        let ts: Batch<f64> = scalars(t, "t")?;
+        let n = common_len(&[len_of("t", &ts)])?;
+        let traj = &self.inner;
+        three(run_batch::<6, _, _>(
+            py,
+            n,
+            &[&[2], &[2], &[2]],
+            |i| {
+                let j = traj.sample(ts.at(i))?;
+                Ok([
+                    j.theta.x, j.theta.y, j.omega.x, j.omega.y, j.alpha.x, j.alpha.y,
+                ])
+            },
+            |i| {
+                (
+                    "Excitation.sample",
+                    format!("t = {}, {}", ts.at(i.unwrap_or(0)), fmt_mode(traj.mode())),
+                )
+            },
+        )?)
+    }
+
+    /// Position, velocity and acceleration of P at time(s) t.
+    fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        let ts: Batch<f64> = scalars(t, "t")?;
+        let n = common_len(&[len_of("t", &ts)])?;
+        let traj = &self.inner;
+        three(run_batch::<6, _, _>(
+            py,
+            n,
+            &[&[2], &[2], &[2]],
+            |i| {
+                let x = ts.at(i);
+                if !x.is_finite() {
+                    return Err(fivebar_core::Error::NonFinite { what: "t" });
+                }
+                let p = traj.task(x);
+                Ok([p.p.x, p.p.y, p.v.x, p.v.y, p.a.x, p.a.y])
+            },
+            |i| ("Excitation.task", format!("t = {}", ts.at(i.unwrap_or(0)))),
+        )?)
+    }
+
+    /// Length, s (fades included).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+    /// Fundamental angular frequency of the series, rad/s.
+    #[getter]
+    fn base_frequency(&self) -> f64 {
+        self.inner.series().base_frequency
+    }
+    /// The rest angles (start and end), rad.
+    #[getter]
+    fn offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        array2(py, &self.inner.series().offset)
+    }
+    /// Sine coefficients per harmonic (H, 2), rad.
+    #[getter]
+    fn sin<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let rows: Vec<[f64; 2]> = self.inner.series().sin.iter().map(|v| [v.x, v.y]).collect();
+        table(py, &rows)
+    }
+    /// Cosine coefficients per harmonic (H, 2), rad.
+    #[getter]
+    fn cos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let rows: Vec<[f64; 2]> = self.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
+        table(py, &rows)
+    }
+    /// Fade in and out, s.
+    #[getter]
+    fn fade(&self) -> f64 {
+        self.inner.series().fade
+    }
+    /// The working mode the path keeps.
+    #[getter]
+    fn mode(&self) -> (i8, i8) {
+        mode_tuple(self.inner.mode())
+    }
+    /// The assembly mode the path keeps.
+    #[getter]
+    fn assembly(&self) -> i8 {
+        self.inner.assembly().sign().as_i8()
+    }
+    /// The rig it was checked on.
+    #[getter]
+    fn rig(&self) -> PyFiveBar {
+        PyFiveBar {
+            inner: *self.inner.rig(),
+        }
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Excitation(duration={}, base_frequency={}, fade={}, mode={:?}, assembly={})",
+            self.duration(),
+            self.base_frequency(),
+            self.fade(),
+            self.mode(),
+            self.assembly()
+        )
+    }
+}
+
+/// Designs an exciting joint trajectory for the rig (see `fivebar_fit::design_excitation`).
+#[pyfunction]
+#[pyo3(signature = (model, duration = EXCITATION_DURATION, *, torque_limit = DEFAULT_LIMIT, mode = None, assembly = None, seed = None),
+    text_signature = "(model, duration=20.0, *, torque_limit=1.0, mode=(1, -1), assembly=-1, seed=0)")]
+pub(crate) fn excitation(
+    py: Python<'_>,
+    model: PyRef<'_, PyFiveBar>,
+    duration: f64,
+    torque_limit: f64,
+    mode: Option<&Bound<'_, PyAny>>,
+    assembly: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyExcitation> {
+    let wm = parse_mode(mode)?;
+    let (asm, _) = parse_assembly(assembly)?;
+    let seed: u64 = match seed {
+        Some(s) => integer(s, "seed", "an integer >= 0")?,
+        None => 0,
+    };
+    let rig = model.inner;
+    py.detach(|| {
+        design_excitation(
+            &rig,
+            duration,
+            torque_limit,
+            wm,
+            asm,
+            seed,
+            &ExcitationOptions::default(),
+        )
+    })
+    .map(|inner| PyExcitation { inner })
+    .map_err(|e| excitation_error(py, e, "excitation"))
 }

@@ -9,6 +9,7 @@ mod errors;
 mod fit;
 mod rig;
 mod sim;
+mod task;
 mod traj;
 
 use pyo3::prelude::*;
@@ -66,6 +67,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::identify_log, m)?)?;
     m.add_function(wrap_pyfunction!(fit::py_calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(fit::plan_calibration_poses, m)?)?;
+    m.add_class::<fit::PyExcitation>()?;
+    m.add_function(wrap_pyfunction!(fit::excitation, m)?)?;
+    m.add_class::<task::PyImpedance>()?;
+    m.add_class::<control::PyAdaptiveComputedTorque>()?;
     m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -608,6 +608,55 @@ impl PyFiveBar {
         )
     }
 
+    /// The external force on P (N, world frame) from the motor torques and the motion:
+    /// J^-T (inverse_dynamics - tau_a).
+    #[pyo3(signature = (theta_a, dtheta_a, ddtheta_a, tau_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, ddtheta_a, tau_a, assembly=-1)")]
+    fn estimate_force<'py>(
+        &self,
+        py: Python<'py>,
+        theta_a: &Bound<'py, PyAny>,
+        dtheta_a: &Bound<'py, PyAny>,
+        ddtheta_a: &Bound<'py, PyAny>,
+        tau_a: &Bound<'py, PyAny>,
+        assembly: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (asm, assembly) = self::assembly(assembly)?;
+        let th = pairs(theta_a, "theta_a")?;
+        let w = pairs(dtheta_a, "dtheta_a")?;
+        let a = pairs(ddtheta_a, "ddtheta_a")?;
+        let tau = pairs(tau_a, "tau_a")?;
+        let n = common_len(&[
+            len_of("theta_a", &th),
+            len_of("dtheta_a", &w),
+            len_of("ddtheta_a", &a),
+            len_of("tau_a", &tau),
+        ])?;
+        let rig = &self.inner;
+        first(run_batch::<2, _, _>(
+            py,
+            n,
+            &[&[2]],
+            |i| {
+                let q = rig.forward_kinematics(th.at(i), asm)?;
+                let f = rig.estimate_force(&q, w.at(i), a.at(i), tau.at(i))?;
+                Ok([f.x, f.y])
+            },
+            |i| {
+                let k = i.unwrap_or(0);
+                (
+                    "FiveBar.estimate_force",
+                    format!(
+                        "theta_a = {}, dtheta_a = {}, ddtheta_a = {}, tau_a = {}, assembly {assembly}",
+                        fmt2(&th.at(k)),
+                        fmt2(&w.at(k)),
+                        fmt2(&a.at(k)),
+                        fmt2(&tau.at(k))
+                    ),
+                )
+            },
+        )?)
+    }
+
     /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
     #[pyo3(signature = (theta_a, dtheta_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, assembly=-1)")]
     fn reduced_model<'py>(

@@ -59,6 +59,10 @@ __all__ = [
     "identify_log",
     "calibrate",
     "plan_calibration_poses",
+    "Excitation",
+    "excitation",
+    "Impedance",
+    "AdaptiveComputedTorque",
     "__version__",
 ]
 
@@ -355,6 +359,20 @@ class FiveBar:
         (rad/s^2) under motor torques ``tau_a``, ``M_a^-1 (tau_a - h_a - friction)``.
         Shape (2,) or (N, 2). Raises :class:`SingularError` (type II) below the margin.
         """
+    def estimate_force(
+        self,
+        theta_a: _Vec2,
+        dtheta_a: _Vec2,
+        ddtheta_a: _Vec2,
+        tau_a: _Vec2,
+        assembly: int = -1,
+    ) -> _FloatArray:
+        """The external force on P (N, world frame: the force applied on the rig from
+        outside) from the motor torques ``tau_a`` (N m) and the motion:
+        ``F = J^-T (inverse_dynamics(theta_a, dtheta_a, ddtheta_a) - tau_a)``, since
+        ``M_a ddtheta_a + h_a + friction = tau_a + J^T F``. Shape (2,) or (N, 2).
+        Raises :class:`SingularError` below the margin for type II (unbounded dynamics) and
+        type I (a force along a stretched chain makes no torque and cannot be seen)."""
     def reduced_model(
         self, theta_a: _Vec2, dtheta_a: _Vec2, assembly: int = -1
     ) -> Tuple[_FloatArray, _FloatArray]:
@@ -1068,3 +1086,202 @@ def plan_calibration_poses(
     non-finite noise, :class:`CalibrationError` for too few poses for the fit, fewer
     admissible candidates than ``n``, or a plan that cannot identify the set.
     """
+
+@final
+class Excitation:
+    """An exciting joint trajectory (:func:`excitation`): a Fourier series per motor,
+    ``theta = offset + sum_l sin_l sin(l w t) + cos_l cos(l w t)`` with ``w`` the base
+    frequency (rad/s), faded in and out so that it starts and ends at rest at ``offset``,
+    checked on the rig: assembled in its assembly and working modes, clear of every
+    singularity by the margin, within a share of the torque limit. Immutable."""
+
+    def sample(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Desired motor angles (rad), rates (rad/s) and accelerations (rad/s^2) at time
+        ``t`` (s): shapes (2,) each, or (N, 2) for N times. Times outside
+        [0, duration] hold the ends."""
+    def task(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Position (m), velocity (m/s) and acceleration (m/s^2) of P at time ``t`` (s)."""
+    @property
+    def duration(self) -> float:
+        """Length, s (fades included)."""
+    @property
+    def base_frequency(self) -> float:
+        """Fundamental angular frequency of the series, rad/s."""
+    @property
+    def offset(self) -> _FloatArray:
+        """The rest angles at start and end, rad, shape (2,)."""
+    @property
+    def sin(self) -> _FloatArray:
+        """Sine coefficient of each harmonic, (H, 2) rad."""
+    @property
+    def cos(self) -> _FloatArray:
+        """Cosine coefficient of each harmonic, (H, 2) rad."""
+    @property
+    def fade(self) -> float:
+        """Fade in and out, s."""
+    @property
+    def mode(self) -> _Mode:
+        """The working mode the path keeps."""
+    @property
+    def assembly(self) -> int:
+        """The assembly mode the path keeps."""
+    @property
+    def rig(self) -> FiveBar:
+        """The rig it was checked on."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+def excitation(
+    model: FiveBar,
+    duration: float = 20.0,
+    *,
+    torque_limit: float = 1.0,
+    mode: _Mode = (1, -1),
+    assembly: int = -1,
+    seed: int = 0,
+) -> Excitation:
+    """Designs an exciting joint trajectory for :func:`identify`: a seeded random search
+    for the Fourier coefficients that make the stacked, column-scaled base regressor best
+    conditioned, within the rig's limits (singularity margin 0.05, 60 % of
+    ``torque_limit`` N m per motor, ``duration`` s with 2 s fades). Runs with the GIL
+    released. Deterministic for a seed.
+
+    Raises :class:`InvalidParameterError` for a bad duration or torque limit, the model's
+    error when no rest point exists in the mode, :class:`PathRefusedError` (the last
+    candidate's refusal) when no candidate fits the limits.
+    """
+
+@final
+class Impedance:
+    """Task-space impedance control through ``J^T``: a spring ``stiffness`` (N/m) and a
+    damper ``damping`` (N s/m) between P and a desired point, each a number (both axes),
+    a 2-vector (along x and y) or a symmetric positive semi-definite (2, 2) matrix::
+
+        F   = K (p_d - p) + D (v_d - J omega) + force
+        tau = J^T F  (+ compensation)
+
+    with ``p`` the forward kinematics of the measured angles on the model, ``J`` its
+    Jacobian. ``compensate``: True (gravity and friction of the model are added), False
+    (nothing), or ``"none"``, ``"gravity_friction"``, ``"dynamics"`` (the whole model:
+    ``M_a J^-1 (a_d - Jdot omega) + h_a + friction``). ``limit`` N m per motor (a number
+    or a pair). Near a type II singularity the force is tapered to nothing between
+    ``2 guard`` and ``guard`` (default None: the law's 0.02) and the output is
+    ``degraded``. Picklable; compares equal by settings.
+
+    Raises :class:`InvalidParameterError` for negative, asymmetric or indefinite gains, a
+    bad limit or guard, :class:`NonFiniteError` for NaN gains.
+    """
+
+    def __new__(
+        cls,
+        model: FiveBar,
+        stiffness: Union[float, _ArrayLike],
+        damping: Union[float, _ArrayLike],
+        limit: _Pair = 1.0,
+        assembly: int = -1,
+        compensate: Union[bool, str] = True,
+        guard: Optional[float] = None,
+    ) -> "Impedance": ...
+    def step(
+        self,
+        theta: _ArrayLike,
+        omega: _ArrayLike,
+        p_d: _ArrayLike,
+        v_d: Optional[_ArrayLike] = None,
+        a_d: Optional[_ArrayLike] = None,
+        force: Optional[_ArrayLike] = None,
+    ) -> ControlOutput:
+        """One control step from the measured motor angles (rad) and rates (rad/s) and the
+        desired point ``p_d`` (m), velocity ``v_d`` (m/s), acceleration ``a_d`` (m/s^2,
+        used by ``"dynamics"`` only) and feedforward force (N, the force the rig is to
+        exert at P); None is zero. Raises :class:`NonFiniteError` for NaN input; the
+        torque is always finite and within the limits."""
+    def reset(self) -> None:
+        """Clears internal state (the law keeps none)."""
+    @property
+    def model(self) -> FiveBar:
+        """The controller's model of the rig."""
+    @property
+    def stiffness(self) -> _FloatArray:
+        """Stiffness K, (2, 2) N/m."""
+    @property
+    def damping(self) -> _FloatArray:
+        """Damping D, (2, 2) N s/m."""
+    @property
+    def limit(self) -> Tuple[float, float]:
+        """Torque limit per motor, N m."""
+    @property
+    def assembly(self) -> int:
+        """Assembly mode the rig runs in."""
+    @property
+    def compensation(self) -> str:
+        """``"none"``, ``"gravity_friction"`` or ``"dynamics"``."""
+    @property
+    def guard(self) -> float:
+        """The singularity guard of the taper."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+@final
+class AdaptiveComputedTorque:
+    """Computed torque whose model adapts on line (Slotine-Li): the base parameters of
+    ``model`` (the prior) are the initial estimate, updated every step from the tracking
+    error, within a box about the prior, held while a motor saturates or the motion is
+    still. Outer loop ``kp`` (1/s^2), ``kd`` (1/s) and ``limit`` (N m), numbers or pairs;
+    ``dt`` the control period, s; ``friction`` whether friction is estimated too (else
+    the prior's). Picklable while its estimate is the prior's (the estimate itself cannot
+    be restored: pickling a controller that has learnt raises ``TypeError``).
+
+    Raises :class:`InvalidParameterError` for bad gains, limit or period.
+    """
+
+    def __new__(
+        cls,
+        model: FiveBar,
+        kp: Optional[_Pair] = 2500.0,
+        kd: Optional[_Pair] = 100.0,
+        limit: Optional[_Pair] = 1.0,
+        assembly: int = -1,
+        dt: float = 0.0025,
+        friction: bool = False,
+    ) -> "AdaptiveComputedTorque": ...
+    def step(
+        self,
+        theta: _ArrayLike,
+        omega: _ArrayLike,
+        theta_d: _ArrayLike,
+        omega_d: Optional[_ArrayLike] = None,
+        alpha_d: Optional[_ArrayLike] = None,
+    ) -> ControlOutput:
+        """One control step (as :meth:`ComputedTorque.step`), then one estimator step."""
+    def reset(self) -> None:
+        """Back to the prior's base parameters."""
+    @property
+    def base_parameters(self) -> _FloatArray:
+        """The current estimate of the K base parameters (order :attr:`base_names`)."""
+    @property
+    def prior_parameters(self) -> _FloatArray:
+        """The prior's base parameters, where :meth:`reset` returns."""
+    @property
+    def base_names(self) -> list[str]:
+        """Names of the K base parameters (as :attr:`Identification.base_names`)."""
+    @property
+    def friction(self) -> bool:
+        """Whether friction is estimated."""
+    @property
+    def model(self) -> FiveBar:
+        """The prior rig."""
+    @property
+    def kp(self) -> Tuple[float, float]:
+        """Outer-loop stiffness per joint, 1/s^2."""
+    @property
+    def kd(self) -> Tuple[float, float]:
+        """Outer-loop damping per joint, 1/s."""
+    @property
+    def limit(self) -> Tuple[float, float]:
+        """Torque limit per motor, N m."""
+    @property
+    def assembly(self) -> int:
+        """Assembly mode the rig runs in."""
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+    def __eq__(self, other: object, /) -> bool: ...

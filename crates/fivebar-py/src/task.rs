@@ -1,0 +1,222 @@
+//! Task-space control: `fivebar.Impedance`, a spring and damper at P through J^T.
+
+use fivebar_core::nalgebra::{Matrix2, Vector2};
+use fivebar_core::{Compensation, Impedance, JointState, TaskController, TaskPoint};
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyString};
+
+use crate::control::{DEFAULT_LIMIT, PyControlOutput, one_pair, tuple2};
+use crate::convert::{Gain, assembly as parse_assembly, gain, pair_or_scalar};
+use crate::errors::simple;
+use crate::rig::PyFiveBar;
+
+/// Python name of a compensation (also accepted by the constructor).
+fn compensation_name(c: Compensation) -> &'static str {
+    match c {
+        Compensation::None => "none",
+        Compensation::GravityFriction => "gravity_friction",
+        Compensation::Dynamics => "dynamics",
+    }
+}
+
+/// `compensate` as given: True (gravity and friction), False (none), or a name.
+fn parse_compensation(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Compensation> {
+    let Some(obj) = obj else {
+        // The spec's default, compensate=True.
+        return Ok(Compensation::GravityFriction);
+    };
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(if b.is_true() {
+            Compensation::GravityFriction
+        } else {
+            Compensation::None
+        });
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return match s.to_cow()?.as_ref() {
+            "none" => Ok(Compensation::None),
+            "gravity_friction" => Ok(Compensation::GravityFriction),
+            "dynamics" => Ok(Compensation::Dynamics),
+            other => Err(PyValueError::new_err(format!(
+                "compensate must be True, False, \"none\", \"gravity_friction\" or \
+                 \"dynamics\", got {other:?}"
+            ))),
+        };
+    }
+    Err(PyTypeError::new_err(format!(
+        "compensate must be a bool or a name, got {}",
+        obj.get_type().name()?
+    )))
+}
+
+fn matrix_array<'py>(py: Python<'py>, m: &Matrix2<f64>) -> PyResult<Bound<'py, PyAny>> {
+    let a = Array2::from_shape_vec((2, 2), vec![m.m11, m.m12, m.m21, m.m22])
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py).into_any())
+}
+
+type Rows2 = ((f64, f64), (f64, f64));
+
+fn rows(m: &Matrix2<f64>) -> Rows2 {
+    ((m.m11, m.m12), (m.m21, m.m22))
+}
+
+/// Task-space impedance control through J^T.
+#[pyclass(module = "fivebar._native", name = "Impedance")]
+pub(crate) struct PyImpedance {
+    inner: Impedance<f64>,
+}
+
+#[pymethods]
+impl PyImpedance {
+    #[new]
+    #[pyo3(signature = (model, stiffness, damping, limit = None, assembly = None, compensate = None, guard = None),
+        text_signature = "(model, stiffness, damping, limit=1.0, assembly=-1, compensate=True, guard=None)")]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: PyRef<'_, PyFiveBar>,
+        stiffness: &Bound<'_, PyAny>,
+        damping: &Bound<'_, PyAny>,
+        limit: Option<&Bound<'_, PyAny>>,
+        assembly: Option<&Bound<'_, PyAny>>,
+        compensate: Option<&Bound<'_, PyAny>>,
+        guard: Option<f64>,
+    ) -> PyResult<Self> {
+        let f = "Impedance";
+        let k = gain(stiffness, "stiffness")?;
+        let d = gain(damping, "damping")?;
+        let limit = limit
+            .map(|l| pair_or_scalar(l, "limit"))
+            .transpose()?
+            .unwrap_or_else(|| Vector2::repeat(DEFAULT_LIMIT));
+        let (asm, _) = parse_assembly(assembly)?;
+        let compensation = parse_compensation(compensate)?;
+        let rig = model.inner;
+        let inner = match (&k, &d) {
+            (Gain::Diagonal(k), Gain::Diagonal(d)) => Impedance::new(rig, asm, *k, *d, limit),
+            _ => Impedance::with_matrices(rig, asm, k.matrix(), d.matrix(), limit),
+        }
+        .map_err(|e| simple(py, e, f))?
+        .with_compensation(compensation);
+        let inner = match guard {
+            Some(g) => inner.with_guard(g).map_err(|e| simple(py, e, f))?,
+            None => inner,
+        };
+        Ok(Self { inner })
+    }
+
+    /// One control step: measured motor angles and rates, the desired point of P (m), its
+    /// velocity (m/s) and acceleration (m/s^2), and a feedforward force at P (N).
+    #[pyo3(signature = (theta, omega, p_d, v_d = None, a_d = None, force = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        theta: &Bound<'_, PyAny>,
+        omega: &Bound<'_, PyAny>,
+        p_d: &Bound<'_, PyAny>,
+        v_d: Option<&Bound<'_, PyAny>>,
+        a_d: Option<&Bound<'_, PyAny>>,
+        force: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyControlOutput> {
+        let measured = JointState {
+            theta: one_pair(Some(theta), "theta")?,
+            omega: one_pair(Some(omega), "omega")?,
+        };
+        let desired = TaskPoint {
+            p: one_pair(Some(p_d), "p_d")?,
+            v: one_pair(v_d, "v_d")?,
+            a: one_pair(a_d, "a_d")?,
+        };
+        let force = one_pair(force, "force")?;
+        TaskController::step(&mut self.inner, &measured, &desired, force)
+            .map(|inner| PyControlOutput { inner })
+            .map_err(|e| simple(py, e, "Impedance.step"))
+    }
+
+    /// Clears internal state (the law keeps none).
+    fn reset(&mut self) {
+        TaskController::reset(&mut self.inner);
+    }
+
+    /// The controller's model of the rig.
+    #[getter]
+    fn model(&self) -> PyFiveBar {
+        PyFiveBar {
+            inner: self.inner.model,
+        }
+    }
+    /// Stiffness K (2, 2), N/m.
+    #[getter]
+    fn stiffness<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        matrix_array(py, self.inner.stiffness())
+    }
+    /// Damping D (2, 2), N s/m.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        matrix_array(py, self.inner.damping())
+    }
+    /// Torque limit per motor, N m.
+    #[getter]
+    fn limit(&self) -> (f64, f64) {
+        tuple2(self.inner.limit())
+    }
+    /// Assembly mode the rig runs in.
+    #[getter]
+    fn assembly(&self) -> i8 {
+        self.inner.assembly.sign().as_i8()
+    }
+    /// What of the rig's dynamics is compensated: "none", "gravity_friction", "dynamics".
+    #[getter]
+    fn compensation(&self) -> &'static str {
+        compensation_name(self.inner.compensation)
+    }
+    /// The singularity guard.
+    #[getter]
+    fn guard(&self) -> f64 {
+        self.inner.guard()
+    }
+
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Impedance(<model>, stiffness={:?}, damping={:?}, limit={:?}, assembly={}, \
+             compensate={:?}, guard={})",
+            rows(self.inner.stiffness()),
+            rows(self.inner.damping()),
+            self.limit(),
+            self.assembly(),
+            self.compensation(),
+            self.guard()
+        )
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (
+        Bound<'py, PyAny>,
+        (PyFiveBar, Rows2, Rows2, (f64, f64), i8, &'static str, f64),
+    ) {
+        let me = slf.borrow();
+        (
+            slf.get_type().into_any(),
+            (
+                me.model(),
+                rows(me.inner.stiffness()),
+                rows(me.inner.damping()),
+                me.limit(),
+                me.assembly(),
+                me.compensation(),
+                me.guard(),
+            ),
+        )
+    }
+}

@@ -4,7 +4,10 @@
 
 use std::path::PathBuf;
 
-use fivebar_core::{FourierTrajectory, JointPath, WorkingMode};
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{
+    ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS, WorkingMode,
+};
 use fivebar_sim::fivebar_fit::{
     Calibration, ExcitationOptions, FitSet, Identification, IdentifyOptions, PosePlan, Quantity,
     calibrate, design_excitation, identify, plan_poses,
@@ -480,6 +483,33 @@ impl PyExcitation {
         self.inner == other.inner
     }
 
+    /// Pickles the series, the modes and the check; unpickling checks the path again.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (PyFiveBar, ExcitationParts))> {
+        let s = self.inner.series();
+        let c = self.inner.check();
+        let pair = |v: &Vector2<f64>| (v.x, v.y);
+        let parts = (
+            (
+                s.base_frequency,
+                pair(&s.offset),
+                s.sin.iter().map(pair).collect(),
+                s.cos.iter().map(pair).collect(),
+                s.duration,
+                s.fade,
+            ),
+            mode_tuple(self.inner.mode()),
+            self.inner.assembly().sign().as_i8(),
+            (c.margin, pair(&c.torque_limit), c.torque_share, c.step),
+        );
+        let rebuild = py
+            .import("fivebar._native")?
+            .getattr("_excitation_from_parts")?;
+        Ok((rebuild, (self.rig(), parts)))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Excitation(duration={}, base_frequency={}, fade={}, mode={:?}, assembly={})",
@@ -490,6 +520,61 @@ impl PyExcitation {
             self.assembly()
         )
     }
+}
+
+/// What pickles an [`PyExcitation`]: the series (base frequency, offset, sine and cosine
+/// coefficients, duration, fade), the working and assembly modes and the check (margin,
+/// torque limit, torque share, step).
+type ExcitationParts = (
+    (f64, (f64, f64), Vec<(f64, f64)>, Vec<(f64, f64)>, f64, f64),
+    (i8, i8),
+    i8,
+    (f64, (f64, f64), f64, f64),
+);
+
+/// Rebuilds an excitation from its parts (the pickle path): the path is checked again.
+#[pyfunction]
+pub(crate) fn _excitation_from_parts(
+    py: Python<'_>,
+    rig: PyRef<'_, PyFiveBar>,
+    parts: ExcitationParts,
+) -> PyResult<PyExcitation> {
+    let ((base_frequency, offset, sin, cos, duration, fade), m, asm, check) = parts;
+    let coefficients =
+        |v: Vec<(f64, f64)>, name: &str| -> PyResult<[Vector2<f64>; MAX_HARMONICS]> {
+            let mut out = [Vector2::zeros(); MAX_HARMONICS];
+            if v.len() != MAX_HARMONICS {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "{name} must have {MAX_HARMONICS} rows, got {}",
+                    v.len()
+                )));
+            }
+            for (o, (a, b)) in out.iter_mut().zip(v) {
+                *o = Vector2::new(a, b);
+            }
+            Ok(out)
+        };
+    let series = FourierSeries {
+        base_frequency,
+        offset: Vector2::new(offset.0, offset.1),
+        sin: coefficients(sin, "sin")?,
+        cos: coefficients(cos, "cos")?,
+        duration,
+        fade,
+    };
+    let (margin, limit, torque_share, step) = check;
+    let check = ExcitationCheck {
+        margin,
+        torque_limit: Vector2::new(limit.0, limit.1),
+        torque_share,
+        step,
+    };
+    let mode = self::mode(&pyo3::types::PyTuple::new(py, [m.0, m.1])?.into_any())?;
+    let (assembly, _) = parse_assembly(Some(&asm.into_pyobject(py)?.into_any()))?;
+    let rig = rig.inner;
+    py.detach(|| FourierTrajectory::new(rig, series, mode, assembly, check))
+        .map(|inner| PyExcitation { inner })
+        .map_err(|e| crate::errors::simple(py, e, "Excitation"))
 }
 
 /// Designs an exciting joint trajectory for the rig (see `fivebar_fit::design_excitation`).

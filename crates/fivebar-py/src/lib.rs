@@ -69,6 +69,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::plan_calibration_poses, m)?)?;
     m.add_class::<fit::PyExcitation>()?;
     m.add_function(wrap_pyfunction!(fit::excitation, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::_excitation_from_parts, m)?)?;
     m.add_class::<task::PyImpedance>()?;
     m.add_class::<control::PyAdaptiveComputedTorque>()?;
     m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;

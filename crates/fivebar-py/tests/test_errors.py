@@ -18,6 +18,8 @@ ERRORS = [
     fivebar.SingularError,
     fivebar.PathRefusedError,
     fivebar.SimulationError,
+    fivebar.IdentificationError,
+    fivebar.CalibrationError,
 ]
 
 

@@ -67,3 +67,8 @@ def test_identification_releases_the_gil(rig):
     tau = np.random.default_rng(0).normal(0.0, 0.1, (n, 2))
     ticks, elapsed = ticks_during(lambda: fivebar.identify(t, theta, tau, fb))
     assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"
+
+
+def test_excitation_design_releases_the_gil(rig):
+    ticks, elapsed = ticks_during(lambda: fivebar.excitation(rig, 10.0, seed=5))
+    assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"

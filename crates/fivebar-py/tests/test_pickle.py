@@ -27,6 +27,7 @@ def objects():
         "pd": fivebar.Pd((300.0, 250.0), 3.0, ki=2.0, limit=(1.0, 0.9), dt=0.002),
         "computed torque": fivebar.ComputedTorque(asym, 1600.0, (80.0, 70.0), limit=0.8, guard=0.05),
         "encoder": fivebar.Encoder(4096),
+        "excitation": fivebar.excitation(fb, 8.0, torque_limit=0.8, mode=(1, -1), seed=2),
         "impedance": fivebar.Impedance(
             asym, [[1500.0, 300.0], [300.0, 900.0]], (12.0, 8.0), limit=(0.8, 0.9),
             assembly=-1, compensate="dynamics", guard=0.04,

@@ -61,6 +61,7 @@ __all__ = [
     "plan_calibration_poses",
     "Excitation",
     "excitation",
+    "_excitation_from_parts",
     "Impedance",
     "AdaptiveComputedTorque",
     "__version__",
@@ -1093,7 +1094,8 @@ class Excitation:
     ``theta = offset + sum_l sin_l sin(l w t) + cos_l cos(l w t)`` with ``w`` the base
     frequency (rad/s), faded in and out so that it starts and ends at rest at ``offset``,
     checked on the rig: assembled in its assembly and working modes, clear of every
-    singularity by the margin, within a share of the torque limit. Immutable."""
+    singularity by the margin, within a share of the torque limit. Immutable, picklable
+    (unpickling checks the path again), equal when series, modes and check are."""
 
     def sample(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
         """Desired motor angles (rad), rates (rad/s) and accelerations (rad/s^2) at time
@@ -1149,6 +1151,9 @@ def excitation(
     error when no rest point exists in the mode, :class:`PathRefusedError` (the last
     candidate's refusal) when no candidate fits the limits.
     """
+
+def _excitation_from_parts(rig: FiveBar, parts: Tuple[Any, ...]) -> Excitation:
+    """Rebuilds an excitation from its parts (used by pickle)."""
 
 @final
 class Impedance:

@@ -130,6 +130,10 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
             set(&err, py, "name", name);
             set(&err, py, "value", value);
         }
+        Error::HomingTimeout { motor, elapsed } => {
+            set(&err, py, "motor", if motor == 0 { "A" } else { "C" });
+            set(&err, py, "elapsed", elapsed);
+        }
         Error::InvalidParameter {
             name,
             expected,

@@ -7,6 +7,7 @@ mod control;
 mod convert;
 mod errors;
 mod fit;
+mod homing;
 mod rig;
 mod sim;
 mod task;
@@ -72,6 +73,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::_excitation_from_parts, m)?)?;
     m.add_class::<task::PyImpedance>()?;
     m.add_class::<control::PyAdaptiveComputedTorque>()?;
+    m.add_class::<homing::PyHoming>()?;
+    m.add_class::<homing::PyHomingOutput>()?;
     m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

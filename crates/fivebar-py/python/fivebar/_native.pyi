@@ -64,6 +64,8 @@ __all__ = [
     "_excitation_from_parts",
     "Impedance",
     "AdaptiveComputedTorque",
+    "Homing",
+    "HomingOutput",
     "__version__",
 ]
 
@@ -1290,3 +1292,84 @@ class AdaptiveComputedTorque:
     def dt(self) -> float:
         """Control period, s."""
     def __eq__(self, other: object, /) -> bool: ...
+
+# ----------------------------------------------------------------------------- homing
+
+@final
+class HomingOutput:
+    """What one :meth:`Homing.step` returns. Immutable."""
+
+    @property
+    def torque(self) -> _FloatArray:
+        """Torques to apply at A and C, N m, within the torque bound."""
+    @property
+    def phase(self) -> str:
+        """The phase after this step: ``"approach_A"``, ``"back_off_A"``, ``"approach_C"``,
+        ``"back_off_C"``, ``"done"`` or ``"failed"``."""
+    @property
+    def offsets(self) -> Optional[_FloatArray]:
+        """The offsets (A, C), rad (true angle = reading + offset), once both are found."""
+
+@final
+class Homing:
+    """Homing against hard stops, a state machine stepped once a control tick: one motor
+    at a time (A, then C) follows a reference moving at ``speed`` toward its stop under a
+    PD loop bounded by ``torque_bound`` N m, the other holds; a stall (the torque at its
+    bound, the reading still within ``still_tolerance`` rad for ``stall_ticks`` ticks)
+    gives the offset ``stop_angle + direction * torque_bound * compliance - reading``;
+    then the motor backs off by ``backoff`` rad and the next one homes.
+
+    ``stop_angle``: true angles of the stops (A, C), rad; ``direction``: the direction
+    (-1/+1) each motor turns to reach its stop. The keyword settings left at None take
+    the core's typical values: speed 0.3 rad/s, ``kp = 20 torque_bound`` N m/rad,
+    ``kd = torque_bound / 4`` N m s/rad, 40 still ticks within 4e-4 rad, 0.05 rad back-off,
+    30 s timeout, rigid stops (``compliance`` 0 rad per N m).
+
+    Raises :class:`InvalidParameterError` naming the first bad setting.
+    """
+
+    def __new__(
+        cls,
+        stop_angle: Sequence[float],
+        direction: Sequence[int],
+        torque_bound: float,
+        *,
+        speed: Optional[float] = None,
+        kp: Optional[float] = None,
+        kd: Optional[float] = None,
+        stall_ticks: Optional[int] = None,
+        still_tolerance: Optional[float] = None,
+        backoff: Optional[float] = None,
+        timeout: Optional[float] = None,
+        compliance: Optional[float] = None,
+    ) -> "Homing": ...
+    def step(self, reading: _ArrayLike, dt: float) -> HomingOutput:
+        """One tick: the raw encoder readings (A, C), rad (unwrapped), and the time since
+        the last tick, s. Raises :class:`NonFiniteError` for NaN readings,
+        :class:`InvalidParameterError` for a bad ``dt``, and :class:`FiveBarError` (with
+        ``motor`` ``"A"``/``"C"`` and ``elapsed``) when a motor finds no stop within the
+        timeout, then on every later step."""
+    @property
+    def phase(self) -> str:
+        """The phase the run is in (as :attr:`HomingOutput.phase`)."""
+    @property
+    def offsets(self) -> Optional[_FloatArray]:
+        """The offsets (A, C), rad, once both are found."""
+    @property
+    def stop_angle(self) -> Tuple[float, float]:
+        """True angles of the stops (A, C), rad."""
+    @property
+    def direction(self) -> Tuple[int, int]:
+        """Direction of approach of each motor."""
+    @property
+    def torque_bound(self) -> float:
+        """Torque bound while homing, N m."""
+    @property
+    def speed(self) -> float:
+        """Approach and back-off speed, rad/s."""
+    @property
+    def stall_ticks(self) -> int:
+        """Ticks of stillness at the bound that make a stall."""
+    @property
+    def timeout(self) -> float:
+        """Longest approach of one motor, s."""

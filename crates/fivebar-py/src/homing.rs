@@ -1,0 +1,187 @@
+//! `fivebar.Homing`: the homing state machine against hard stops, one step a tick.
+
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{Homing, HomingConfig, HomingOutput, HomingPhase, Sign};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::control::{one_pair, tuple2};
+use crate::convert::{array2, integer, numbers};
+use crate::errors::simple;
+
+/// Python name of a phase.
+fn phase_name(p: HomingPhase) -> &'static str {
+    match p {
+        HomingPhase::Approach(0) => "approach_A",
+        HomingPhase::Approach(_) => "approach_C",
+        HomingPhase::BackOff(0) => "back_off_A",
+        HomingPhase::BackOff(_) => "back_off_C",
+        HomingPhase::Done => "done",
+        HomingPhase::Failed => "failed",
+    }
+}
+
+/// What one homing step returns.
+#[pyclass(module = "fivebar._native", name = "HomingOutput", frozen)]
+pub(crate) struct PyHomingOutput {
+    inner: HomingOutput<f64>,
+}
+
+#[pymethods]
+impl PyHomingOutput {
+    /// Torques to apply at A and C, N m, within the torque bound.
+    #[getter]
+    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        array2(py, &self.inner.torque)
+    }
+    /// The phase after this step.
+    #[getter]
+    fn phase(&self) -> &'static str {
+        phase_name(self.inner.phase)
+    }
+    /// The offsets (A, C), rad (true angle = reading + offset), once both are found.
+    #[getter]
+    fn offsets<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+        self.inner.offsets.map(|o| array2(py, &o))
+    }
+
+    fn __repr__(&self) -> String {
+        let t = &self.inner.torque;
+        let o = match self.inner.offsets {
+            Some(o) => format!("[{}, {}]", o.x, o.y),
+            None => "None".into(),
+        };
+        format!(
+            "HomingOutput(torque=[{}, {}], phase={:?}, offsets={o})",
+            t.x,
+            t.y,
+            self.phase()
+        )
+    }
+}
+
+/// Homing against hard stops (see `fivebar_core::Homing`).
+#[pyclass(module = "fivebar._native", name = "Homing")]
+pub(crate) struct PyHoming {
+    inner: Homing<f64>,
+    config: HomingConfig<f64>,
+}
+
+fn sign(x: f64, name: &str) -> PyResult<Sign> {
+    if x == 1.0 {
+        Ok(Sign::Positive)
+    } else if x == -1.0 {
+        Ok(Sign::Negative)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "direction must be a pair of -1/+1, got {x} for motor {name}"
+        )))
+    }
+}
+
+#[pymethods]
+impl PyHoming {
+    #[new]
+    #[pyo3(signature = (stop_angle, direction, torque_bound, *, speed = None, kp = None, kd = None,
+        stall_ticks = None, still_tolerance = None, backoff = None, timeout = None, compliance = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        stop_angle: &Bound<'_, PyAny>,
+        direction: &Bound<'_, PyAny>,
+        torque_bound: f64,
+        speed: Option<f64>,
+        kp: Option<f64>,
+        kd: Option<f64>,
+        stall_ticks: Option<&Bound<'_, PyAny>>,
+        still_tolerance: Option<f64>,
+        backoff: Option<f64>,
+        timeout: Option<f64>,
+        compliance: Option<f64>,
+    ) -> PyResult<Self> {
+        let [a, c] = numbers::<2>(stop_angle, "stop_angle")?;
+        let [da, dc] = numbers::<2>(direction, "direction")?;
+        // None keeps HomingConfig::new's typical value.
+        let mut config = HomingConfig::new(
+            Vector2::new(a, c),
+            [sign(da, "A")?, sign(dc, "C")?],
+            torque_bound,
+        );
+        for (slot, v) in [
+            (&mut config.speed, speed),
+            (&mut config.kp, kp),
+            (&mut config.kd, kd),
+            (&mut config.still_tolerance, still_tolerance),
+            (&mut config.backoff, backoff),
+            (&mut config.timeout, timeout),
+            (&mut config.compliance, compliance),
+        ] {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        }
+        if let Some(n) = stall_ticks {
+            config.stall_ticks = integer(n, "stall_ticks", "a count >= 0")?;
+        }
+        let inner = Homing::new(config).map_err(|e| simple(py, e, "Homing"))?;
+        Ok(Self { inner, config })
+    }
+
+    /// One tick: the raw readings (A, C), rad, and the time since the last tick, s.
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        reading: &Bound<'_, PyAny>,
+        dt: f64,
+    ) -> PyResult<PyHomingOutput> {
+        let r = one_pair(Some(reading), "reading")?;
+        self.inner
+            .step(r, dt)
+            .map(|inner| PyHomingOutput { inner })
+            .map_err(|e| simple(py, e, "Homing.step"))
+    }
+
+    /// The phase the run is in.
+    #[getter]
+    fn phase(&self) -> &'static str {
+        phase_name(self.inner.phase())
+    }
+    /// The offsets (A, C), rad, once both are found (else None).
+    #[getter]
+    fn offsets<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
+        self.inner.offsets().map(|o| array2(py, &o))
+    }
+    /// True angles of the stops (A, C), rad.
+    #[getter]
+    fn stop_angle(&self) -> (f64, f64) {
+        tuple2(&self.config.stop_angle)
+    }
+    /// Direction of approach of each motor (-1 or +1).
+    #[getter]
+    fn direction(&self) -> (i8, i8) {
+        (
+            self.config.direction[0].as_i8(),
+            self.config.direction[1].as_i8(),
+        )
+    }
+    /// Torque bound while homing, N m.
+    #[getter]
+    fn torque_bound(&self) -> f64 {
+        self.config.torque_bound
+    }
+    /// Approach and back-off speed, rad/s.
+    #[getter]
+    fn speed(&self) -> f64 {
+        self.config.speed
+    }
+    /// Ticks of stillness at the bound that make a stall.
+    #[getter]
+    fn stall_ticks(&self) -> u32 {
+        self.config.stall_ticks
+    }
+    /// Longest approach of one motor, s.
+    #[getter]
+    fn timeout(&self) -> f64 {
+        self.config.timeout
+    }
+}

@@ -32,6 +32,8 @@ __all__ = [
     "SingularError",
     "PathRefusedError",
     "SimulationError",
+    "IdentificationError",
+    "CalibrationError",
     "FiveBar",
     "Circle",
     "PointToPoint",
@@ -50,6 +52,20 @@ __all__ = [
     "_scenario_from_kwargs",
     "wrap_angle",
     "_fivebar_from_kwargs",
+    "Identification",
+    "Calibration",
+    "PosePlan",
+    "identify",
+    "identify_log",
+    "calibrate",
+    "plan_calibration_poses",
+    "Excitation",
+    "excitation",
+    "_excitation_from_parts",
+    "Impedance",
+    "AdaptiveComputedTorque",
+    "Homing",
+    "HomingOutput",
     "__version__",
 ]
 
@@ -128,6 +144,49 @@ class SimulationError(FiveBarError):
     """A simulation could not be set up or run: the MCAP log could not be written (``path``
     is set; raised before the run starts when the file cannot be created), or the plant
     diverged (``time`` and ``gap`` are set)."""
+
+class IdentificationError(FiveBarError):
+    """The data cannot identify the base parameters (:func:`identify`, :func:`identify_log`).
+
+    ``cause`` says why, with the variant's fields as attributes:
+
+    - ``"too_few_samples"``: ``got`` samples given, ``need`` at least.
+    - ``"length_mismatch"``: input ``what`` has ``len`` rows, ``expected`` expected.
+    - ``"non_uniform_time"``: the step ``t[index + 1] - t[index]`` is ``step`` s,
+      ``expected`` the first step.
+    - ``"non_finite"``: input ``what`` holds NaN or an infinity, first at row ``index``.
+    - ``"not_excited"``: the data do not excite base parameter ``name`` (its direction has
+      relative singular value ``relative_singular_value``).
+
+    A sample the model refuses (unreachable angles, a singular configuration) raises the
+    model's own class (:class:`SingularError`...) with ``index`` the row.
+    """
+
+    cause: str
+
+class CalibrationError(FiveBarError):
+    """The measurements cannot calibrate the geometry (:func:`calibrate`,
+    :func:`plan_calibration_poses`).
+
+    ``cause`` says why, with the variant's fields as attributes:
+
+    - ``"too_few_points"``: ``given`` rows (or poses), ``needed`` for ``fitted`` quantities.
+    - ``"length_mismatch"``: ``theta_a`` and ``p`` rows differ.
+    - ``"non_finite"``: input ``what`` holds NaN or an infinity, first at row ``index``.
+    - ``"nothing_to_fit"``: the fit set is empty.
+    - ``"unknown_quantity"``: ``name`` is not one of the ``fit`` names.
+    - ``"unidentifiable"``: the poses cannot pin down quantity ``name`` (reciprocal
+      condition ``rcond``).
+    - ``"not_converged"``: no convergence in ``iterations`` (residual RMS ``rms``, m).
+    - ``"wrong_mode"``: row ``index`` is not in the working mode given.
+    - ``"not_enough_poses"``: ``requested`` poses, only ``available`` candidates.
+
+    Bad arguments (a margin outside [0, 1), a negative noise) raise
+    :class:`InvalidParameterError`; the model's refusals (forward kinematics at a row, a
+    fitted geometry that is no rig) raise the model's own class with ``index`` the row.
+    """
+
+    cause: str
 
 # ----------------------------------------------------------------------------- the rig
 
@@ -303,6 +362,20 @@ class FiveBar:
         (rad/s^2) under motor torques ``tau_a``, ``M_a^-1 (tau_a - h_a - friction)``.
         Shape (2,) or (N, 2). Raises :class:`SingularError` (type II) below the margin.
         """
+    def estimate_force(
+        self,
+        theta_a: _Vec2,
+        dtheta_a: _Vec2,
+        ddtheta_a: _Vec2,
+        tau_a: _Vec2,
+        assembly: int = -1,
+    ) -> _FloatArray:
+        """The external force on P (N, world frame: the force applied on the rig from
+        outside) from the motor torques ``tau_a`` (N m) and the motion:
+        ``F = J^-T (inverse_dynamics(theta_a, dtheta_a, ddtheta_a) - tau_a)``, since
+        ``M_a ddtheta_a + h_a + friction = tau_a + J^T F``. Shape (2,) or (N, 2).
+        Raises :class:`SingularError` below the margin for type II (unbounded dynamics) and
+        type I (a force along a stretched chain makes no torque and cannot be seen)."""
     def reduced_model(
         self, theta_a: _Vec2, dtheta_a: _Vec2, assembly: int = -1
     ) -> Tuple[_FloatArray, _FloatArray]:
@@ -837,3 +910,466 @@ def _fivebar_from_kwargs(kwargs: Dict[str, Any]) -> FiveBar:
 
 def _scenario_from_kwargs(kwargs: Dict[str, Any]) -> Scenario:
     """Rebuilds a scenario from its keyword arguments (used by pickle)."""
+
+# ----------------------------------------------------------------------------- model from data
+
+@final
+class Identification:
+    """The result of :func:`identify`: the base parameters of the closed chain's dynamics
+    (``tau_a = Y_b phi_b``), their spread, and a rig that has them. Immutable."""
+
+    @property
+    def model(self) -> FiveBar:
+        """The model's geometry with a physically consistent set of mass properties and
+        friction having the identified base parameters. Raises the model's error (a
+        :class:`FiveBarError` naming the base parameter) when no such rig exists."""
+    @property
+    def base_names(self) -> list[str]:
+        """Names of the K base parameters, e.g. ``["ZZ1R", "MX2R", ..., "FS3"]``: ``ZZ*R``
+        inertias (kg m^2), ``MX*R`` first moments (kg m, with gravity only), ``FV1, FV3``
+        viscous (N m s/rad) and ``FS1, FS3`` Coulomb friction (N m) when asked for."""
+    @property
+    def base_parameters(self) -> _FloatArray:
+        """The K base parameters, shape (K,), SI units."""
+    @property
+    def std(self) -> _FloatArray:
+        """Their standard deviations, shape (K,) (white-residual lower bounds)."""
+    @property
+    def relative_residual(self) -> float:
+        """``||tau - Y phi|| / ||tau||`` over the rows used (torques filtered)."""
+    @property
+    def residual_std(self) -> _FloatArray:
+        """Residual standard deviation per motor (A, C), N m, shape (2,)."""
+    @property
+    def condition(self) -> float:
+        """Condition number of the column-scaled regressor (>= 1; below ~100 is a
+        well-exciting run)."""
+    @property
+    def samples_used(self) -> int:
+        """Number of sample instants that gave equations (2 rows each)."""
+    @property
+    def friction(self) -> bool:
+        """Whether the friction terms were identified."""
+
+def identify(
+    t: _ArrayLike,
+    theta_a: _ArrayLike,
+    tau: _ArrayLike,
+    model: FiveBar,
+    *,
+    assembly: int = -1,
+    friction: bool = True,
+) -> Identification:
+    """Identifies the base parameters (inertias, first moments, payload, rotor inertia,
+    friction) of ``model``'s geometry from a run as logged.
+
+    ``t`` (N,) s, uniform (the control instants); ``theta_a`` (N, 2) rad as the encoders
+    read them (unwrapped, quantized); ``tau`` (N, 2) N m the motors applied, ``tau[k]``
+    held from ``t[k]`` to ``t[k+1]``. Rates and accelerations are estimated offline (a
+    centred Savitzky-Golay fit, 0.1 s window) and the regressor and torques filtered alike.
+    ``model`` gives the geometry and gravity (and the friction, taken as known, when
+    ``friction`` is False); ``assembly`` is the run's assembly mode. Runs with the GIL
+    released.
+
+    Raises :class:`IdentificationError` for too few samples, non-uniform ``t``, NaN/inf
+    rows (naming the first), mismatched lengths, and data that do not excite some base
+    parameter (naming it); ``ValueError`` for arrays of the wrong shape.
+    """
+
+def identify_log(
+    path: Union[str, PathLike[str]],
+    model: FiveBar,
+    *,
+    assembly: int = -1,
+    friction: bool = True,
+) -> Identification:
+    """:func:`identify` on a run's MCAP log as :func:`fivebar.simulate` writes it (also one
+    cut short): the record's ``t``, encoder readings ``theta1_meas``, ``theta3_meas`` and
+    applied torques ``tau1``, ``tau3``; the plant's true states are not used.
+
+    Raises :class:`IdentificationError` as :func:`identify`, :class:`SimulationError` for
+    a file that is not such a log, ``OSError`` when it cannot be read.
+    """
+
+@final
+class Calibration:
+    """The result of :func:`calibrate`. Immutable."""
+
+    @property
+    def model(self) -> FiveBar:
+        """The rig with the fitted lengths and d (every other parameter the nominal's)."""
+    @property
+    def offsets(self) -> _FloatArray:
+        """Encoder offsets (A, C), rad, shape (2,): true theta_a = reading + offsets (zero
+        when not fitted)."""
+    @property
+    def frame(self) -> Tuple[float, float, float]:
+        """The outside frame ``(x0, y0, phi)`` (m, m, rad):
+        ``p_robot = R(phi) @ p_outside + (x0, y0)`` (the identity when not fitted)."""
+    @property
+    def residual_rms(self) -> float:
+        """Residual RMS per coordinate after the fit, m."""
+    @property
+    def std(self) -> Dict[str, float]:
+        """Standard deviation (m or rad) of each fitted quantity by name: ``"l1"``,
+        ``"l2"``, ``"l3"``, ``"l4"``, ``"d"``, ``"offset_A"``, ``"offset_C"`` (the
+        ``"offsets"`` of ``fit``), ``"frame_x"``, ``"frame_y"``, ``"frame_phi"`` (x0, y0,
+        phi of ``frame``)."""
+    @property
+    def fitted(self) -> list[str]:
+        """Names of the fitted quantities (the keys of :attr:`std`), in the model's order."""
+    @property
+    def condition(self) -> float:
+        """Condition number of the column-scaled Jacobian at the solution."""
+    @property
+    def iterations(self) -> int:
+        """Levenberg-Marquardt iterations used."""
+
+def calibrate(
+    theta_a: _ArrayLike,
+    p: _ArrayLike,
+    model: FiveBar,
+    *,
+    mode: _Mode = (1, -1),
+    assembly: int = -1,
+    fit: Sequence[str] = ("l1", "l2", "l3", "l4", "d", "offsets", "frame"),
+) -> Calibration:
+    """Fits the link lengths, d, the encoder offsets and the frame of an outside
+    instrument to encoder readings ``theta_a`` (N, 2) rad and points ``p`` (N, 2) m of P
+    measured in that frame (camera, probe), by Levenberg-Marquardt from the nominal
+    ``model`` (offsets zero, frame the identity). ``fit`` names the quantities to fit
+    (``"offsets"`` both offsets, ``"frame"`` x0, y0 and phi); the others are held.
+    ``mode`` is the working mode the rig runs in (every row is checked to lie in it),
+    ``assembly`` the forward kinematics branch. Runs with the GIL released.
+
+    Raises :class:`CalibrationError` (too few points, mismatched lengths, NaN rows naming
+    the first, an unknown name, poses that cannot identify a quantity, no convergence, a
+    row in another mode), the model's errors for a row whose forward kinematics fails.
+    """
+
+@final
+class PosePlan:
+    """Calibration poses planned by :func:`plan_calibration_poses`. Immutable."""
+
+    @property
+    def theta_a(self) -> _FloatArray:
+        """Motor angles of each pose on the nominal rig, (N, 2) rad."""
+    @property
+    def p(self) -> _FloatArray:
+        """P at each pose on the nominal rig, (N, 2) m, robot frame."""
+    @property
+    def expected_std(self) -> Dict[str, float]:
+        """Expected standard deviation of each fitted quantity by name (as
+        :attr:`Calibration.std`) for the noise given, from the Jacobian at the nominal."""
+    @property
+    def fitted(self) -> list[str]:
+        """Names of the quantities the plan was made for."""
+    @property
+    def condition(self) -> float:
+        """Condition number of the column-scaled Jacobian of the plan."""
+    def __len__(self) -> int: ...
+
+def plan_calibration_poses(
+    model: FiveBar,
+    n: int,
+    *,
+    margin: float,
+    noise: float,
+    mode: _Mode = (1, -1),
+    assembly: int = -1,
+    fit: Sequence[str] = ("l1", "l2", "l3", "l4", "d", "offsets", "frame"),
+) -> PosePlan:
+    """Plans ``n`` calibration poses on the nominal rig: grid candidates over the
+    workspace of ``mode`` in ``assembly`` whose singularity measures are all at least
+    ``margin`` (in [0, 1); the rig's own margin is the floor), then a greedy D-optimal
+    choice for the quantities of ``fit``. ``noise`` is the standard deviation (m) of each
+    measured coordinate, for :attr:`PosePlan.expected_std`. Runs with the GIL released.
+
+    Raises :class:`InvalidParameterError` for a margin outside [0, 1) or a negative or
+    non-finite noise, :class:`CalibrationError` for too few poses for the fit, fewer
+    admissible candidates than ``n``, or a plan that cannot identify the set.
+    """
+
+@final
+class Excitation:
+    """An exciting joint trajectory (:func:`excitation`): a Fourier series per motor,
+    ``theta = offset + sum_l sin_l sin(l w t) + cos_l cos(l w t)`` with ``w`` the base
+    frequency (rad/s), faded in and out so that it starts and ends at rest at ``offset``,
+    checked on the rig: assembled in its assembly and working modes, clear of every
+    singularity by the margin, within a share of the torque limit. Immutable, picklable
+    (unpickling checks the path again), equal when series, modes and check are."""
+
+    def sample(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Desired motor angles (rad), rates (rad/s) and accelerations (rad/s^2) at time
+        ``t`` (s): shapes (2,) each, or (N, 2) for N times. Times outside
+        [0, duration] hold the ends."""
+    def task(self, t: Union[float, _ArrayLike]) -> Tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """Position (m), velocity (m/s) and acceleration (m/s^2) of P at time ``t`` (s)."""
+    @property
+    def duration(self) -> float:
+        """Length, s (fades included)."""
+    @property
+    def base_frequency(self) -> float:
+        """Fundamental angular frequency of the series, rad/s."""
+    @property
+    def offset(self) -> _FloatArray:
+        """The rest angles at start and end, rad, shape (2,)."""
+    @property
+    def sin(self) -> _FloatArray:
+        """Sine coefficient of each harmonic, (H, 2) rad."""
+    @property
+    def cos(self) -> _FloatArray:
+        """Cosine coefficient of each harmonic, (H, 2) rad."""
+    @property
+    def fade(self) -> float:
+        """Fade in and out, s."""
+    @property
+    def mode(self) -> _Mode:
+        """The working mode the path keeps."""
+    @property
+    def assembly(self) -> int:
+        """The assembly mode the path keeps."""
+    @property
+    def rig(self) -> FiveBar:
+        """The rig it was checked on."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+def excitation(
+    model: FiveBar,
+    duration: float = 20.0,
+    *,
+    torque_limit: float = 1.0,
+    mode: _Mode = (1, -1),
+    assembly: int = -1,
+    seed: int = 0,
+) -> Excitation:
+    """Designs an exciting joint trajectory for :func:`identify`: a seeded random search
+    for the Fourier coefficients that make the stacked, column-scaled base regressor best
+    conditioned, within the rig's limits (singularity margin 0.05, 60 % of
+    ``torque_limit`` N m per motor, ``duration`` s with 2 s fades). Runs with the GIL
+    released. Deterministic for a seed.
+
+    Raises :class:`InvalidParameterError` for a bad duration or torque limit, the model's
+    error when no rest point exists in the mode, :class:`PathRefusedError` (the last
+    candidate's refusal) when no candidate fits the limits.
+    """
+
+def _excitation_from_parts(rig: FiveBar, parts: Tuple[Any, ...]) -> Excitation:
+    """Rebuilds an excitation from its parts (used by pickle)."""
+
+@final
+class Impedance:
+    """Task-space impedance control through ``J^T``: a spring ``stiffness`` (N/m) and a
+    damper ``damping`` (N s/m) between P and a desired point, each a number (both axes),
+    a 2-vector (along x and y) or a symmetric positive semi-definite (2, 2) matrix::
+
+        F   = K (p_d - p) + D (v_d - J omega) + force
+        tau = J^T F  (+ compensation)
+
+    with ``p`` the forward kinematics of the measured angles on the model, ``J`` its
+    Jacobian. ``compensate``: True (gravity and friction of the model are added), False
+    (nothing), or ``"none"``, ``"gravity_friction"``, ``"dynamics"`` (the whole model:
+    ``M_a J^-1 (a_d - Jdot omega) + h_a + friction``). ``limit`` N m per motor (a number
+    or a pair). Near a type II singularity the force is tapered to nothing between
+    ``2 guard`` and ``guard`` (default None: the law's 0.02) and the output is
+    ``degraded``. Picklable; compares equal by settings.
+
+    Raises :class:`InvalidParameterError` for negative, asymmetric or indefinite gains, a
+    bad limit or guard, :class:`NonFiniteError` for NaN gains.
+    """
+
+    def __new__(
+        cls,
+        model: FiveBar,
+        stiffness: Union[float, _ArrayLike],
+        damping: Union[float, _ArrayLike],
+        limit: _Pair = 1.0,
+        assembly: int = -1,
+        compensate: Union[bool, str] = True,
+        guard: Optional[float] = None,
+    ) -> "Impedance": ...
+    def step(
+        self,
+        theta: _ArrayLike,
+        omega: _ArrayLike,
+        p_d: _ArrayLike,
+        v_d: Optional[_ArrayLike] = None,
+        a_d: Optional[_ArrayLike] = None,
+        force: Optional[_ArrayLike] = None,
+    ) -> ControlOutput:
+        """One control step from the measured motor angles (rad) and rates (rad/s) and the
+        desired point ``p_d`` (m), velocity ``v_d`` (m/s), acceleration ``a_d`` (m/s^2,
+        used by ``"dynamics"`` only) and feedforward force (N, the force the rig is to
+        exert at P); None is zero. Raises :class:`NonFiniteError` for NaN input; the
+        torque is always finite and within the limits."""
+    def reset(self) -> None:
+        """Clears internal state (the law keeps none)."""
+    @property
+    def model(self) -> FiveBar:
+        """The controller's model of the rig."""
+    @property
+    def stiffness(self) -> _FloatArray:
+        """Stiffness K, (2, 2) N/m."""
+    @property
+    def damping(self) -> _FloatArray:
+        """Damping D, (2, 2) N s/m."""
+    @property
+    def limit(self) -> Tuple[float, float]:
+        """Torque limit per motor, N m."""
+    @property
+    def assembly(self) -> int:
+        """Assembly mode the rig runs in."""
+    @property
+    def compensation(self) -> str:
+        """``"none"``, ``"gravity_friction"`` or ``"dynamics"``."""
+    @property
+    def guard(self) -> float:
+        """The singularity guard of the taper."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+@final
+class AdaptiveComputedTorque:
+    """Computed torque whose model adapts on line (Slotine-Li): the base parameters of
+    ``model`` (the prior) are the initial estimate, updated every step from the tracking
+    error, within a box about the prior, held while a motor saturates or the motion is
+    still. Outer loop ``kp`` (1/s^2), ``kd`` (1/s) and ``limit`` (N m), numbers or pairs;
+    ``dt`` the control period, s; ``friction`` whether friction is estimated too (else
+    the prior's). Picklable while its estimate is the prior's (the estimate itself cannot
+    be restored: pickling a controller that has learnt raises ``TypeError``).
+
+    Raises :class:`InvalidParameterError` for bad gains, limit or period.
+    """
+
+    def __new__(
+        cls,
+        model: FiveBar,
+        kp: Optional[_Pair] = 2500.0,
+        kd: Optional[_Pair] = 100.0,
+        limit: Optional[_Pair] = 1.0,
+        assembly: int = -1,
+        dt: float = 0.0025,
+        friction: bool = False,
+    ) -> "AdaptiveComputedTorque": ...
+    def step(
+        self,
+        theta: _ArrayLike,
+        omega: _ArrayLike,
+        theta_d: _ArrayLike,
+        omega_d: Optional[_ArrayLike] = None,
+        alpha_d: Optional[_ArrayLike] = None,
+    ) -> ControlOutput:
+        """One control step (as :meth:`ComputedTorque.step`), then one estimator step."""
+    def reset(self) -> None:
+        """Back to the prior's base parameters."""
+    @property
+    def base_parameters(self) -> _FloatArray:
+        """The current estimate of the K base parameters (order :attr:`base_names`)."""
+    @property
+    def prior_parameters(self) -> _FloatArray:
+        """The prior's base parameters, where :meth:`reset` returns."""
+    @property
+    def base_names(self) -> list[str]:
+        """Names of the K base parameters (as :attr:`Identification.base_names`)."""
+    @property
+    def friction(self) -> bool:
+        """Whether friction is estimated."""
+    @property
+    def model(self) -> FiveBar:
+        """The prior rig."""
+    @property
+    def kp(self) -> Tuple[float, float]:
+        """Outer-loop stiffness per joint, 1/s^2."""
+    @property
+    def kd(self) -> Tuple[float, float]:
+        """Outer-loop damping per joint, 1/s."""
+    @property
+    def limit(self) -> Tuple[float, float]:
+        """Torque limit per motor, N m."""
+    @property
+    def assembly(self) -> int:
+        """Assembly mode the rig runs in."""
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+    def __eq__(self, other: object, /) -> bool: ...
+
+# ----------------------------------------------------------------------------- homing
+
+@final
+class HomingOutput:
+    """What one :meth:`Homing.step` returns. Immutable."""
+
+    @property
+    def torque(self) -> _FloatArray:
+        """Torques to apply at A and C, N m, within the torque bound."""
+    @property
+    def phase(self) -> str:
+        """The phase after this step: ``"approach_A"``, ``"back_off_A"``, ``"approach_C"``,
+        ``"back_off_C"``, ``"done"`` or ``"failed"``."""
+    @property
+    def offsets(self) -> Optional[_FloatArray]:
+        """The offsets (A, C), rad (true angle = reading + offset), once both are found."""
+
+@final
+class Homing:
+    """Homing against hard stops, a state machine stepped once a control tick: one motor
+    at a time (A, then C) follows a reference moving at ``speed`` toward its stop under a
+    PD loop bounded by ``torque_bound`` N m, the other holds; a stall (the torque at its
+    bound, the reading still within ``still_tolerance`` rad for ``stall_ticks`` ticks)
+    gives the offset ``stop_angle + direction * torque_bound * compliance - reading``;
+    then the motor backs off by ``backoff`` rad and the next one homes.
+
+    ``stop_angle``: true angles of the stops (A, C), rad; ``direction``: the direction
+    (-1/+1) each motor turns to reach its stop. The keyword settings left at None take
+    the core's typical values: speed 0.3 rad/s, ``kp = 20 torque_bound`` N m/rad,
+    ``kd = torque_bound / 4`` N m s/rad, 40 still ticks within 4e-4 rad, 0.05 rad back-off,
+    30 s timeout, rigid stops (``compliance`` 0 rad per N m).
+
+    Raises :class:`InvalidParameterError` naming the first bad setting.
+    """
+
+    def __new__(
+        cls,
+        stop_angle: Sequence[float],
+        direction: Sequence[int],
+        torque_bound: float,
+        *,
+        speed: Optional[float] = None,
+        kp: Optional[float] = None,
+        kd: Optional[float] = None,
+        stall_ticks: Optional[int] = None,
+        still_tolerance: Optional[float] = None,
+        backoff: Optional[float] = None,
+        timeout: Optional[float] = None,
+        compliance: Optional[float] = None,
+    ) -> "Homing": ...
+    def step(self, reading: _ArrayLike, dt: float) -> HomingOutput:
+        """One tick: the raw encoder readings (A, C), rad (unwrapped), and the time since
+        the last tick, s. Raises :class:`NonFiniteError` for NaN readings,
+        :class:`InvalidParameterError` for a bad ``dt``, and :class:`FiveBarError` (with
+        ``motor`` ``"A"``/``"C"`` and ``elapsed``) when a motor finds no stop within the
+        timeout, then on every later step."""
+    @property
+    def phase(self) -> str:
+        """The phase the run is in (as :attr:`HomingOutput.phase`)."""
+    @property
+    def offsets(self) -> Optional[_FloatArray]:
+        """The offsets (A, C), rad, once both are found."""
+    @property
+    def stop_angle(self) -> Tuple[float, float]:
+        """True angles of the stops (A, C), rad."""
+    @property
+    def direction(self) -> Tuple[int, int]:
+        """Direction of approach of each motor."""
+    @property
+    def torque_bound(self) -> float:
+        """Torque bound while homing, N m."""
+    @property
+    def speed(self) -> float:
+        """Approach and back-off speed, rad/s."""
+    @property
+    def stall_ticks(self) -> int:
+        """Ticks of stillness at the bound that make a stall."""
+    @property
+    def timeout(self) -> float:
+        """Longest approach of one motor, s."""

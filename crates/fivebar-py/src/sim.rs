@@ -316,7 +316,7 @@ impl PyScenario {
         }
         let bandwidth = match s.velocity {
             VelocityEstimate::Observer { bandwidth_hz } => bandwidth_hz,
-            _ => 50.0,
+            _ => VelocityEstimate::OBSERVER_BANDWIDTH_HZ,
         };
         let bandwidth = observer_bandwidth_hz.unwrap_or(bandwidth);
         s.velocity = match velocity {

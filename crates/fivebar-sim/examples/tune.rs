@@ -2,9 +2,14 @@
 //! the RMS tracking error (mm) of P on the paper's circle (default rig, exact model, eight
 //! scored turns), with the peak torque (N m) and, where any, the share of ticks saturated.
 //!
+//! The runs go in parallel over the local cores (each is deterministic, so the tables are
+//! those of a serial run), with a progress bar on stderr when it is a terminal.
+//!
 //! `cargo run -p fivebar-sim --release --example tune`
 
 use fivebar_sim::{ControllerSpec, CtGains, PdGains, Scenario, VelocityEstimate, run};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 
 fn cell(s: &Scenario) -> String {
     match run(s, None) {
@@ -26,13 +31,37 @@ fn cell(s: &Scenario) -> String {
     }
 }
 
-fn table(title: &str, rows: &[(String, Vec<Scenario>)], columns: &[String]) {
-    println!("\n{title}\n");
-    println!("| | {} |", columns.join(" | "));
-    println!("|---|{}", "---|".repeat(columns.len()));
-    for (name, scenarios) in rows {
-        let cells: Vec<String> = scenarios.iter().map(cell).collect();
-        println!("| {name} | {} |", cells.join(" | "));
+/// One sweep: its title, its rows (a name and one scenario per column) and column heads.
+type Table = (String, Vec<(String, Vec<Scenario>)>, Vec<String>);
+
+/// Runs every table's scenarios in parallel (collected in order), then prints the tables.
+fn print_tables(tables: &[Table]) {
+    let all: Vec<&Scenario> = tables
+        .iter()
+        .flat_map(|(_, rows, _)| rows.iter().flat_map(|(_, v)| v))
+        .collect();
+    let bar = ProgressBar::new(all.len() as u64);
+    if let Ok(style) = ProgressStyle::with_template("runs [{bar:40}] {pos}/{len} (eta {eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let cells: Vec<String> = all
+        .par_iter()
+        .map(|s| {
+            let c = cell(s);
+            bar.inc(1);
+            c
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut cells = cells.into_iter();
+    for (title, rows, columns) in tables {
+        println!("\n{title}\n");
+        println!("| | {} |", columns.join(" | "));
+        println!("|---|{}", "---|".repeat(columns.len()));
+        for (name, scenarios) in rows {
+            let row: Vec<String> = cells.by_ref().take(scenarios.len()).collect();
+            println!("| {name} | {} |", row.join(" | "));
+        }
     }
 }
 
@@ -48,6 +77,10 @@ fn ct(wn: f64, zeta: f64) -> ControllerSpec {
 }
 
 fn main() {
+    let mut tables: Vec<Table> = Vec::new();
+    let mut table = |title: &str, rows: &[(String, Vec<Scenario>)], columns: &[String]| {
+        tables.push((title.to_string(), rows.to_vec(), columns.to_vec()));
+    };
     let base = |c: ControllerSpec| Scenario::circle(c, 8);
 
     let physics = [(5u32, 1usize), (5, 2), (5, 4), (10, 1), (20, 1)];
@@ -156,4 +189,5 @@ fn main() {
         .collect();
     let cols: Vec<String> = zetas.iter().map(|z| format!("zeta {z}")).collect();
     table("Computed torque (observer 100 Hz, lead 0.5)", &rows, &cols);
+    print_tables(&tables);
 }

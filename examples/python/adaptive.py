@@ -89,7 +89,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img", help="where the PNG goes")
     ap.add_argument("--duration", type=float, default=20.0, help="simulated time, s")
-    ap.add_argument("--counts", type=int, default=32000, help="encoder counts/rev of the second column (0: exact angles only)")
+    ap.add_argument(
+        "--counts", type=int, default=32000, help="encoder counts/rev of the second column (0: none)"
+    )
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
 

@@ -712,6 +712,13 @@ fn simulate() -> Res<()> {
         }
         w
     };
+    println!(
+        "  The residual holds the camera's noise and the encoders' rounding (a count is {:.0} um \
+         of P at 0.25 m, {:.0} um RMS rounded), so it sits above {:.0} um.",
+        count * 0.25 * 1e6,
+        count * 0.25 / 12f64.sqrt() * 1e6,
+        CAMERA_NOISE * 1e6
+    );
     for (name, cal) in [("all free", &all), ("offsets held", &held)] {
         let w = worst(cal);
         println!(
@@ -787,7 +794,8 @@ fn simulate() -> Res<()> {
 
     println!(
         "\nOn a real rig:
-  - Home the encoders against the hard stops first (the offsets it finds are the fit's check).
+  - Home the encoders against the hard stops first (the offsets it finds are the fit's check;
+    they are only as good as the stops' angles on the drawing: the simulation knows them).
   - Measure P with an outside instrument (camera, probe, laser tracker) at the poses
     `plan_poses` gives for your drawing: {POSES} poses identify all ten quantities with room to
     spare (the fit needs at least 6); let the rig settle and record the raw encoder readings

@@ -1,6 +1,6 @@
 //! The run record: one sample per control tick, its columns defined once.
 //!
-//! The [`record!`] invocation below is the only list of the record's columns. It generates
+//! The `record!` invocation below is the only list of the record's columns. It generates
 //! the per-tick [`Sample`], the column-wise [`Series`] and its `push`, and the [`COLUMNS`]
 //! table (name, unit, meaning, type) from which the log's schema, the log reader and the
 //! Python binding's numpy columns are all derived.

@@ -1,7 +1,7 @@
 //! Control that survives a wrong model: computed torque with integral action on the outer
 //! loop, and an adaptive computed-torque law that estimates the base parameters online.
 
-use nalgebra::{RealField, Vector2};
+use nalgebra::{Matrix2, RealField, Vector2};
 
 use crate::control::{angle_error, check_gains, check_inputs, check_limit, saturate};
 use crate::util::{c, to_f64};
@@ -156,34 +156,46 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
     }
 }
 
-/// Adaptive computed torque on the closed chain (Slotine–Li), estimating the rig's base
-/// parameters online from a prior [`FiveBar`].
+/// Adaptive computed torque on the closed chain with desired compensation (Sadegh and
+/// Horowitz's DCAL), estimating the rig's base parameters online from a prior [`FiveBar`].
 ///
-/// With `e = θ_d - θ`, the reference rates `θ̇_r = θ̇_d + Λ e`, `θ̈_r = θ̈_d + Λ ė` and the
-/// sliding variable `s = ė + Λ e = θ̇_r - θ̇`, the law and the estimator are
+/// With `e = θ_d - θ` (wrapped), `ė = θ̇_d - θ̇`, the sliding variable `s = ė + Λ e`, the
+/// law and the estimator are
 ///
-/// $$\tau_a = Y \hat\varphi + K_D s, \qquad \dot{\hat\varphi} = \Gamma Y^\top s, \qquad
-/// Y \varphi = M_a(q)\\,\ddot\theta_r + h_a(q, \dot\theta) + \tfrac12 \dot M_a(q, \dot\theta)\\, s,$$
+/// $$\tau_a = Y_d \hat\varphi + M_a^0(q)\,(K_d \dot e + K_p e), \qquad
+/// \dot{\hat\varphi} = \Gamma Y_d^\top s, \qquad
+/// Y_d \varphi = M_a(q_d)\,\ddot\theta_d + h_a(q_d, \dot\theta_d),$$
 ///
-/// with `Y` linear in the base parameters `φ` ([`FiveBar::base_parameters`]). Why this form:
-/// the base regressor gives `Y_b(q, θ̇, θ̈) φ = M_a θ̈ + h_a(q, θ̇)` only, not the split
-/// `C(q, θ̇) θ̇_r` that the textbook law asks for; but the textbook proof uses `C` only
-/// through `sᵀ(Ṁ - 2C) s = 0`, and writing `C θ̇_r = h_a - C s` and replacing `C s` by
-/// `½ Ṁ s` leaves `V = ½ sᵀ M_a s + ½ φ̃ᵀ Γ⁻¹ φ̃` with `V̇ = -sᵀ K_D s` exactly as before. So
-/// `Y = Y_b(q, θ̇, θ̈_r) + ½ ∂/∂t[Y_b(q, 0, s) - Y_b(q, 0, 0)]` (at fixed `s`), the second
-/// term (the regressor of `Ṁ_a s`) a central difference of the inertia regressor along
-/// `θ̇` (a directional derivative in the active angles, step ∛ε rad). No acceleration is measured
-/// and no model is inverted: the estimates need not stay physically consistent for the
-/// proof, only bounded.
+/// with `Y_d = Y_b(q_d, θ̇_d, θ̈_d)` the base regressor ([`FiveBar::base_regressor`],
+/// linear in the base parameters `φ` of [`FiveBar::base_parameters`]) evaluated on the
+/// *desired* trajectory, and `M_a⁰` the prior's reduced inertia at the measured
+/// configuration. The outer loop `M_a⁰ (K_d ė + K_p e)` equals `K_D s + Λ M_a⁰ ė` with
+/// `K_D = (kd - Λ) M_a⁰`: the Slotine–Li damping plus the part of `M_a θ̈_r` that the
+/// desired regressor leaves out, so that with an exact model the error obeys
+/// `ë + kd ė + kp e = 0` to first order, as under [`ComputedTorque`].
+///
+/// Why the desired regressor: the measured rates of a quantised encoder carry noise `n`.
+/// A regressor built on them (`Y(q, θ̇, θ̈_d + Λ ė)` of the Slotine–Li law) contains `n`,
+/// and so does `s`: the update `Yᵀ s` then holds `Λ M` times `n nᵀ`, whose mean is the
+/// noise's variance, not zero, and the estimates settle where that bias balances the
+/// tracking error rather than at the plant's parameters. `Y_d` depends on the reference
+/// only, so `E[Y_dᵀ (s + n)] = Y_dᵀ s` for zero-mean noise: the noise makes the estimates
+/// jitter but does not bias them. The torque's feed-forward `Y_d φ̂` is noise-free too. The
+/// price: `Y φ - Y_d φ` is not compensated, but it is Lipschitz in `(e, ė)` along a bounded
+/// reference, so the outer loop dominates it for small errors (the local form of
+/// Sadegh–Horowitz's result; their `k_n ‖e‖² s` term, which makes it semi-global, is left
+/// out: at the µrad errors of tracking it is nil, and in a large transient it would only
+/// saturate the motors). With `V = ½ sᵀ M_a s + ½ eᵀ K e + ½ φ̃ᵀ Γ⁻¹ φ̃` the adaptation
+/// cancels the parameter error's term `sᵀ Y_d φ̃` exactly. No acceleration is measured and
+/// no model is inverted: the estimates need not stay physically consistent for the proof,
+/// only bounded.
 ///
 /// Gains from the computed-torque ones (`kp` 1/s², `kd` 1/s): `Λ` is a root of
-/// `Λ² - kd Λ + kp = 0` (the smaller; `kd/2` if complex) and `K_D = (kd - Λ) M_a⁰(q)` with
-/// `M_a⁰` the prior's inertia, so that with an exact model the error obeys
-/// `ë + kd ė + kp e = 0` as under [`ComputedTorque`].
+/// `Λ² - kd Λ + kp = 0` (the smaller; `kd/2` if complex).
 ///
 /// Robustness:
-/// - the update is divided by `1 + tr(Y Γ Yᵀ) / (M bandwidth²)`, a normalised gradient: on
-///   a fast, rich trajectory the plain gradient at 400 Hz outruns the tracking loop and
+/// - the update is divided by `1 + tr(Y_d Γ Y_dᵀ) / (M bandwidth²)`, a normalised gradient:
+///   on a fast, rich trajectory the plain gradient at 400 Hz outruns the tracking loop and
 ///   diverges. Where the divisor departs from 1 the cancellation in `V̇` above is only
 ///   partial, the price of a bounded adaptation rate;
 /// - the estimates are projected onto a box `[lower, upper]` around the prior (clamping,
@@ -191,16 +203,16 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// - the update is scaled by `max(0, 1 - dead_zone / |s|)`, so that small residuals do not
 ///   feed it;
 /// - it only runs while the desired motion moves, `|θ̇_d| + |θ̈_d| / Λ >= motion_gate`: a
-///   trajectory that holds still excites nothing, and the estimator would only integrate
-///   sensor noise (quantised angles keep `|s| = Λ |e|` above any useful dead zone);
+///   trajectory that holds still excites nothing (`Y_d` is then the gravity and friction
+///   columns at most), and the estimator would only integrate sensor noise;
 /// - the estimates are held while a motor saturates (the torque applied is not the law's)
 ///   or the law is degraded.
 ///
-/// Degraded mode: when the measured configuration is closer than `guard` to a singularity
-/// (or does not assemble), the current model's torque for `u = θ̈_d + kd ė + kp e` is
-/// evaluated at the desired configuration instead, and if that fails too the outer loop is
-/// scaled by the prior's inertia bound, as in [`ComputedTorque`]. The torque is finite and
-/// within the limits.
+/// Degraded mode: when the measured or the desired configuration is closer than `guard` to
+/// a singularity (or does not assemble), the current model's torque for
+/// `u = θ̈_d + kd ė + kp e` is evaluated at the desired configuration if that one is clear,
+/// and otherwise the outer loop is scaled by the prior's inertia bound, as in
+/// [`ComputedTorque`]. The torque is finite and within the limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptiveComputedTorque<T> {
     /// The prior's computed-torque law: its model (the prior), assembly, outer-loop gains
@@ -233,7 +245,6 @@ pub struct AdaptiveComputedTorque<T> {
     /// Control period, s (the paper: 1/400).
     pub dt: T,
     lambda: Vector2<T>,
-    ks: Vector2<T>,
     prior: BaseVector<T>,
     estimate: BaseVector<T>,
 }
@@ -297,17 +308,15 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
     ) -> Result<Self, Error> {
         check_dt(dt)?;
         let ct = ComputedTorque::with_gains(prior, assembly, kp, kd, limit)?;
-        let root = |kp: T, kd: T| -> (T, T) {
+        let root = |kp: T, kd: T| -> T {
             let disc = kd * kd - c::<T>(4.0) * kp;
-            let lambda = if disc > T::zero() {
+            if disc > T::zero() {
                 (kd - disc.sqrt()) * c(0.5)
             } else {
                 kd * c(0.5)
-            };
-            (lambda, kd - lambda)
+            }
         };
-        let (l1, k1) = root(kp.x, kd.x);
-        let (l2, k2) = root(kp.y, kd.y);
+        let (l1, l2) = (root(kp.x, kd.x), root(kp.y, kd.y));
         let set = prior.base_set(estimate_friction);
         let phi0 = prior.base_parameters(set);
         let names = set.names();
@@ -329,7 +338,6 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
             bandwidth: c(Self::DEFAULT_BANDWIDTH),
             dt,
             lambda: Vector2::new(l1, l2),
-            ks: Vector2::new(k1, k2),
             prior: phi0,
             estimate: phi0,
         })
@@ -378,44 +386,24 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
         (measure >= self.ct.guard && q.assembly() == self.ct.assembly).then_some(q)
     }
 
-    /// The inertia regressor `Y_b(q, 0, x) - Y_b(q, 0, 0)` at active angles `theta`.
-    fn inertia_regressor(&self, theta: Vector2<T>, x: Vector2<T>) -> Option<BaseRegressor<T>> {
-        let m = &self.ct.model;
-        let q = m.forward_kinematics(theta, self.ct.assembly).ok()?;
-        let z = Vector2::zeros();
-        let a = m.base_regressor(self.set, &q, z, x).ok()?;
-        let b = m.base_regressor(self.set, &q, z, z).ok()?;
-        Some(a - b)
-    }
-
-    /// The Slotine–Li regressor and the torque `K_D s` at a guarded configuration.
+    /// The desired regressor `Y_d` at the guarded desired configuration `qd`, and the
+    /// prior's reduced inertia `M_a⁰` at the guarded measured configuration `q` with its
+    /// smaller eigenvalue (the inertia the adaptation loop acts on).
     fn regressor(
         &self,
         q: &Configuration<T>,
-        m: &JointState<T>,
-        ddr: Vector2<T>,
-        s: Vector2<T>,
-    ) -> Option<(BaseRegressor<T>, Vector2<T>, T)> {
+        qd: &Configuration<T>,
+        d: &JointPoint<T>,
+    ) -> Option<(BaseRegressor<T>, Matrix2<T>, T)> {
         let model = &self.ct.model;
-        let mut y = model.base_regressor(self.set, q, m.omega, ddr).ok()?;
-        let speed = m.omega.norm();
-        if speed > T::zero() {
-            // ½ Ṁ s: the inertia regressor's derivative along θ̇, by central differences.
-            let h = T::default_epsilon().cbrt();
-            let dir = m.omega / speed;
-            let ahead = self.inertia_regressor(m.theta + dir * h, s)?;
-            let behind = self.inertia_regressor(m.theta - dir * h, s)?;
-            y += (ahead - behind) * (speed / (h * c(4.0)));
-        }
+        let y = model.base_regressor(self.set, qd, d.omega, d.alpha).ok()?;
         let g = model.passive_jacobian(q).ok()?;
-        let ma = model.reduced_with(q, &g, &m.omega).ma;
-        let damping = ma * s.component_mul(&self.ks);
-        // The smaller eigenvalue of the prior's M_a: the inertia the adaptation loop acts on.
+        let ma = model.reduced_with(q, &g, &Vector2::zeros()).ma;
         let half = (ma.m11 + ma.m22) * c(0.5);
         let det = ma.m11 * ma.m22 - ma.m12 * ma.m21;
         let inertia = half - (half * half - det).max(T::zero()).sqrt();
-        (y.iter().chain(damping.iter()).all(|x| x.is_finite()) && inertia > T::zero())
-            .then_some((y, damping, inertia))
+        (y.iter().chain(ma.iter()).all(|x| x.is_finite()) && inertia > T::zero())
+            .then_some((y, ma, inertia))
     }
 }
 
@@ -436,14 +424,16 @@ impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
         let e = angle_error(&d.theta, &m.theta);
         let de = d.omega - m.omega;
         let s = de + self.lambda.component_mul(&e);
-        let ddr = d.alpha + self.lambda.component_mul(&de);
+        let fb = self.ct.kp.component_mul(&e) + self.ct.kd.component_mul(&de);
+        let qd = self.guarded(d.theta);
         let law = self
             .guarded(m.theta)
-            .and_then(|q| self.regressor(&q, m, ddr, s));
-        if let Some((y, damping, inertia)) = law {
-            let mut tau = y * self.estimate + damping;
+            .zip(qd.as_ref())
+            .and_then(|(q, qd)| self.regressor(&q, qd, d));
+        if let Some((y, ma, inertia)) = law {
+            let mut tau = y * self.estimate + ma * fb;
             if !self.set.friction() {
-                tau += self.ct.model.friction(&m.omega);
+                tau += self.ct.model.friction(&d.omega);
             }
             let out = saturate(tau, &self.ct.limit);
             let lam = (self.lambda.x + self.lambda.y) * c(0.5);
@@ -458,10 +448,8 @@ impl<T: RealField + Copy> Controller<T> for AdaptiveComputedTorque<T> {
             }
             return Ok(out);
         }
-        let fb = self.ct.kp.component_mul(&e) + self.ct.kd.component_mul(&de);
         let u = d.alpha + fb;
-        let tau = self
-            .guarded(d.theta)
+        let tau = qd
             .and_then(|q| self.model_torque(&q, d.omega, u))
             .unwrap_or_else(|| self.ct.fallback_inertia.component_mul(&fb));
         let mut out = saturate(tau, &self.ct.limit);

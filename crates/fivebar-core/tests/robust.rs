@@ -307,13 +307,14 @@ fn ct(model: FiveBar<f64>) -> ComputedTorque<f64> {
 }
 
 /// The adaptive law's torque is, independently of the regressor,
-/// `M_a θ̈_r + h_a + ½ Ṁ_a s + (kd - Λ) M_a s` of its current model (the prior at the
-/// start), with `Ṁ_a` a central difference of [`FiveBar::reduced_model`] along the motion.
+/// `M_a(q_d) θ̈_d + h_a(q_d, θ̇_d) + friction(θ̇_d) + M_a(q) (kd ė + kp e)` of its current
+/// model (the prior at the start): the inverse dynamics on the desired trajectory plus the
+/// computed-torque outer loop on the measured inertia ([`FiveBar::reduced_model`]).
 #[test]
 fn adaptive_law_computes_its_formula() {
     let mut w = Worst::new(
-        "adaptive: |tau - M th_r'' + h + 1/2 M' s + K M s| (rel)",
-        1e-6,
+        "adaptive: |tau - ID(q_d, w_d, a_d) - M (kd e' + kp e)| (rel)",
+        1e-9,
     );
     let mut rng = Rng::new(0xada0);
     for (name, rig) in common::rigs() {
@@ -324,6 +325,12 @@ fn adaptive_law_computes_its_formula() {
             if q.assembly() != asm {
                 continue;
             }
+            let Ok(qd) = rig.forward_kinematics(q.theta_a() + rng.vec2(-0.01, 0.01), asm) else {
+                continue;
+            };
+            if qd.assembly() != asm || qd.singularity().min().1 < 0.1 {
+                continue;
+            }
             k += 1;
             let mut ctl = AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1e6, DT).unwrap();
             assert_eq!(ctl.lambda(), Vector2::repeat(50.0));
@@ -332,24 +339,15 @@ fn adaptive_law_computes_its_formula() {
                 omega: rng.vec2(-3.0, 3.0),
             };
             let d = JointPoint {
-                theta: q.theta_a() + rng.vec2(-0.01, 0.01),
+                theta: qd.theta_a(),
                 omega: rng.vec2(-3.0, 3.0),
                 alpha: rng.vec2(-50.0, 50.0),
             };
-            let (lam, ks) = (50.0, 50.0);
             let e = d.theta - m.theta;
             let de = d.omega - m.omega;
-            let s = de + e * lam;
-            let ddr = d.alpha + de * lam;
-            let h = 1e-6;
-            let ma = |th: Vector2<f64>| {
-                let q = rig.forward_kinematics(th, asm).unwrap();
-                rig.reduced_model(&q, Vector2::zeros()).unwrap().ma
-            };
-            let dma = (ma(m.theta + m.omega * h) - ma(m.theta - m.omega * h)) / (2.0 * h);
-            let want = rig.inverse_dynamics(&q, m.omega, ddr).unwrap()
-                + dma * s * 0.5
-                + ma(m.theta) * s * ks;
+            let ma = rig.reduced_model(&q, Vector2::zeros()).unwrap().ma;
+            let want = rig.inverse_dynamics(&qd, d.omega, d.alpha).unwrap()
+                + ma * (e * 2500.0 + de * 100.0);
             let out = ctl.step(&m, &d).unwrap();
             assert!(
                 !out.degraded && !out.saturated.iter().any(|s| *s),

@@ -1,9 +1,9 @@
 //! The model from data on the rapier plant: identification from a logged excitation run
 //! with 32,000-count encoders recovers a known plant's base parameters (the plant's own
 //! `base_parameters`, computed from its mass properties, is the reference), computed torque
-//! on the identified model beats it on the nominal one, and the adaptive law's estimates
-//! stay finite and in their box when the path stops exciting. Run in release: the runs
-//! simulate about 40 s.
+//! on the identified model beats it on the nominal one, the adaptive law learns a heavier
+//! plant through quantised encoders, and its estimates stay finite and in their box when
+//! the path stops exciting. Run in release: the runs simulate about 100 s.
 
 use fivebar_sim::fivebar_core::nalgebra::Vector2;
 use fivebar_sim::fivebar_core::{
@@ -257,9 +257,10 @@ fn adaptive_estimates_stay_bounded_when_the_path_stops_exciting() {
         gated.hold_error
     );
 
-    // No gate: the estimator integrates the quantised hold's residual, and the projection
-    // and the dead zone must still keep it finite, in its box, and the hold tracked (within
-    // 3 mrad too: the estimates wander, but only within the box).
+    // No gate: the estimator runs through the quantised hold, and the projection and the
+    // dead zone must still keep it finite, in its box, and the hold tracked (within 3 mrad
+    // too). The law's regressor is the desired trajectory's, which at rest on a horizontal
+    // rig is zero, so the estimates may not move at all; they must not leave the box.
     let ungated = adaptive_hold(0.0, 8.0);
     eprintln!(
         "ungated: estimates moved by up to {:.2e} over the hold; hold error {:.2e} rad",
@@ -278,5 +279,74 @@ fn adaptive_estimates_stay_bounded_when_the_path_stops_exciting() {
         ungated.hold_error < 3e-3,
         "hold error {} rad",
         ungated.hold_error
+    );
+}
+
+/// The paper's circle for `turns` scored turns under `controller` on `plant` with `model`
+/// as the law's model (or prior), 32,000-count encoders: the RMS error of P over
+/// `t = from..` the end of the scored window, m.
+fn circle_rms(
+    controller: ControllerSpec,
+    plant: Params<f64>,
+    model: Params<f64>,
+    from: f64,
+) -> f64 {
+    let mut s = Scenario::circle(controller, 20);
+    s.plant = plant;
+    s.model = model;
+    s.scene_rate = 0.0;
+    assert_eq!(s.encoder_counts, 32_000);
+    let r = run(&s, None).unwrap();
+    let end = r.summary.window.end;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (t, e) in r.series.t.iter().zip(&r.series.error) {
+        if *t >= from && *t <= end {
+            sum += e * e;
+            n += 1;
+        }
+    }
+    assert!(n > 1000, "{n} samples in t = {from}..{end} s");
+    (sum / n as f64).sqrt()
+}
+
+/// Adaptive computed torque through 32,000-count encoders and the 100 Hz observer, on the
+/// mismatch study's "0.2 kg payload + distal links +20 %" plant: from the nominal prior,
+/// over t = 10..20 s of the circle it is within 2x of computed torque on the exact model
+/// (bound 3x; computed torque on the nominal model is about 25x), and from an exact prior
+/// it is no worse than plain computed torque on that model by more than 20 % (bound 1.3x).
+/// Measurement noise must not bias the estimates: a law whose regressor reads the noisy
+/// rates settles at ten times the exact model's error here.
+#[test]
+fn adaptive_learns_the_heavier_plant_through_quantised_encoders() {
+    let nominal = Params::default_rig();
+    let mut plant = nominal;
+    plant.payload = 0.2;
+    for i in [1, 3] {
+        plant.links[i].mass *= 1.2;
+        plant.links[i].inertia *= 1.2;
+    }
+    let from = 10.0;
+    let exact = circle_rms(ControllerSpec::COMPUTED_TORQUE, plant, plant, from);
+    let nominal_ct = circle_rms(ControllerSpec::COMPUTED_TORQUE, plant, nominal, from);
+    let learnt = circle_rms(ControllerSpec::ADAPTIVE, plant, nominal, from);
+    let exact_prior = circle_rms(ControllerSpec::ADAPTIVE, plant, plant, from);
+    eprintln!(
+        "circle RMS over t = {from}..20 s (mm): CT exact {:.4}, CT nominal {:.4}, adaptive from \
+         the nominal prior {:.4} ({:.2}x exact CT), adaptive from the exact prior {:.4} \
+         ({:.2}x)",
+        exact * 1e3,
+        nominal_ct * 1e3,
+        learnt * 1e3,
+        learnt / exact,
+        exact_prior * 1e3,
+        exact_prior / exact
+    );
+    assert!(
+        learnt < 3.0 * exact,
+        "adaptive {learnt} m, exact CT {exact} m"
+    );
+    assert!(
+        exact_prior < 1.3 * exact,
+        "adaptive from the exact prior {exact_prior} m, CT {exact} m"
     );
 }

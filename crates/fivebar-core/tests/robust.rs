@@ -419,8 +419,10 @@ fn adaptive_learns_a_heavier_plant() {
 /// Holding still for 30 s with noise on the measured angles and rates (a motion that
 /// excites nothing): the estimates stay finite and inside their box and the rig stays put.
 /// By default (the motion gate) they do not move at all, with white noise or with an
-/// encoder and observer; without the gate, white noise above the dead zone makes them
-/// wander only within their box, and a dead zone above the noise holds them.
+/// encoder and observer; without the gate, white noise above the dead zone may move them
+/// only within their box (the law's regressor is the desired trajectory's, zero at rest on
+/// a horizontal rig, so here they need not move at all), and a dead zone above the noise
+/// holds them.
 #[test]
 fn adaptive_estimates_do_not_drift_when_nothing_excites() {
     let plant = heavy_plant();
@@ -443,7 +445,7 @@ fn adaptive_estimates_do_not_drift_when_nothing_excites() {
         // The defaults: the gate holds the estimates, whatever the noise.
         (default_gate, default_dz, true, false),
         (default_gate, default_dz, true, true),
-        // No gate: white noise above the dead zone makes them wander, within the box...
+        // No gate: white noise above the dead zone may move them, within the box...
         (0.0, default_dz, false, false),
         // ... and a dead zone above the noise holds them.
         (0.0, 0.5, true, false),

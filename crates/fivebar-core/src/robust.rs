@@ -169,7 +169,9 @@ impl<T: RealField + Copy> Controller<T> for ComputedTorqueIntegral<T> {
 /// with `Y_d = Y_b(q_d, θ̇_d, θ̈_d)` the base regressor ([`FiveBar::base_regressor`],
 /// linear in the base parameters `φ` of [`FiveBar::base_parameters`]) evaluated on the
 /// *desired* trajectory, and `M_a⁰` the prior's reduced inertia at the measured
-/// configuration. The outer loop `M_a⁰ (K_d ė + K_p e)` equals `K_D s + Λ M_a⁰ ė` with
+/// configuration. With friction estimated, `Y_d` holds its columns at `θ̇_d`; otherwise the
+/// prior's friction at `θ̇_d` is added (the desired rate: no chatter of the Coulomb term on
+/// a noisy measured rate near a reversal). The outer loop `M_a⁰ (K_d ė + K_p e)` equals `K_D s + Λ M_a⁰ ė` with
 /// `K_D = (kd - Λ) M_a⁰`: the Slotine–Li damping plus the part of `M_a θ̈_r` that the
 /// desired regressor leaves out, so that with an exact model the error obeys
 /// `ë + kd ė + kp e = 0` to first order, as under [`ComputedTorque`].
@@ -230,8 +232,8 @@ pub struct AdaptiveComputedTorque<T> {
     /// Upper end of the box of estimates.
     pub upper: BaseVector<T>,
     /// Dead zone on `|s|`, rad/s: no adaptation below it. Default
-    /// [`AdaptiveComputedTorque::DEFAULT_DEAD_ZONE`]; set it above the noise of the
-    /// measured rates.
+    /// [`AdaptiveComputedTorque::DEFAULT_DEAD_ZONE`]; noise in `s` above it makes the
+    /// estimates jitter about their values, not drift (the regressor is noise-free).
     pub dead_zone: T,
     /// The desired motion's `|θ̇_d| + |θ̈_d| / Λ` below which the estimates are held, rad/s.
     /// Default [`AdaptiveComputedTorque::DEFAULT_MOTION_GATE`]; 0 adapts always.
@@ -260,8 +262,9 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
     pub const DEFAULT_BOX: f64 = 3.0;
     /// Default dead zone on `|s|`, rad/s: the residual of computed torque with an exact
     /// model at 400 Hz on the paper's circle (`Λ e` with `e` ~ 10 µrad), so that learning
-    /// goes on down to that level. Noisier rate estimates need a larger one: white
-    /// noise above it makes the estimates wander (within their box).
+    /// goes on down to that level. Measurement noise above it (32,000-count encoders and a
+    /// 100 Hz observer put `|s|` well above it) only makes the estimates jitter: the
+    /// desired regressor does not correlate with it.
     pub const DEFAULT_DEAD_ZONE: f64 = 5e-4;
     /// Default motion gate, rad/s: well below the rates of any trajectory worth learning
     /// from (the paper's circle turns the motors at about 1.5 rad/s), well above zero.

@@ -384,13 +384,15 @@ fn make_controller(
             s.torque_limit,
             dt,
         )?),
-        ControllerSpec::AdaptiveComputedTorque(g) => Box::new(AdaptiveComputedTorque::new(
+        // Friction is estimated too: a rig's friction is as unknown as its inertia.
+        ControllerSpec::AdaptiveComputedTorque(g) => Box::new(AdaptiveComputedTorque::with_gains(
             *model,
             assembly,
-            g.kp(),
-            g.kd(),
-            s.torque_limit,
+            Vector2::repeat(g.kp()),
+            Vector2::repeat(g.kd()),
+            limit,
             dt,
+            true,
         )?),
         ControllerSpec::Impedance(g) => Box::new(
             Impedance::new(

@@ -132,7 +132,7 @@ pub enum ControllerSpec {
     /// the gains' damping is not used.
     ComputedTorqueIntegral(CtGains),
     /// Adaptive computed torque (`fivebar_core::AdaptiveComputedTorque`): the scenario's
-    /// `model` is its prior, the base parameters are estimated online.
+    /// `model` is its prior, the base parameters, friction included, are estimated online.
     AdaptiveComputedTorque(CtGains),
 }
 

@@ -9,7 +9,8 @@ use fivebar_core::nalgebra::Vector2;
 use fivebar_sim::log::read_log;
 use fivebar_sim::record::{COLUMNS, Kind, Values};
 use fivebar_sim::{
-    ControllerSpec, CtGains, PdGains, Scenario, ScoreWindow, Series, VelocityEstimate,
+    ControllerSpec, CtGains, ImpedanceGains, PdGains, Scenario, ScoreWindow, Series,
+    VelocityEstimate,
 };
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -74,10 +75,15 @@ impl PyPdGains {
     fn ki(&self) -> f64 {
         self.ki
     }
-    /// "PD".
+    /// "PD", or "PID" with an integral gain.
     #[getter]
     fn name(&self) -> &'static str {
-        "PD"
+        ControllerSpec::Pd(PdGains {
+            kp: self.kp,
+            kd: self.kd,
+            ki: self.ki,
+        })
+        .name()
     }
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
         (self.kp, self.kd, self.ki) == (other.kp, other.kd, other.ki)
@@ -94,23 +100,71 @@ impl PyPdGains {
     }
 }
 
-/// Gains of the computed-torque law in a scenario: Kp = wn^2, Kd = 2 damping wn.
+/// Gains of a computed-torque law in a scenario: Kp = wn^2, Kd = 2 damping wn.
 #[pyclass(module = "fivebar._native", name = "ComputedTorqueGains", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyCtGains {
     natural_frequency: f64,
     damping: f64,
+    law: CtLaw,
+}
+
+/// Which of the simulator's computed-torque laws the gains drive.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum CtLaw {
+    /// `ControllerSpec::ComputedTorque`.
+    Plain,
+    /// `ControllerSpec::ComputedTorqueIntegral` (the damping is not used).
+    Integral,
+    /// `ControllerSpec::AdaptiveComputedTorque`.
+    Adaptive,
+}
+
+impl CtLaw {
+    /// The Python spelling, the `law` argument of `ComputedTorqueGains`.
+    fn key(self) -> &'static str {
+        match self {
+            Self::Plain => "computed_torque",
+            Self::Integral => "integral",
+            Self::Adaptive => "adaptive",
+        }
+    }
+
+    fn parse(s: &str) -> PyResult<Self> {
+        match s {
+            "computed_torque" => Ok(Self::Plain),
+            "integral" => Ok(Self::Integral),
+            "adaptive" => Ok(Self::Adaptive),
+            _ => Err(PyValueError::new_err(format!(
+                "law must be \"computed_torque\", \"integral\" or \"adaptive\", got {s:?}"
+            ))),
+        }
+    }
+
+    fn spec(self, g: CtGains) -> ControllerSpec {
+        match self {
+            Self::Plain => ControllerSpec::ComputedTorque(g),
+            Self::Integral => ControllerSpec::ComputedTorqueIntegral(g),
+            Self::Adaptive => ControllerSpec::AdaptiveComputedTorque(g),
+        }
+    }
 }
 
 #[pymethods]
 impl PyCtGains {
     #[new]
-    #[pyo3(signature = (natural_frequency = None, damping = None))]
-    fn new(py: Python<'_>, natural_frequency: Option<f64>, damping: Option<f64>) -> PyResult<Self> {
+    #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
+    fn new(
+        py: Python<'_>,
+        natural_frequency: Option<f64>,
+        damping: Option<f64>,
+        law: &str,
+    ) -> PyResult<Self> {
         let (dw, dz) = ct_default();
         let g = Self {
             natural_frequency: natural_frequency.unwrap_or(dw),
             damping: damping.unwrap_or(dz),
+            law: CtLaw::parse(law)?,
         };
         for (name, v) in [
             ("natural_frequency", g.natural_frequency),
@@ -148,28 +202,54 @@ impl PyCtGains {
     fn kd(&self) -> f64 {
         2.0 * self.damping * self.natural_frequency
     }
-    /// "CT".
+    /// The law: "computed_torque", "integral" (outer-loop integral action, a triple pole at
+    /// the natural frequency; the damping is not used) or "adaptive" (base parameters
+    /// estimated online, the scenario's model as the prior).
+    #[getter]
+    fn law(&self) -> &'static str {
+        self.law.key()
+    }
+    /// "CT", "CT+I" or "Adaptive CT".
     #[getter]
     fn name(&self) -> &'static str {
-        "CT"
+        self.spec().name()
     }
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        (self.natural_frequency, self.damping) == (other.natural_frequency, other.damping)
+        self.spec() == other.spec()
     }
     fn __hash__(&self) -> u64 {
-        hash_floats(&[self.natural_frequency, self.damping])
+        hash_floats(&[self.natural_frequency, self.damping, self.law as u8 as f64])
     }
     fn __repr__(&self) -> String {
+        let law = match self.law {
+            CtLaw::Plain => String::new(),
+            other => format!(", law={:?}", other.key()),
+        };
         format!(
-            "ComputedTorqueGains(natural_frequency={}, damping={})",
+            "ComputedTorqueGains(natural_frequency={}, damping={}{law})",
             self.natural_frequency, self.damping
         )
     }
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f64, f64)) {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f64, f64, &'static str)) {
         let g = slf.get();
-        (slf.get_type().into_any(), (g.natural_frequency, g.damping))
+        (
+            slf.get_type().into_any(),
+            (g.natural_frequency, g.damping, g.law.key()),
+        )
     }
 }
+
+impl PyCtGains {
+    fn spec(&self) -> ControllerSpec {
+        self.law.spec(CtGains {
+            natural_frequency: self.natural_frequency,
+            damping: self.damping,
+        })
+    }
+}
+
+/// The string kinds `controller` takes, each with the simulator's tuned gains.
+const CONTROLLER_KINDS: &str = "\"pd\", \"pid\", \"computed_torque\", \"computed_torque_integral\", \"adaptive\", \"impedance\"";
 
 fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
     let Some(obj) = obj else {
@@ -184,27 +264,43 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
         }));
     }
     if let Ok(g) = obj.cast::<PyCtGains>() {
-        let g = g.get();
-        return Ok(ControllerSpec::ComputedTorque(CtGains {
-            natural_frequency: g.natural_frequency,
-            damping: g.damping,
-        }));
+        return Ok(g.get().spec());
     }
     if let Ok(s) = obj.extract::<String>() {
         return match s.to_ascii_lowercase().as_str() {
             "pd" => Ok(ControllerSpec::PD),
+            "pid" => Ok(ControllerSpec::PID),
             "ct" | "computed_torque" => Ok(ControllerSpec::COMPUTED_TORQUE),
+            "ct+i" | "computed_torque_integral" => Ok(ControllerSpec::COMPUTED_TORQUE_INTEGRAL),
+            "adaptive" => Ok(ControllerSpec::ADAPTIVE),
+            "impedance" => Ok(ControllerSpec::IMPEDANCE),
             _ => Err(PyValueError::new_err(format!(
-                "controller must be \"pd\", \"computed_torque\", a PdGains or a \
+                "controller must be one of {CONTROLLER_KINDS}, a PdGains or a \
                  ComputedTorqueGains, got {s:?}"
             ))),
         };
     }
     Err(PyTypeError::new_err(format!(
-        "controller must be a PdGains or a ComputedTorqueGains (or \"pd\" / \
-         \"computed_torque\"), got {}",
+        "controller must be a PdGains or a ComputedTorqueGains (or one of \
+         {CONTROLLER_KINDS}), got {}",
         obj.get_type().name()?
     )))
+}
+
+fn ct_py<'py>(py: Python<'py>, g: CtGains, law: CtLaw) -> PyResult<Bound<'py, PyAny>> {
+    let CtGains {
+        natural_frequency,
+        damping,
+    } = g;
+    Ok(Bound::new(
+        py,
+        PyCtGains {
+            natural_frequency,
+            damping,
+            law,
+        },
+    )?
+    .into_any())
 }
 
 fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py, PyAny>> {
@@ -212,21 +308,16 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
         ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
             Bound::new(py, PyPdGains { kp, kd, ki })?.into_any()
         }
-        ControllerSpec::ComputedTorque(CtGains {
-            natural_frequency,
-            damping,
-        }) => Bound::new(
-            py,
-            PyCtGains {
-                natural_frequency,
-                damping,
-            },
-        )?
-        .into_any(),
+        ControllerSpec::ComputedTorque(g) => ct_py(py, g, CtLaw::Plain)?,
+        ControllerSpec::ComputedTorqueIntegral(g) => ct_py(py, g, CtLaw::Integral)?,
+        ControllerSpec::AdaptiveComputedTorque(g) => ct_py(py, g, CtLaw::Adaptive)?,
+        // Python builds impedance scenarios from the string only, with the stiff gains.
+        ControllerSpec::Impedance(g) if g == ImpedanceGains::STIFF => {
+            pyo3::types::PyString::new(py, "impedance").into_any()
+        }
         other => {
             return Err(PyTypeError::new_err(format!(
-                "{} scenarios are not exposed to Python yet",
-                other.name()
+                "impedance gains other than the stiff default are not exposed to Python: {other}"
             )));
         }
     })

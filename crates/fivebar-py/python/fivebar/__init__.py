@@ -71,6 +71,13 @@ from ._native import (
     wrap_angle,
 )
 from ._run import Run, RunLog, Series, Summary, read_run, simulate
+from ._study import (
+    RayExecutor,
+    default_executor,
+    scenario_columns,
+    simulate_many,
+    study_engine,
+)
 
 OUTWARD = (1, -1)
 """Working mode with both elbows outward, (right, left) = (+1, -1): the paper's Mode 1."""
@@ -116,6 +123,7 @@ __all__ = [
     "PdGains",
     "PointToPoint",
     "PosePlan",
+    "RayExecutor",
     "Run",
     "RunLog",
     "SINGULARITY_KINDS",
@@ -129,11 +137,15 @@ __all__ = [
     "WORKING_MODES",
     "__version__",
     "calibrate",
+    "default_executor",
     "excitation",
     "identify",
     "identify_log",
     "plan_calibration_poses",
     "read_run",
+    "scenario_columns",
     "simulate",
+    "simulate_many",
+    "study_engine",
     "wrap_angle",
 ]

@@ -727,7 +727,7 @@ class PdGains:
         """Integral gain, N m/(rad s)."""
     @property
     def name(self) -> str:
-        """``"PD"``."""
+        """``"PD"``, or ``"PID"`` with an integral gain."""
     def __eq__(self, other: object, /) -> bool: ...
     def __hash__(self) -> int: ...
 
@@ -735,10 +735,16 @@ class PdGains:
 class ComputedTorqueGains:
     """Computed-torque gains for a :class:`Scenario`: outer-loop natural frequency (rad/s)
     and damping ratio, ``kp = wn^2``, ``kd = 2 damping wn``. Defaults: the simulator's
-    tuned values."""
+    tuned values. ``law`` picks the law they drive: ``"computed_torque"`` (default),
+    ``"integral"`` (outer-loop integral action with anti-windup, a triple pole at the
+    natural frequency: the damping is not used) or ``"adaptive"`` (adaptive computed
+    torque, the scenario's model as its prior)."""
 
     def __new__(
-        cls, natural_frequency: Optional[float] = None, damping: Optional[float] = None
+        cls,
+        natural_frequency: Optional[float] = None,
+        damping: Optional[float] = None,
+        law: str = "computed_torque",
     ) -> "ComputedTorqueGains": ...
     @property
     def natural_frequency(self) -> float:
@@ -753,8 +759,11 @@ class ComputedTorqueGains:
     def kd(self) -> float:
         """``2 * damping * natural_frequency``, 1/s."""
     @property
+    def law(self) -> str:
+        """``"computed_torque"``, ``"integral"`` or ``"adaptive"``."""
+    @property
     def name(self) -> str:
-        """``"CT"``."""
+        """``"CT"``, ``"CT+I"`` or ``"Adaptive CT"``."""
     def __eq__(self, other: object, /) -> bool: ...
     def __hash__(self) -> int: ...
 
@@ -773,8 +782,10 @@ class Scenario:
     - ``trajectory``: a :class:`Circle` or :class:`PointToPoint`.
     - ``mode``: working mode; ``path_margin``: smallest singularity measure the path may
       reach.
-    - ``controller``: :class:`PdGains`, :class:`ComputedTorqueGains`, or ``"pd"`` /
-      ``"computed_torque"`` for the tuned gains.
+    - ``controller``: :class:`PdGains`, :class:`ComputedTorqueGains`, or one of ``"pd"``,
+      ``"pid"``, ``"computed_torque"``, ``"computed_torque_integral"``, ``"adaptive"``,
+      ``"impedance"`` for the simulator's tuned gains (impedance: K = 1500 N/m,
+      D = 15 N s/m at P, gravity and friction compensated; it reads back as the string).
     - ``torque_limit`` (N m), ``control_rate`` (Hz), ``substeps`` (physics steps a tick;
       the physics rate must be at least 2 kHz), ``solver_iterations``.
     - ``encoder_counts`` (0: exact angles), ``velocity`` (``"observer"``,
@@ -849,8 +860,8 @@ class Scenario:
     def path_margin(self) -> float:
         """Smallest singularity measure the path may reach."""
     @property
-    def controller(self) -> Union[PdGains, ComputedTorqueGains]:
-        """The control law and its gains."""
+    def controller(self) -> Union[PdGains, ComputedTorqueGains, str]:
+        """The control law and its gains (``"impedance"`` for the impedance law)."""
     @property
     def torque_limit(self) -> float:
         """Motor torque limit, N m."""

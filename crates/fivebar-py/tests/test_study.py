@@ -146,3 +146,17 @@ def test_ray_executor_gives_the_serial_summaries():
         table = fivebar.simulate_many(scenarios, executor=ex, progress=False)
     for (_, row), s in zip(table.iterrows(), scenarios):
         assert_row_is(row, fivebar.simulate(s).summary)
+
+
+@pytest.mark.skipif(not have("matplotlib"), reason="matplotlib not installed")
+def test_robustness_script_runs_every_law(tmp_path):
+    result = subprocess.run(
+        [sys.executable, str(EXAMPLES / "robustness.py"), "--cases", "2", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    for law in ("PD", "PID", "CT", "CT+I", "Adaptive CT"):
+        assert any(line.startswith(law + " ") for line in result.stdout.splitlines()), law
+    assert (tmp_path / "robustness.png").stat().st_size > 10_000

@@ -159,7 +159,7 @@ fn run(rate: f64, k: f64) -> Result<Outcome, SimError> {
             encoder.angle::<f64>(encoder.counts(s.theta[1])?),
         );
         let measured = if k_tick == 0 {
-            observer.reset_to(theta, Vector2::zeros());
+            observer.reset_to(theta, Vector2::zeros())?;
             JointState {
                 theta,
                 omega: Vector2::zeros(),

@@ -40,13 +40,30 @@ impl Encoder {
         T::two_pi() / c::<T>(f64::from(self.counts_per_rev.max(1)))
     }
 
-    /// The count an angle (rad) reads as. Errors: non-finite angle.
+    /// The largest count magnitude [`Encoder::counts`] returns: 2^53, past which an f64
+    /// no longer holds every integer, so a count would not be exact (and past 2^63 it
+    /// would not fit an `i64` at all).
+    pub const MAX_COUNTS: f64 = 9_007_199_254_740_992.0;
+
+    /// The count an angle (rad) reads as.
+    ///
+    /// Errors: [`Error::NonFinite`] for a non-finite angle; [`Error::InvalidParameter`]
+    /// (`"angle"`) for one whose count is not below [`Encoder::MAX_COUNTS`] in magnitude
+    /// (|angle| of about 1.8e12 rad at 32,000 counts a turn: no rig turns that far).
     pub fn counts<T: RealField + Copy>(&self, angle: T) -> Result<i64, Error> {
         if !angle.is_finite() {
             return Err(Error::NonFinite { what: "angle" });
         }
-        // `as` saturates for counts beyond i64, which no rig turns through.
-        Ok(to_f64((angle / self.resolution::<T>()).round()) as i64)
+        let n = (angle / self.resolution::<T>()).round();
+        if n.abs() >= c::<T>(Self::MAX_COUNTS) {
+            return Err(Error::InvalidParameter {
+                name: "angle",
+                expected: "|angle / resolution| < 2^53 counts",
+                value: to_f64(angle),
+            });
+        }
+        // Exact: |n| < 2^53 is an integer an i64 holds.
+        Ok(to_f64(n) as i64)
     }
 
     /// The angle (rad) a count stands for.
@@ -105,6 +122,10 @@ impl<T: RealField + Copy> TrackingObserver<T> {
 
     /// Feeds one measured angle pair (rad, unwrapped, e.g. from encoder counts) and returns
     /// the filtered angle and rate. The first call starts the observer at rest there.
+    ///
+    /// Errors: [`Error::NonFinite`] for a non-finite angle (`"theta"`), or for finite angles
+    /// so far from the estimate that the update overflows (`"observer state (angle jump
+    /// too large)"`: a jump of ~1e300 rad); either way the observer is left as it was.
     pub fn update(&mut self, theta: Vector2<T>) -> Result<JointState<T>, Error> {
         finite2(&theta, "theta")?;
         if !self.started {
@@ -118,9 +139,23 @@ impl<T: RealField + Copy> TrackingObserver<T> {
             let xp = self.x + self.v * dt + self.a * (half * dt * dt);
             let vp = self.v + self.a * dt;
             let r = theta - xp;
-            self.x = xp + r * self.alpha;
-            self.v = vp + r * (self.beta / dt);
-            self.a += r * (c::<T>(2.0) * self.gamma / (dt * dt));
+            let x = xp + r * self.alpha;
+            let v = vp + r * (self.beta / dt);
+            let a = self.a + r * (c::<T>(2.0) * self.gamma / (dt * dt));
+            // Commit only a finite state: an overflow would poison every later update.
+            if !x
+                .iter()
+                .chain(v.iter())
+                .chain(a.iter())
+                .all(|e| e.is_finite())
+            {
+                return Err(Error::NonFinite {
+                    what: "observer state (angle jump too large)",
+                });
+            }
+            self.x = x;
+            self.v = v;
+            self.a = a;
         }
         Ok(JointState {
             theta: self.x,
@@ -128,12 +163,19 @@ impl<T: RealField + Copy> TrackingObserver<T> {
         })
     }
 
-    /// Starts the observer at a known state (e.g. the rig at rest at its start).
-    pub fn reset_to(&mut self, theta: Vector2<T>, omega: Vector2<T>) {
+    /// Starts the observer at a known state (e.g. the rig at rest at its start): angles in
+    /// rad, rates in rad/s, acceleration zero.
+    ///
+    /// Errors: [`Error::NonFinite`] (`"theta"` or `"omega"`) for a non-finite component; the
+    /// observer is then left as it was.
+    pub fn reset_to(&mut self, theta: Vector2<T>, omega: Vector2<T>) -> Result<(), Error> {
+        finite2(&theta, "theta")?;
+        finite2(&omega, "omega")?;
         self.x = theta;
         self.v = omega;
         self.a = Vector2::zeros();
         self.started = true;
+        Ok(())
     }
 
     /// The current acceleration estimate, rad/s².

@@ -219,7 +219,7 @@ where
         let omega = match &mut self.rates {
             Rates::Observer(o) => {
                 if k == 0 {
-                    o.reset_to(theta, Vector2::zeros());
+                    o.reset_to(theta, Vector2::zeros())?;
                     Vector2::zeros()
                 } else {
                     o.update(theta)?.omega
@@ -237,7 +237,8 @@ where
             };
         if !finite {
             if let Rates::Observer(o) = &mut self.rates {
-                o.reset_to(theta, Vector2::zeros());
+                // `theta` was checked finite above, so the restart cannot fail.
+                o.reset_to(theta, Vector2::zeros())?;
             }
             return Err(Error::NonFinite {
                 what: "estimated rate",

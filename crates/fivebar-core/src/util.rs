@@ -53,6 +53,37 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
     x
 }
 
+/// The tolerance of [`try_wrap_angle`], rad: it refuses an angle whose float spacing could
+/// exceed this (2^-10 rad, about 1 mrad).
+const WRAP_TOLERANCE: f64 = 1.0 / 1024.0;
+
+/// The largest |angle| (rad) [`try_wrap_angle`] wraps in precision `T`: `2^-10 / ε`, where the
+/// spacing of floats (at most |a| ε) still resolves 1 mrad; 2^42 ≈ 4.4e12 rad in f64, 2^13 =
+/// 8192 rad in f32. Beyond it `a mod 2π` is mostly rounding: at 1e300 every float is a
+/// multiple of 2π as far as the arithmetic can tell, and [`wrap_angle`] returns 0.
+pub fn wrap_limit<T: RealField + Copy>() -> T {
+    c::<T>(WRAP_TOLERANCE) / T::default_epsilon()
+}
+
+/// [`wrap_angle`] for angles of unknown origin: wraps to (-π, π], refusing an angle too
+/// large for the result to mean anything.
+///
+/// Errors: [`Error::NonFinite`] (`"angle"`) for NaN or an infinity;
+/// [`Error::InvalidParameter`] (`"angle"`) for |a| > [`wrap_limit`].
+pub fn try_wrap_angle<T: RealField + Copy>(a: T) -> Result<T, Error> {
+    if !a.is_finite() {
+        return Err(Error::NonFinite { what: "angle" });
+    }
+    if a.abs() > wrap_limit::<T>() {
+        return Err(Error::InvalidParameter {
+            name: "angle",
+            expected: "|angle| <= 2^-10 / epsilon (4.4e12 rad in f64, 8192 rad in f32)",
+            value: to_f64(a),
+        });
+    }
+    Ok(wrap_angle(a))
+}
+
 /// `Ok(())` when both components are finite.
 #[inline(always)]
 pub(crate) fn finite2<T: RealField + Copy>(

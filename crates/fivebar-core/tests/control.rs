@@ -475,7 +475,7 @@ fn track_paper_circle(rig: FiveBar<f64>, sensed: bool, limit: f64) -> (f64, f64,
     let mut obs = TrackingObserver::new(dt, 50.0).unwrap();
     let start = traj.sample(0.0).unwrap();
     let (mut th, mut om) = (start.theta, start.omega);
-    obs.reset_to(th, om);
+    obs.reset_to(th, om).unwrap();
     let (mut sum2, mut max, mut peak) = (0.0_f64, 0.0_f64, 0.0_f64);
     let n = (circle.duration / dt).round() as usize;
     for k in 0..n {

@@ -6,9 +6,22 @@
 //!   the bias terms and inverse dynamics, and `Singular` from forward dynamics;
 //! - forward kinematics with B = D reported `Singular` even when l2 != l4, where the chains
 //!   simply cannot meet (`Unreachable`).
+//!
+//! Found by the hardening review (each test below says which bug it pins):
+//! - `Encoder::counts` cast absurd counts to a saturated `i64` silently;
+//! - `TrackingObserver::update` returned inf/NaN for extreme finite angles;
+//! - `wrap_angle(1e300)` returns 0 silently (kept for hot paths; `try_wrap_angle` refuses);
+//! - `TrackingObserver::reset_to` accepted NaN, and the next update returned `Ok(NaN)`;
+//! - mutants that survived the suite: Pd's conditional integration (`||` to `&&`), `Sign`'s
+//!   integer forms, the `Display` impls, `Circle::paper` and its phase arithmetic,
+//!   `wrap_angle`'s large-angle branches.
 
 use fivebar_core::nalgebra::{Vector2, Vector4};
-use fivebar_core::{Assembly, Error, FiveBar, Params, WorkingMode};
+use fivebar_core::{
+    Assembly, Circle, Controller, Encoder, Error, FiveBar, JointPoint, JointState, Params,
+    PathCause, Pd, Sign, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
+    try_wrap_angle, wrap_angle, wrap_limit,
+};
 
 fn rig_and_config() -> (FiveBar<f64>, fivebar_core::Configuration<f64>) {
     let rig = FiveBar::default_rig();
@@ -81,4 +94,300 @@ fn tip_on_the_motor_axis_is_a_type_i_singularity() {
         matches!(r, Err(Error::Singular { kind: fivebar_core::SingularityKind::TypeIRight, measure, .. }) if measure == 0.0),
         "{r:?}"
     );
+}
+
+/// `counts(1e300)` returned `i64::MAX` and `counts(-1e19)` `i64::MIN` (an `as` cast
+/// saturating): a count past 2^53 is not exact, so such an angle is refused by name.
+#[test]
+fn encoder_refuses_angles_whose_count_is_not_exact() {
+    let enc = Encoder::default();
+    let res: f64 = enc.resolution();
+    for a in [1e300, -1e19, 1e15, -(2f64.powi(53) * res)] {
+        let r = enc.counts(a);
+        assert!(
+            matches!(r, Err(Error::InvalidParameter { name: "angle", value, .. }) if value == a),
+            "{a}: {r:?}"
+        );
+    }
+    // Just inside the bound the count is exact: 2^52 counts is 2^52 · resolution.
+    let n = 2i64.pow(52);
+    assert_eq!(enc.counts(n as f64 * res), Ok(n));
+    assert_eq!(enc.counts(-(n as f64) * res), Ok(-n));
+    assert_eq!(
+        enc.counts(f64::NAN),
+        Err(Error::NonFinite { what: "angle" })
+    );
+}
+
+/// An update with a finite but absurd angle (f64::MAX / 4 rad after 0.1) overflowed the rate and
+/// acceleration to infinity (then NaN): it is an error now, and the observer keeps its state.
+#[test]
+fn observer_refuses_an_update_that_would_overflow() {
+    let mut obs = TrackingObserver::new(1.0 / 400.0, 100.0).unwrap();
+    obs.update(Vector2::new(0.1, 0.2)).unwrap();
+    obs.update(Vector2::new(0.1005, 0.2)).unwrap();
+    let before = obs;
+    for bad in [
+        Vector2::new(f64::MAX / 4.0, 0.2),
+        Vector2::new(0.1, -f64::MAX),
+    ] {
+        let r = obs.update(bad);
+        assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+        assert_eq!(obs, before, "the observer changed on a refused update");
+    }
+    // And it carries on from where it was.
+    let next = obs.update(Vector2::new(0.101, 0.2)).unwrap();
+    assert!(next.omega.iter().all(|w| w.is_finite() && w.abs() < 10.0));
+}
+
+/// `reset_to(NaN, ..)` was accepted and the next update returned `Ok(NaN)`.
+#[test]
+fn observer_reset_refuses_non_finite_state() {
+    let mut obs = TrackingObserver::new(1.0 / 400.0, 100.0).unwrap();
+    obs.reset_to(Vector2::new(0.3, 0.4), Vector2::zeros())
+        .unwrap();
+    let before = obs;
+    let nan = Vector2::new(f64::NAN, 0.0);
+    let inf = Vector2::new(0.0, f64::INFINITY);
+    assert_eq!(
+        obs.reset_to(nan, Vector2::zeros()),
+        Err(Error::NonFinite { what: "theta" })
+    );
+    assert_eq!(
+        obs.reset_to(Vector2::zeros(), inf),
+        Err(Error::NonFinite { what: "omega" })
+    );
+    assert_eq!(obs, before);
+    let out = obs.update(Vector2::new(0.3, 0.4)).unwrap();
+    assert!(
+        out.theta
+            .iter()
+            .chain(out.omega.iter())
+            .all(|x| x.is_finite())
+    );
+}
+
+/// `wrap_angle(1e300)` is 0: past 2^42 rad in f64 the float spacing exceeds 1 mrad and
+/// wrapping means nothing. `try_wrap_angle` refuses there and agrees with `wrap_angle` below.
+#[test]
+fn try_wrap_angle_refuses_meaningless_angles() {
+    let limit: f64 = wrap_limit();
+    assert_eq!(limit, 2f64.powi(42));
+    assert_eq!(wrap_limit::<f32>(), 8192.0);
+    for a in [1e300, -1e300, 2f64.powi(43), -limit * 1.5] {
+        assert!(
+            matches!(
+                try_wrap_angle(a),
+                Err(Error::InvalidParameter { name: "angle", .. })
+            ),
+            "{a}"
+        );
+    }
+    assert!(matches!(
+        try_wrap_angle(f64::NAN),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        try_wrap_angle(f32::NEG_INFINITY),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(try_wrap_angle(9000.0f32).is_err());
+    for a in [0.5, -3.0, 7.0, 1e6, -1e9, limit] {
+        assert_eq!(try_wrap_angle(a), Ok(wrap_angle(a)));
+    }
+}
+
+/// `wrap_angle`'s branches against an independent form, `(a + π) mod 2π - π` with the
+/// closed end moved to +π, on large multiples of 2π plus a remainder and at the ends.
+#[test]
+fn wrap_angle_large_angles_match_an_independent_form() {
+    use core::f64::consts::{PI, TAU};
+    let reference = |a: f64| {
+        let r = (a + PI).rem_euclid(TAU) - PI;
+        if r <= -PI { r + TAU } else { r }
+    };
+    for k in [-1e6, -1000.0, -3.0, -1.0, 1.0, 2.0, 1000.0, 1e6] {
+        for r in [-3.0, -1.0, 0.0, 0.25, 1.5, 3.1] {
+            let a = k * TAU + r;
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "{a} -> {w}");
+            // The reference's own rounding at |a| ~ 6e6 is ~1e-9.
+            assert!(
+                (w - reference(a)).abs() < 1e-8,
+                "{a}: {w} vs {}",
+                reference(a)
+            );
+            assert!((w - r).abs() < 1e-8 * k.abs().max(1.0), "{a}: {w} vs {r}");
+        }
+    }
+    assert_eq!(wrap_angle(PI), PI);
+    assert_eq!(wrap_angle(-PI), PI);
+    assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+    assert!((wrap_angle(-3.0 * PI) - PI).abs() < 1e-12);
+    assert!((wrap_angle(PI + 0.1) - (0.1 - PI)).abs() < 1e-12);
+    assert!((wrap_angle(-PI - 0.1) - (PI - 0.1)).abs() < 1e-12);
+}
+
+/// Pd's conditional integration: with `&&` for `||`, one saturated motor kept both
+/// integrators running. Drive A into saturation with C well inside its limit: the
+/// integrators must stand still, so at zero error afterwards the torque is zero.
+#[test]
+fn pd_integrator_stops_when_either_motor_saturates() {
+    let dt = 1.0 / 400.0;
+    let mut pd = Pd::with_gains(
+        Vector2::repeat(100.0),
+        Vector2::zeros(),
+        Vector2::repeat(50.0),
+        Vector2::repeat(1.0),
+        dt,
+    )
+    .unwrap();
+    let at = |theta: Vector2<f64>| JointPoint {
+        theta,
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    let measured = JointState {
+        theta: Vector2::zeros(),
+        omega: Vector2::zeros(),
+    };
+    for _ in 0..50 {
+        // A: 100 · 0.5 = 50 N m, saturated; C: 100 · 0.001 = 0.1 N m, not.
+        let out = pd.step(&measured, &at(Vector2::new(0.5, 0.001))).unwrap();
+        assert_eq!(out.saturated, [true, false]);
+    }
+    let out = pd.step(&measured, &at(Vector2::zeros())).unwrap();
+    assert_eq!(
+        out.torque,
+        Vector2::zeros(),
+        "the integrator ran while A saturated"
+    );
+    // And it does run with neither saturated: 10 steps of e = 0.001 give ki·e·10·dt.
+    for _ in 0..10 {
+        pd.step(&measured, &at(Vector2::new(0.001, 0.001))).unwrap();
+    }
+    let out = pd.step(&measured, &at(Vector2::zeros())).unwrap();
+    let expected = 50.0 * 0.001 * 10.0 * dt;
+    assert!((out.torque.x - expected).abs() < 1e-12, "{}", out.torque.x);
+    assert!((out.torque.y - expected).abs() < 1e-12);
+}
+
+/// `Sign::as_i8` and `from_i8`: the values and the refusals, not just the round trip.
+#[test]
+fn sign_integer_forms() {
+    assert_eq!(Sign::Negative.as_i8(), -1);
+    assert_eq!(Sign::Positive.as_i8(), 1);
+    assert_eq!(Sign::from_i8(-1), Some(Sign::Negative));
+    assert_eq!(Sign::from_i8(1), Some(Sign::Positive));
+    for s in [0, 2, -2, i8::MIN, i8::MAX] {
+        assert_eq!(Sign::from_i8(s), None, "{s}");
+    }
+    assert_eq!(Sign::Negative.value::<f64>(), -1.0);
+}
+
+/// The `Display` impls name what went wrong: every variant's text is distinct and carries its
+/// fields (a body replaced by an empty write survived before).
+#[test]
+fn display_texts_carry_their_fields() {
+    let kinds = [
+        SingularityKind::TypeIRight,
+        SingularityKind::TypeILeft,
+        SingularityKind::TypeII,
+    ];
+    let texts: Vec<String> = kinds.iter().map(|k| k.to_string()).collect();
+    assert!(texts[0].contains("right") && texts[0].contains("theta2"));
+    assert!(texts[1].contains("left") && texts[1].contains("theta4"));
+    assert!(texts[2].contains("type II"));
+    let e = Error::InvalidParameter {
+        name: "l1",
+        expected: "> 0",
+        value: -2.5,
+    };
+    assert_eq!(
+        e.to_string(),
+        "parameter l1 = -2.5 is invalid: expected > 0"
+    );
+    assert!(
+        Error::NonFinite { what: "omega" }
+            .to_string()
+            .starts_with("omega is not finite")
+    );
+    let h = |motor| {
+        Error::HomingTimeout {
+            motor,
+            elapsed: 3.0,
+        }
+        .to_string()
+    };
+    assert!(h(0).contains("motor A") && h(1).contains("motor C") && h(0).contains("3.00 s"));
+    let t = |motor| {
+        Error::PathRefused {
+            time: 0.25,
+            cause: PathCause::TorqueLimit {
+                motor,
+                torque: 1.5,
+                allowed: 0.8,
+            },
+        }
+        .to_string()
+    };
+    assert!(t(0).contains("motor A needs 1.5000 N m") && t(1).contains("motor C"));
+    assert!(t(0).contains("t = 0.2500 s") && t(0).contains("0.8000 N m allowed"));
+    let s = Error::Singular {
+        kind: SingularityKind::TypeII,
+        measure: 0.01,
+        margin: 0.05,
+    }
+    .to_string();
+    assert!(s.contains("1.000e-2") && s.contains("5.000e-2") && s.contains("type II"));
+    let all = [
+        Error::ImpossibleGeometry.to_string(),
+        Error::Unreachable.to_string(),
+        Error::Infeasible {
+            name: "ZZ1R",
+            value: -1.0,
+        }
+        .to_string(),
+    ];
+    assert!(all[0].contains("impossible") && all[1].contains("unreachable"));
+    assert!(all[2].contains("ZZ1R"));
+}
+
+/// `Circle::paper`: the paper's §4 circle, 0.1 m across at 0.3142 m/s about (0, 0.25) m,
+/// starting at the bottom; and the phase arithmetic against its closed form: the quintic
+/// ramp of length r adds half a ramp's worth of phase, `φ(t) = w (t - r/2)` at full speed,
+/// `φ(r/2) = w r S(1/2) = 5 w r / 64` with half the speed there.
+#[test]
+fn paper_circle_and_its_phase() {
+    let c = Circle::<f64>::paper(10.0);
+    assert_eq!(c.center, Vector2::new(0.0, 0.25));
+    assert_eq!(c.diameter, 0.1);
+    assert_eq!(c.speed, 0.3142);
+    assert_eq!(c.ramp, 0.5);
+    assert_eq!(c.duration, 10.0);
+    let w = 0.3142 * 2.0 / 0.1;
+    assert!((c.rate() - w).abs() < 1e-12);
+    let at = |phase: f64| c.center + 0.05 * Vector2::new(phase.cos(), phase.sin());
+    let start = -core::f64::consts::FRAC_PI_2;
+    // At rest at the bottom before and at the start.
+    for t in [-1.0, 0.0] {
+        let s = c.sample(t);
+        assert!((s.p - Vector2::new(0.0, 0.2)).norm() < 1e-12);
+        assert!(s.v.norm() < 1e-12);
+    }
+    let mid = c.sample(0.25);
+    assert!((mid.p - at(start + w * 0.5 * 5.0 / 64.0)).norm() < 1e-12);
+    assert!((mid.v.norm() - 0.5 * 0.3142).abs() < 1e-12);
+    for t in [0.5, 1.0, 3.7, 9.5] {
+        let s = c.sample(t);
+        assert!((s.p - at(start + w * (t - 0.25))).norm() < 1e-12, "{t}");
+        assert!((s.v.norm() - 0.3142).abs() < 1e-12, "{t}");
+        // Uniform motion: centripetal acceleration v²/r toward the centre.
+        let a_expected = -(s.p - c.center) * (w * w);
+        assert!((s.a - a_expected).norm() < 1e-9, "{t}");
+    }
+    // The ramp down mirrors the ramp up: at rest at the end, with full-speed phase less r/2.
+    let end = c.sample(10.0);
+    assert!((end.p - at(start + w * (10.0 - 0.5))).norm() < 1e-12);
+    assert!(end.v.norm() < 1e-12);
 }

@@ -456,7 +456,7 @@ fn adaptive_estimates_do_not_drift_when_nothing_excites() {
         let mut rng = Rng::new(0xd71f);
         let enc = Encoder::default();
         let mut obs = TrackingObserver::new(DT, 50.0).unwrap();
-        obs.reset_to(rest, Vector2::zeros());
+        obs.reset_to(rest, Vector2::zeros()).unwrap();
         let (mut th, mut om) = (rest, Vector2::zeros());
         let (mut worst_err, mut moved) = (0.0_f64, 0.0_f64);
         let prior = a.base_parameters();

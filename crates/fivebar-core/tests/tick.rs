@@ -70,7 +70,7 @@ fn tick_matches_the_sequence_by_hand_bit_for_bit() {
         let t = k as f64 * DT;
         let theta = Vector2::new(enc.angle::<f64>(counts[0]), enc.angle::<f64>(counts[1]));
         let omega = if k == 0 {
-            hand_obs.reset_to(theta, Vector2::zeros());
+            hand_obs.reset_to(theta, Vector2::zeros()).unwrap();
             Vector2::zeros()
         } else {
             hand_obs.update(theta).unwrap().omega

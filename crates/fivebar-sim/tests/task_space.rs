@@ -69,7 +69,7 @@ fn run_loop(
             encoder.angle::<f64>(encoder.counts(s.theta[1]).unwrap()),
         );
         let measured = if k == 0 {
-            observer.reset_to(theta, Vector2::zeros());
+            observer.reset_to(theta, Vector2::zeros()).unwrap();
             JointState {
                 theta,
                 omega: Vector2::zeros(),

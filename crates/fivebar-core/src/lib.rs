@@ -64,6 +64,7 @@
 //! | external force on P | [`FiveBar::estimate_force`] |
 //! | homing against hard stops | [`Homing`], [`HomingConfig`] |
 //! | friction, accelerations of P | [`FiveBar::friction`], [`FiveBar::jacobian_bias`] |
+//! | fault detection and a safe fallback around any law | [`Supervisor`], [`SupervisorConfig`], [`Fault`] |
 //! | checked trajectories, sensors | [`JointTrajectory`], [`Encoder`], [`TrackingObserver`] |
 #![no_std]
 #![warn(missing_docs)]
@@ -94,6 +95,7 @@ mod params;
 mod regressor;
 mod robust;
 mod sensor;
+mod supervisor;
 mod tick;
 mod trajectory;
 mod util;
@@ -116,6 +118,7 @@ pub use regressor::{
 };
 pub use robust::{AdaptiveComputedTorque, ComputedTorqueIntegral};
 pub use sensor::{Encoder, TrackingObserver};
+pub use supervisor::{Fault, Supervisor, SupervisorConfig, SupervisorMode, SupervisorStatus};
 pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,

@@ -1,0 +1,302 @@
+//! The supervisor: transparent while nothing is wrong, each detector fires at the tick its
+//! threshold predicts, the safe torque is the damping it documents, the law resumes after
+//! the hold, and repeated faults latch a stop that only `reset` clears.
+
+use fivebar_core::nalgebra::Vector2;
+use fivebar_core::{
+    Controller, Error, Fault, JointPoint, JointState, Pd, Supervisor, SupervisorConfig,
+    SupervisorMode,
+};
+
+const DT: f64 = 1.0 / 400.0;
+
+fn pd() -> Pd<f64> {
+    Pd::new(10.0, 0.5, 1.0, DT).unwrap()
+}
+
+fn config() -> SupervisorConfig<f64> {
+    SupervisorConfig::new(DT, 1.0)
+}
+
+fn point(theta: Vector2<f64>, omega: Vector2<f64>) -> JointPoint<f64> {
+    JointPoint {
+        theta,
+        omega,
+        alpha: Vector2::zeros(),
+    }
+}
+
+fn state(theta: Vector2<f64>, omega: Vector2<f64>) -> JointState<f64> {
+    JointState { theta, omega }
+}
+
+/// The desired path: both joints at 1 rad/s from (0.3, 1.2).
+fn desired(k: u32) -> JointPoint<f64> {
+    let t = f64::from(k) * DT;
+    point(Vector2::new(0.3 + t, 1.2 + t), Vector2::repeat(1.0))
+}
+
+/// A rig following the path `lag` rad behind, its reading changing every tick.
+fn following(k: u32, lag: f64) -> JointState<f64> {
+    let d = desired(k);
+    state(d.theta - Vector2::repeat(lag), d.omega)
+}
+
+#[test]
+fn transparent_while_nothing_is_wrong() {
+    let mut bare = pd();
+    let mut sup = Supervisor::new(pd(), config()).unwrap();
+    for k in 0..2000 {
+        let (m, d) = (following(k, 0.01), desired(k));
+        assert_eq!(sup.step(&m, &d).unwrap(), bare.step(&m, &d).unwrap());
+        let s = sup.status();
+        assert_eq!(
+            (s.mode, s.event, s.total_faults),
+            (SupervisorMode::Normal, None, 0)
+        );
+    }
+}
+
+#[test]
+fn a_jump_goes_safe_at_once_and_the_law_resumes_after_the_hold() {
+    let cfg = config();
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    for k in 0..10 {
+        sup.step(&following(k, 0.0), &desired(k)).unwrap();
+    }
+    // Joint C jumps by 0.12 rad: more than 40 rad/s · 2.5 ms = 0.1 rad.
+    let omega = Vector2::new(1.0, 30.0);
+    let jumped = |k: u32| {
+        let m = following(k, 0.0);
+        state(m.theta + Vector2::new(0.0, 0.12), omega)
+    };
+    let out = sup.step(&jumped(10), &desired(10)).unwrap();
+    assert_eq!(sup.status().event, Some(Fault::Jump { joint: 1 }));
+    assert_eq!(sup.status().mode, SupervisorMode::Safe);
+    // Damping only: -0.05 · omega, within the limit, flagged degraded.
+    assert_eq!(out.torque, Vector2::new(-0.05, -1.0));
+    assert!(out.degraded && out.saturated == [false, true]);
+    // A jump just under the bound is motion, not a fault.
+    let mut calm = Supervisor::new(pd(), cfg).unwrap();
+    calm.step(&following(0, 0.0), &desired(0)).unwrap();
+    let m = following(1, 0.0);
+    let nearly = state(m.theta + Vector2::new(0.099 - 0.0025, 0.0), m.omega);
+    calm.step(&nearly, &desired(1)).unwrap();
+    assert_eq!(calm.status().event, None);
+    // The offset stays (a glitch that persists): no further jump, so after hold_ticks
+    // clean ticks the law resumes, fresh.
+    let mut resumed_at = None;
+    for k in 11..400 {
+        let out = sup.step(&jumped(k), &desired(k)).unwrap();
+        if sup.status().mode == SupervisorMode::Normal {
+            resumed_at.get_or_insert(k);
+            let mut fresh = pd();
+            assert_eq!(out, fresh.step(&jumped(k), &desired(k)).unwrap());
+            break;
+        }
+        assert!(out.degraded);
+    }
+    // Safe for ticks 10..=10+hold (the hold's last tick still safe), the law at the next.
+    assert_eq!(resumed_at, Some(10 + cfg.hold_ticks + 1));
+    assert_eq!(sup.status().last_fault, Some(Fault::Jump { joint: 1 }));
+}
+
+#[test]
+fn a_still_reading_is_stale_only_while_the_path_moves() {
+    let cfg = config();
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    let stuck = state(Vector2::new(0.3, 1.2), Vector2::zeros());
+    let mut found = None;
+    for k in 0..100 {
+        sup.step(&stuck, &desired(k)).unwrap();
+        if let Some(f) = sup.status().event {
+            found = Some((k, f));
+            break;
+        }
+    }
+    // Still since tick 0, so `stale_ticks` ticks still at tick 20; the path has moved
+    // 0.05 rad > 0.01 by then, and the error (0.05) is under the tracking bound.
+    assert_eq!(found, Some((cfg.stale_ticks, Fault::Stale { joint: 0 })));
+    // At rest on a path at rest, a still reading is no fault.
+    let mut rest = Supervisor::new(pd(), cfg).unwrap();
+    let held = point(Vector2::new(0.3, 1.2), Vector2::zeros());
+    for _ in 0..1000 {
+        rest.step(&stuck, &held).unwrap();
+        assert_eq!(rest.status().event, None);
+    }
+}
+
+#[test]
+fn tracking_error_past_the_bound_for_long_enough() {
+    let cfg = config();
+    let mut sup = Supervisor::new(Pd::new(1.0, 0.0, 1.0, DT).unwrap(), cfg).unwrap();
+    let mut found = None;
+    for k in 0..200 {
+        // 0.15 rad behind on both joints: over the 0.1 rad bound, torque 0.15 N m (no
+        // saturation), the reading changes every tick (not stale).
+        sup.step(&following(k, 0.15), &desired(k)).unwrap();
+        if let Some(f) = sup.status().event {
+            found = Some((k, f));
+            break;
+        }
+    }
+    // Past the bound from tick 0: the 40th such tick is tick 39.
+    assert_eq!(
+        found,
+        Some((cfg.tracking_ticks - 1, Fault::Tracking { joint: 0 }))
+    );
+}
+
+#[test]
+fn saturation_for_long_enough() {
+    let cfg = config();
+    let mut sup = Supervisor::new(Pd::new(100.0, 0.0, 1.0, DT).unwrap(), cfg).unwrap();
+    let mut found = None;
+    for k in 0..200 {
+        // 0.05 rad behind: 5 N m asked of a 1 N m motor, the error under the bound.
+        sup.step(&following(k, 0.05), &desired(k)).unwrap();
+        if let Some(f) = sup.status().event {
+            found = Some((k, f));
+            break;
+        }
+    }
+    assert_eq!(
+        found,
+        Some((cfg.saturation_ticks - 1, Fault::Saturation { motor: 0 }))
+    );
+}
+
+#[test]
+fn repeated_faults_latch_a_stop_that_only_reset_clears() {
+    let cfg = config();
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    let stuck = state(Vector2::new(0.3, 1.2), Vector2::new(2.0, 2.0));
+    let mut faults = 0;
+    let mut k = 0;
+    while sup.status().mode != SupervisorMode::Stopped && k < 10_000 {
+        sup.step(&stuck, &desired(k)).unwrap();
+        faults += u32::from(sup.status().event.is_some());
+        k += 1;
+    }
+    assert_eq!(faults, cfg.max_faults);
+    assert_eq!(sup.status().recent_faults, cfg.max_faults);
+    // Stopped: zero torque whatever comes, even good readings, for as long as it runs.
+    for j in 0..2000 {
+        let out = sup.step(&following(k + j, 0.0), &desired(k + j)).unwrap();
+        assert_eq!(out.torque, Vector2::zeros());
+        assert_eq!(sup.status().mode, SupervisorMode::Stopped);
+    }
+    sup.reset();
+    assert_eq!(sup.status().mode, SupervisorMode::Normal);
+    assert_eq!(sup.status().total_faults, 0);
+    let out = sup.step(&following(0, 0.01), &desired(0)).unwrap();
+    assert_eq!(out, pd().step(&following(0, 0.01), &desired(0)).unwrap());
+}
+
+#[test]
+fn clean_running_forgives_earlier_faults() {
+    let cfg = config();
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    // The reading follows the path 0.06 rad behind, or ahead while `on`: a step of
+    // 0.12 rad between them, a tracking error within bounds either way.
+    let read = |k: u32, on: bool| following(k, if on { -0.06 } else { 0.06 });
+    let mut k = 0;
+    sup.step(&read(k, false), &desired(k)).unwrap();
+    // Faults one after another (the glitch on, then off after the hold), each followed by
+    // a run long enough to forgive it: the count of recent faults never passes 1.
+    for round in 0..10u32 {
+        let on = round % 2 == 0;
+        k += 1;
+        sup.step(&read(k, on), &desired(k)).unwrap();
+        assert_eq!(
+            sup.status().event,
+            Some(Fault::Jump { joint: 0 }),
+            "round {round}"
+        );
+        assert_eq!(sup.status().recent_faults, 1, "round {round}");
+        for _ in 0..(cfg.hold_ticks + cfg.forgive_ticks + 1) {
+            k += 1;
+            sup.step(&read(k, on), &desired(k)).unwrap();
+            assert_eq!(sup.status().event, None, "round {round}, tick {k}");
+        }
+        assert_eq!(sup.status().mode, SupervisorMode::Normal);
+    }
+    assert_eq!(sup.status().total_faults, 10);
+    assert_ne!(sup.status().mode, SupervisorMode::Stopped);
+}
+
+#[test]
+fn bad_config_and_input_are_errors() {
+    let mut c = config();
+    c.max_rate = f64::NAN;
+    assert!(matches!(
+        Supervisor::new(pd(), c),
+        Err(Error::InvalidParameter {
+            name: "max_rate",
+            ..
+        })
+    ));
+    let mut c = config();
+    c.hold_ticks = 0;
+    assert!(matches!(
+        Supervisor::new(pd(), c),
+        Err(Error::InvalidParameter {
+            name: "hold_ticks",
+            ..
+        })
+    ));
+    let mut c = config();
+    c.damping = Vector2::new(-1.0, 0.0);
+    assert!(matches!(
+        Supervisor::new(pd(), c),
+        Err(Error::InvalidParameter {
+            name: "damping",
+            ..
+        })
+    ));
+    let mut sup = Supervisor::new(pd(), config()).unwrap();
+    let bad = state(Vector2::new(f64::NAN, 0.0), Vector2::zeros());
+    assert!(matches!(
+        sup.step(&bad, &desired(0)),
+        Err(Error::NonFinite { .. })
+    ));
+    assert_eq!(sup.status().total_faults, 0);
+}
+
+#[test]
+fn works_in_f32_and_names_its_faults() {
+    let mut sup = Supervisor::new(
+        Pd::<f32>::new(10.0, 0.5, 1.0, 1.0 / 400.0).unwrap(),
+        SupervisorConfig::new(1.0 / 400.0, 1.0),
+    )
+    .unwrap();
+    let d = JointPoint::<f32> {
+        theta: Vector2::new(0.3, 1.2),
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    let m = JointState {
+        theta: d.theta,
+        omega: Vector2::zeros(),
+    };
+    sup.step(&m, &d).unwrap();
+    let jumped = JointState {
+        theta: d.theta + Vector2::new(0.2, 0.0),
+        ..m
+    };
+    sup.step(&jumped, &d).unwrap();
+    assert_eq!(sup.status().event, Some(Fault::Jump { joint: 0 }));
+    assert_eq!(Fault::Jump { joint: 0 }.to_string(), "angle jump at A");
+    assert_eq!(Fault::Stale { joint: 1 }.to_string(), "stale reading at C");
+    assert_eq!(
+        Fault::Saturation { motor: 1 }.to_string(),
+        "saturation of motor C"
+    );
+    let codes = [
+        Fault::Jump { joint: 0 }.code(),
+        Fault::Stale { joint: 0 }.code(),
+        Fault::Tracking { joint: 0 }.code(),
+        Fault::Saturation { motor: 0 }.code(),
+    ];
+    assert_eq!(codes, [1, 2, 3, 4]);
+}

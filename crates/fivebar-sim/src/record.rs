@@ -66,8 +66,10 @@ macro_rules! record {
     ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty, $unit:literal; )+) => {
         /// One control tick's record, taken at the tick (before its torque is applied).
         /// Angles in rad, rates in rad/s, torques in N m, positions in m, forces in N; joints
-        /// numbered as in the paper (1 and 3 active, 2 and 4 passive).
+        /// numbered as in the paper (1 and 3 active, 2 and 4 passive). A column missing from
+        /// an older log reads as its default (0, false).
         #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(default)]
         pub struct Sample {
             $( $(#[doc = $doc])+ pub $name: $ty, )+
         }
@@ -170,6 +172,16 @@ record! {
     f_est_x: f64, "N";
     /// Estimated outside force on P, y.
     f_est_y: f64, "N";
+    /// An injected fault (`Scenario::faults`) is active at this tick.
+    fault_active: bool, "";
+    /// The tick refused its input (e.g. a NaN reading) and commanded zero torque.
+    tick_error: bool, "";
+    /// The supervisor's mode after the tick: 0 normal (or no supervisor), 1 safe (damping
+    /// only), 2 stopped (zero torque, latched).
+    supervisor_mode: f64, "";
+    /// The fault the supervisor detected at this tick: 0 none, 1 angle jump, 2 stale
+    /// reading, 3 tracking error, 4 saturation (`fivebar_core::Fault::code`).
+    supervisor_event: f64, "";
 }
 
 impl Series {

@@ -6,15 +6,17 @@ use std::path::Path;
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, ComputedTorque, ComputedTorqueIntegral, ControlOutput,
     Controller, Encoder, ExcitationCheck, FiveBar, FourierTrajectory, Impedance, JointPath,
-    JointPoint, JointState, JointTrajectory, Pd, Rates, TaskPoint, TaskTrajectory, Tick,
-    TrackingObserver,
+    JointPoint, JointState, JointTrajectory, Pd, Rates, Supervisor, SupervisorConfig,
+    SupervisorStatus, TaskPoint, TaskTrajectory, Tick, TrackingObserver,
 };
 use nalgebra::Vector2;
 
 use crate::log::RunLog;
 use crate::plant::{Plant, PlantConfig};
 use crate::record::{Sample, Series};
-use crate::scenario::{ControllerSpec, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate};
+use crate::scenario::{
+    ControllerSpec, FaultKind, Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate,
+};
 use crate::{ForceField, HardStops, SimError};
 
 /// A loop gap at P above this (m) means the physics has come apart: the run stops.
@@ -102,6 +104,11 @@ pub fn run(scenario: &Scenario, log: Option<&Path>) -> Result<RunResult, SimErro
 /// `feedforward_lead` of a period ahead), step the controller, hold its saturated torque for
 /// `substeps` physics steps. The plant starts at rest at the desired angles of t = 0.
 ///
+/// Injected faults ([`Scenario::faults`]) act where a real one would: on the reading just
+/// before the tick (glitch, stuck, NaN) and on the torque just after it (dead motor, delay).
+/// While a fault is active a tick that refuses its input (zero torque, the record's
+/// `tick_error`) does not end the run.
+///
 /// Errors, all before the first tick unless stated: an invalid scenario or rig; a path the
 /// core refuses on the model; a log path that cannot be created; during the run, a plant
 /// whose loop opens (gap above [`DIVERGED_GAP`]) or a log write failure; an abort.
@@ -143,14 +150,23 @@ pub fn run_with(
         0 => None,
         n => Some(Encoder::new(n)?),
     };
+    let law = if s.supervised {
+        Law::Supervised(Supervisor::new(
+            AnyLaw(controller),
+            SupervisorConfig::new(dt, s.torque_limit),
+        )?)
+    } else {
+        Law::Plain(AnyLaw(controller))
+    };
     let mut tick = Tick::new(
         encoder.unwrap_or_default(),
         rates,
         AnyPath(path),
-        AnyLaw(controller),
+        law,
         dt,
         s.feedforward_lead,
     )?;
+    let mut faults = FaultState::default();
     let mut log = match log {
         Some(p) => Some(RunLog::create(p, s)?),
         None => None,
@@ -185,26 +201,28 @@ pub fn run_with(
         // The encoders count from their own zero: they read the true angle less the offset.
         let zeroed = true_theta - s.encoder_offset;
         let exact = (s.velocity == VelocityEstimate::Exact).then_some(true_omega);
-        let out = match &encoder {
-            Some(e) if exact.is_none() => {
-                tick.step(k as u64, [e.counts(zeroed.x)?, e.counts(zeroed.y)?])
-            }
-            Some(e) => {
-                let read = |x: f64| e.counts(x).map(|n| e.angle::<f64>(n));
-                tick.step_angles(
-                    k as u64,
-                    Vector2::new(read(zeroed.x)?, read(zeroed.y)?),
-                    exact,
-                )
-            }
-            None => tick.step_angles(k as u64, zeroed, exact),
+        let reading = faults.read(s, t, &encoder, zeroed)?;
+        let out = match (reading, &encoder) {
+            (Reading::Counts(n), Some(_)) if exact.is_none() => tick.step(k as u64, n),
+            (Reading::Counts(n), Some(e)) => tick.step_angles(
+                k as u64,
+                Vector2::new(e.angle::<f64>(n[0]), e.angle::<f64>(n[1])),
+                exact,
+            ),
+            (Reading::Angles(a), _) => tick.step_angles(k as u64, a, exact),
+            // Counts come only with an encoder.
+            (Reading::Counts(_), None) => tick.step_angles(k as u64, zeroed, exact),
         };
-        if let Some(e) = out.status.error {
+        let faulted = s.active_faults(t).next().is_some();
+        if let Some(e) = out.status.error
+            && !faulted
+        {
             if let Some(l) = log.take() {
                 l.finish()?;
             }
             return Err(e.into());
         }
+        let supervisor = tick.controller().status();
         let joint = out.measured;
         let alpha = match tick.rate_estimator() {
             Rates::Observer(o) => o.acceleration(),
@@ -247,14 +265,21 @@ pub fn run_with(
             f_cmd_y: f_cmd.y,
             f_est_x: f_est.x,
             f_est_y: f_est.y,
+            fault_active: faulted,
+            tick_error: out.status.error.is_some(),
+            supervisor_mode: supervisor.map_or(0.0, |st| f64::from(st.mode.code())),
+            supervisor_event: supervisor
+                .and_then(|st| st.event)
+                .map_or(0.0, |f| f64::from(f.code())),
         };
         series.push(&sample);
         if let Some(l) = log.as_mut() {
             l.write(&sample)?;
         }
         if k + 1 < steps {
-            plant.set_torque(out.torque);
-            applied = out.torque;
+            let delivered = faults.deliver(s, t, out.torque);
+            plant.set_torque(delivered);
+            applied = delivered;
             if s.external_force == ForceField::None {
                 plant.advance(s.substeps);
             } else {
@@ -324,6 +349,154 @@ impl Controller<f64> for AnyLaw {
     }
     fn reset(&mut self) {
         self.0.reset();
+    }
+}
+
+/// The law as the tick runs it: bare, or under the core's supervisor.
+enum Law {
+    Plain(AnyLaw),
+    Supervised(Supervisor<f64, AnyLaw>),
+}
+
+impl Law {
+    /// The supervisor's report on the last step, if there is a supervisor.
+    fn status(&self) -> Option<SupervisorStatus> {
+        match self {
+            Self::Plain(_) => None,
+            Self::Supervised(s) => Some(*s.status()),
+        }
+    }
+}
+
+impl Controller<f64> for Law {
+    fn step(
+        &mut self,
+        measured: &JointState<f64>,
+        desired: &JointPoint<f64>,
+    ) -> Result<ControlOutput<f64>, fivebar_core::Error> {
+        match self {
+            Self::Plain(l) => l.step(measured, desired),
+            Self::Supervised(s) => s.step(measured, desired),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            Self::Plain(l) => l.reset(),
+            Self::Supervised(s) => s.reset(),
+        }
+    }
+}
+
+/// What the controller reads at a tick: counts (with an encoder) or angles (rad).
+#[derive(Debug, Clone, Copy)]
+enum Reading {
+    Counts([i64; 2]),
+    Angles(Vector2<f64>),
+}
+
+/// What injected faults carry from tick to tick: a stuck encoder's held reading, the
+/// torque one period back.
+#[derive(Debug, Default)]
+struct FaultState {
+    /// Per joint, the reading a stuck encoder holds (counts, or rad without an encoder as
+    /// f64 bits of the angle).
+    held: [Option<Held>; 2],
+    /// The torque commanded at the previous tick, N m.
+    previous_torque: Vector2<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Held {
+    Count(i64),
+    Angle(f64),
+}
+
+impl FaultState {
+    /// The reading at time `t` of the encoders (`zeroed`: the true angles less the offsets),
+    /// with the active sensor faults applied.
+    fn read(
+        &mut self,
+        s: &Scenario,
+        t: f64,
+        encoder: &Option<Encoder>,
+        zeroed: Vector2<f64>,
+    ) -> Result<Reading, SimError> {
+        let mut counts = match encoder {
+            Some(e) => Some([e.counts(zeroed.x)?, e.counts(zeroed.y)?]),
+            None => None,
+        };
+        let mut angles = [zeroed.x, zeroed.y];
+        let mut nan = false;
+        let mut stuck = [false; 2];
+        // Without an encoder a glitch's counts are the default encoder's.
+        let resolution: f64 = encoder.unwrap_or_default().resolution();
+        for kind in s.active_faults(t) {
+            match kind {
+                FaultKind::EncoderGlitch { joint, counts: n } => {
+                    let j = usize::from(joint.min(1));
+                    if let Some(c) = counts.as_mut() {
+                        c[j] += n;
+                    } else {
+                        angles[j] += n as f64 * resolution;
+                    }
+                }
+                FaultKind::StuckEncoder { joint } => stuck[usize::from(joint.min(1))] = true,
+                FaultKind::NanReading { joint } => {
+                    nan = true;
+                    angles[usize::from(joint.min(1))] = f64::NAN;
+                }
+                FaultKind::DeadMotor { .. } | FaultKind::DelayedTorque => {}
+            }
+        }
+        for j in 0..2 {
+            if !stuck[j] {
+                self.held[j] = None;
+                continue;
+            }
+            let now = match counts {
+                Some(c) => Held::Count(c[j]),
+                None => Held::Angle(angles[j]),
+            };
+            match *self.held[j].get_or_insert(now) {
+                Held::Count(n) => {
+                    if let Some(c) = counts.as_mut() {
+                        c[j] = n;
+                    }
+                }
+                Held::Angle(a) => angles[j] = a,
+            }
+        }
+        Ok(match (counts, encoder) {
+            (Some(c), Some(e)) if nan => {
+                let mut a = Vector2::new(e.angle::<f64>(c[0]), e.angle::<f64>(c[1]));
+                for j in 0..2 {
+                    if angles[j].is_nan() {
+                        a[j] = f64::NAN;
+                    }
+                }
+                Reading::Angles(a)
+            }
+            (Some(c), _) => Reading::Counts(c),
+            (None, _) => Reading::Angles(Vector2::new(angles[0], angles[1])),
+        })
+    }
+
+    /// The torque the motors deliver at time `t` for the command `torque`, with the active
+    /// actuator faults applied.
+    fn deliver(&mut self, s: &Scenario, t: f64, torque: Vector2<f64>) -> Vector2<f64> {
+        let mut out = torque;
+        for kind in s.active_faults(t) {
+            if kind == FaultKind::DelayedTorque {
+                out = self.previous_torque;
+            }
+        }
+        for kind in s.active_faults(t) {
+            if let FaultKind::DeadMotor { motor } = kind {
+                out[usize::from(motor.min(1))] = 0.0;
+            }
+        }
+        self.previous_torque = torque;
+        out
     }
 }
 

@@ -219,6 +219,72 @@ impl VelocityEstimate {
     }
 }
 
+/// What goes wrong in a [`FaultSpec`]. `joint` and `motor` are 0 for A (θ1), 1 for C (θ3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultKind {
+    /// The encoder reads `counts` counts off (added to its reading) while the fault lasts:
+    /// a step in the reading at the start, and back at the end.
+    EncoderGlitch {
+        /// Which joint.
+        joint: u8,
+        /// Counts added, nonzero (a 32,000-count encoder: 1,000 counts = 0.196 rad).
+        counts: i64,
+    },
+    /// The encoder keeps the reading it had when the fault began.
+    StuckEncoder {
+        /// Which joint.
+        joint: u8,
+    },
+    /// The motor delivers no torque (the law's command is still recorded in `tau1`/`tau3`).
+    DeadMotor {
+        /// Which motor.
+        motor: u8,
+    },
+    /// The joint's reading is NaN: the core's tick refuses it and commands zero torque
+    /// (the record's `tick_error`), and the run goes on.
+    NanReading {
+        /// Which joint.
+        joint: u8,
+    },
+    /// Both motors apply the torque commanded one period earlier (a lost or late bus frame).
+    DelayedTorque,
+}
+
+impl FaultKind {
+    /// A short name for tables: `"glitch"`, `"stuck"`, `"dead motor"`, `"NaN"`, `"delay"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::EncoderGlitch { .. } => "glitch",
+            Self::StuckEncoder { .. } => "stuck",
+            Self::DeadMotor { .. } => "dead motor",
+            Self::NanReading { .. } => "NaN",
+            Self::DelayedTorque => "delay",
+        }
+    }
+}
+
+/// A fault injected into a run: `kind` from `start` for `duration` seconds (active at the
+/// ticks with `start <= t < start + duration`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultSpec {
+    /// What goes wrong.
+    pub kind: FaultKind,
+    /// When it begins, s from the start of the run (>= 0).
+    pub start: f64,
+    /// How long it lasts, s (> 0).
+    pub duration: f64,
+}
+
+impl FaultSpec {
+    /// Whether the fault is active at time `t` (s).
+    pub fn active(&self, t: f64) -> bool {
+        t >= self.start && t < self.start + self.duration
+    }
+}
+
+/// Most faults a [`Scenario`] holds.
+pub const MAX_FAULTS: usize = 4;
+
 /// The time interval over which the summary figures are taken, s. Where it holds no tick
 /// of the run (a run cut shorter than its start), the whole run is scored instead;
 /// [`crate::Summary::window`] tells which.
@@ -318,6 +384,13 @@ pub struct Scenario {
     pub duration: f64,
     /// Where the summary figures are taken.
     pub score: ScoreWindow,
+    /// Faults to inject (sensor, actuator, timing), in any order; `None` slots are unused.
+    /// None by default.
+    pub faults: [Option<FaultSpec>; MAX_FAULTS],
+    /// Wrap the law in the core's [`fivebar_core::Supervisor`] with its default thresholds
+    /// ([`fivebar_core::SupervisorConfig::new`] at this control period and torque limit);
+    /// its mode and detections go to the record. Off by default.
+    pub supervised: bool,
 }
 
 impl Scenario {
@@ -362,6 +435,8 @@ impl Scenario {
             scene_rate: Self::SCENE_RATE,
             duration: circle.duration,
             score: ScoreWindow::for_circle(&circle),
+            faults: [None; MAX_FAULTS],
+            supervised: false,
         }
     }
 
@@ -398,6 +473,31 @@ impl Scenario {
             score: ScoreWindow::default_for(&trajectory, duration),
             ..self
         }
+    }
+
+    /// This scenario with `fault` in its first free slot. Errors: all
+    /// [`MAX_FAULTS`] slots taken ([`SimError::InvalidScenario`], `"faults"`).
+    pub fn with_fault(mut self, fault: FaultSpec) -> Result<Self, SimError> {
+        match self.faults.iter_mut().find(|f| f.is_none()) {
+            Some(slot) => {
+                *slot = Some(fault);
+                Ok(self)
+            }
+            None => Err(SimError::InvalidScenario {
+                name: "faults",
+                expected: "at most MAX_FAULTS (4) faults",
+                value: (MAX_FAULTS + 1) as f64,
+            }),
+        }
+    }
+
+    /// The faults active at time `t` (s).
+    pub fn active_faults(&self, t: f64) -> impl Iterator<Item = FaultKind> + '_ {
+        self.faults
+            .iter()
+            .flatten()
+            .filter(move |f| f.active(t))
+            .map(|f| f.kind)
     }
 
     /// Control period, s.
@@ -477,6 +577,35 @@ impl Scenario {
             && self.score.end >= self.score.start)
         {
             return bad("score", "finite, 0 <= start <= end", self.score.start);
+        }
+        for f in self.faults.iter().flatten() {
+            if !(f.start.is_finite() && f.start >= 0.0) {
+                return bad("faults.start", "a finite value >= 0", f.start);
+            }
+            if !(f.duration.is_finite() && f.duration > 0.0) {
+                return bad("faults.duration", pos, f.duration);
+            }
+            match f.kind {
+                FaultKind::EncoderGlitch { joint, counts } => {
+                    if joint > 1 {
+                        return bad("faults.joint", "0 (A) or 1 (C)", f64::from(joint));
+                    }
+                    if counts == 0 || counts.unsigned_abs() >= 1 << 40 {
+                        return bad("faults.counts", "nonzero, |counts| < 2^40", counts as f64);
+                    }
+                }
+                FaultKind::StuckEncoder { joint } | FaultKind::NanReading { joint } => {
+                    if joint > 1 {
+                        return bad("faults.joint", "0 (A) or 1 (C)", f64::from(joint));
+                    }
+                }
+                FaultKind::DeadMotor { motor } => {
+                    if motor > 1 {
+                        return bad("faults.motor", "0 (A) or 1 (C)", f64::from(motor));
+                    }
+                }
+                FaultKind::DelayedTorque => {}
+            }
         }
         match self.velocity {
             VelocityEstimate::Observer { bandwidth_hz } => {

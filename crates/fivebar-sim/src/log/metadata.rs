@@ -121,6 +121,12 @@ pub fn scenario_json(s: &Scenario) -> Value {
         "scene_rate": s.scene_rate,
         "duration": s.duration,
         "score": {"start": s.score.start, "end": s.score.end},
+        "faults": s.faults.iter().flatten().map(|f| json!({
+            "kind": format!("{:?}", f.kind),
+            "start": f.start,
+            "duration": f.duration,
+        })).collect::<Vec<_>>(),
+        "supervised": s.supervised,
     })
 }
 

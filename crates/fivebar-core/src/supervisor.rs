@@ -5,11 +5,18 @@
 //! # Policy
 //!
 //! - **Normal**: the wrapped law runs; every detector is armed.
-//! - **Safe** (on any fault): damping only, `τ = -D θ̇` (saturated), flagged as degraded. Only
-//!   the jump detector stays armed (the law demands nothing, so a still reading proves
-//!   nothing, and tracking is not attempted). After `hold_ticks` ticks in a row with no
-//!   jump the law is reset (integrators cleared) and resumed: a fault that has cleared stays
-//!   cleared, one that has not is detected again.
+//! - **Safe** (on any fault): damping only, `τ = -D θ̇` (saturated), flagged as degraded,
+//!   with θ̇ the supervisor's own backward difference of the readings, taken as zero across
+//!   a jump (the caller's rate estimate is what a glitch corrupts: damping on it would drive
+//!   the rig). Only the jump detector stays armed (the law demands nothing, so a still
+//!   reading proves nothing, and tracking is not attempted). After `hold_ticks` ticks in a
+//!   row with no jump the law is reset (integrators cleared) and resumed: a fault that has
+//!   cleared stays cleared, one that has not is detected again.
+//! - **Rejoin** (the first `rejoin_ticks` of a resumed law): the path has moved on while
+//!   the rig was held, so the law is led back to it rather than thrown at it: its desired
+//!   point is the path less the error at the resume, `e0 (1 - s(x))` with `s` the cubic
+//!   smoothstep over the rejoin (rates and accelerations differentiated to match). The
+//!   detectors judge the law against that target.
 //! - **Stopped** (latched): zero torque once `max_faults` faults have come without
 //!   `forgive_ticks` fault-free ticks of the law between them. Only [`Controller::reset`]
 //!   leaves it: a rig that keeps faulting needs a person.
@@ -139,6 +146,8 @@ pub struct SupervisorConfig<T> {
     pub limit: Vector2<T>,
     /// Clean ticks in safe mode before the law resumes. Default 80 (0.2 s).
     pub hold_ticks: u32,
+    /// Ticks over which a resumed law is led back to the path. Default 160 (0.4 s).
+    pub rejoin_ticks: u32,
     /// Faults without a clean stretch between them that latch [`SupervisorMode::Stopped`].
     /// Default 3.
     pub max_faults: u32,
@@ -161,6 +170,7 @@ impl<T: RealField + Copy> SupervisorConfig<T> {
             damping: Vector2::repeat(c(0.05)),
             limit: Vector2::repeat(limit),
             hold_ticks: 80,
+            rejoin_ticks: 160,
             max_faults: 3,
             forgive_ticks: 400,
         }
@@ -190,6 +200,7 @@ impl<T: RealField + Copy> SupervisorConfig<T> {
             ("tracking_ticks", self.tracking_ticks),
             ("saturation_ticks", self.saturation_ticks),
             ("hold_ticks", self.hold_ticks),
+            ("rejoin_ticks", self.rejoin_ticks),
             ("max_faults", self.max_faults),
             ("forgive_ticks", self.forgive_ticks),
         ] {
@@ -210,6 +221,8 @@ impl<T: RealField + Copy> SupervisorConfig<T> {
 struct Watch<T> {
     /// The previous reading (None before the first step).
     previous: Option<Vector2<T>>,
+    /// The backward difference of the readings, rad/s (zero across a jump).
+    rate: Vector2<T>,
     /// Ticks each reading has stayed the same.
     still: [u32; 2],
     /// The desired angle when each reading last changed.
@@ -224,6 +237,7 @@ impl<T: RealField + Copy> Watch<T> {
     fn new() -> Self {
         Self {
             previous: None,
+            rate: Vector2::zeros(),
             still: [0; 2],
             desired_at_change: Vector2::zeros(),
             tracking: [0; 2],
@@ -241,6 +255,8 @@ pub struct Supervisor<T, C> {
     config: SupervisorConfig<T>,
     mode: SupervisorMode,
     watch: Watch<T>,
+    /// The error at the resume (rad) and the ticks since, while the law rejoins the path.
+    rejoin: Option<(Vector2<T>, u32)>,
     /// Ticks in the current mode without a fault.
     clean: u32,
     status: SupervisorStatus,
@@ -260,6 +276,7 @@ impl<T: RealField + Copy, C: Controller<T>> Supervisor<T, C> {
             config,
             mode: SupervisorMode::Normal,
             watch: Watch::new(),
+            rejoin: None,
             clean: 0,
             status: SupervisorStatus {
                 mode: SupervisorMode::Normal,
@@ -309,7 +326,13 @@ impl<T: RealField + Copy, C: Controller<T>> Supervisor<T, C> {
             ),
         ];
         let mut fault = None;
-        for (j, (now, before, desired, still, at)) in joints.into_iter().enumerate() {
+        let mut rate = [T::zero(); 2];
+        for ((j, (now, before, desired, still, at)), r) in
+            joints.into_iter().enumerate().zip(rate.iter_mut())
+        {
+            if let Some(b) = before.filter(|b| (now - *b).abs() <= bound) {
+                *r = (now - b) / self.config.dt;
+            }
             match before {
                 Some(b) if now == b => *still = still.saturating_add(1),
                 _ => {
@@ -322,6 +345,7 @@ impl<T: RealField + Copy, C: Controller<T>> Supervisor<T, C> {
             }
         }
         self.watch.desired_at_change = Vector2::new(at0, at1);
+        self.watch.rate = Vector2::new(rate[0], rate[1]);
         fault
     }
 
@@ -379,12 +403,39 @@ impl<T: RealField + Copy, C: Controller<T>> Supervisor<T, C> {
         fault
     }
 
+    /// The desired point the law is given: the path's, or while rejoining the path less the
+    /// share of the resume's error still to take up (and the rejoin clock advanced).
+    fn target(&mut self, d: &JointPoint<T>) -> JointPoint<T> {
+        let Some((e0, k)) = self.rejoin else {
+            return *d;
+        };
+        let n = self.config.rejoin_ticks;
+        if k >= n || self.mode != SupervisorMode::Normal {
+            self.rejoin = None;
+            return *d;
+        }
+        self.rejoin = Some((e0, k.saturating_add(1)));
+        let span = c::<T>(f64::from(n)) * self.config.dt;
+        let x = c::<T>(f64::from(k)) / c::<T>(f64::from(n));
+        let (two, three, six) = (c::<T>(2.0), c::<T>(3.0), c::<T>(6.0));
+        // s = 3x² - 2x³: from 0 to 1 with zero slope at both ends.
+        let s = x * x * (three - two * x);
+        let ds = six * x * (T::one() - x) / span;
+        let dds = (six - c::<T>(12.0) * x) / (span * span);
+        JointPoint {
+            theta: d.theta - e0 * (T::one() - s),
+            omega: d.omega + e0 * ds,
+            alpha: d.alpha + e0 * dds,
+        }
+    }
+
     fn enter_fault(&mut self, fault: Fault) {
         self.status.event = Some(fault);
         self.status.last_fault = Some(fault);
         self.status.total_faults = self.status.total_faults.saturating_add(1);
         self.status.recent_faults = self.status.recent_faults.saturating_add(1);
         self.clean = 0;
+        self.rejoin = None;
         self.watch.tracking = [0; 2];
         self.watch.saturated = [0; 2];
         self.mode = if self.status.recent_faults >= self.config.max_faults {
@@ -404,6 +455,8 @@ impl<T: RealField + Copy, C: Controller<T>> Controller<T> for Supervisor<T, C> {
         // The mode whose torque this step returns (the hold's last tick is still safe).
         let mut ran = self.mode;
         if self.mode != SupervisorMode::Stopped {
+            let target = self.target(d);
+            let d = &target;
             let jump = self.jump_and_stale(m, d);
             if self.mode == SupervisorMode::Safe {
                 if let Some(f) = jump {
@@ -418,6 +471,11 @@ impl<T: RealField + Copy, C: Controller<T>> Controller<T> for Supervisor<T, C> {
                         self.clean = 0;
                         self.watch.still = [0; 2];
                         self.watch.desired_at_change = d.theta;
+                        let e0 = Vector2::new(
+                            wrap_angle(d.theta.x - m.theta.x),
+                            wrap_angle(d.theta.y - m.theta.y),
+                        );
+                        self.rejoin = Some((e0, 0));
                     }
                 }
             } else {
@@ -443,7 +501,7 @@ impl<T: RealField + Copy, C: Controller<T>> Controller<T> for Supervisor<T, C> {
         self.status.mode = ran;
         let tau = match ran {
             SupervisorMode::Stopped => Vector2::zeros(),
-            _ => -self.config.damping.component_mul(&m.omega),
+            _ => -self.config.damping.component_mul(&self.watch.rate),
         };
         let mut out = saturate(tau, &self.config.limit);
         out.degraded = true;
@@ -456,6 +514,7 @@ impl<T: RealField + Copy, C: Controller<T>> Controller<T> for Supervisor<T, C> {
         self.inner.reset();
         self.mode = SupervisorMode::Normal;
         self.watch = Watch::new();
+        self.rejoin = None;
         self.clean = 0;
         self.status = SupervisorStatus {
             mode: SupervisorMode::Normal,

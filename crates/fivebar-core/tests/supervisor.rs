@@ -59,7 +59,11 @@ fn transparent_while_nothing_is_wrong() {
 
 #[test]
 fn a_jump_goes_safe_at_once_and_the_law_resumes_after_the_hold() {
-    let cfg = config();
+    // A persistent 0.12 rad offset is a real tracking error by the reading (and saturates
+    // this PD): widen those bounds so that only the jump and the rejoin are under test.
+    let mut cfg = config();
+    cfg.max_tracking_error = 0.2;
+    cfg.saturation_ticks = 10_000;
     let mut sup = Supervisor::new(pd(), cfg).unwrap();
     for k in 0..10 {
         sup.step(&following(k, 0.0), &desired(k)).unwrap();
@@ -73,9 +77,14 @@ fn a_jump_goes_safe_at_once_and_the_law_resumes_after_the_hold() {
     let out = sup.step(&jumped(10), &desired(10)).unwrap();
     assert_eq!(sup.status().event, Some(Fault::Jump { joint: 1 }));
     assert_eq!(sup.status().mode, SupervisorMode::Safe);
-    // Damping only: -0.05 · omega, within the limit, flagged degraded.
-    assert_eq!(out.torque, Vector2::new(-0.05, -1.0));
-    assert!(out.degraded && out.saturated == [false, true]);
+    // Damping only, -0.05 rad/s per N m s on the supervisor's own difference of the
+    // readings: 1 rad/s at A, and zero across the jump at C (the 30 rad/s the caller's
+    // estimate reports there is the glitch's, not motion).
+    assert!(
+        (out.torque - Vector2::new(-0.05, 0.0)).norm() < 1e-9,
+        "{out:?}"
+    );
+    assert!(out.degraded && out.saturated == [false, false]);
     // A jump just under the bound is motion, not a fault.
     let mut calm = Supervisor::new(pd(), cfg).unwrap();
     calm.step(&following(0, 0.0), &desired(0)).unwrap();
@@ -84,20 +93,37 @@ fn a_jump_goes_safe_at_once_and_the_law_resumes_after_the_hold() {
     calm.step(&nearly, &desired(1)).unwrap();
     assert_eq!(calm.status().event, None);
     // The offset stays (a glitch that persists): no further jump, so after hold_ticks
-    // clean ticks the law resumes, fresh.
-    let mut resumed_at = None;
-    for k in 11..400 {
+    // clean ticks the law resumes, fresh, led back to the path from where the rig reads:
+    // the target is the path less e0 (1 - s), s = 3x² - 2x³ over rejoin_ticks, e0 the
+    // error at the resume (-0.12 rad at C).
+    let resume = 10 + cfg.hold_ticks;
+    let n = f64::from(cfg.rejoin_ticks);
+    let span = n * DT;
+    let e0 = Vector2::new(0.0, -0.12);
+    for k in 11..resume + cfg.rejoin_ticks + 50 {
         let out = sup.step(&jumped(k), &desired(k)).unwrap();
-        if sup.status().mode == SupervisorMode::Normal {
-            resumed_at.get_or_insert(k);
-            let mut fresh = pd();
-            assert_eq!(out, fresh.step(&jumped(k), &desired(k)).unwrap());
-            break;
+        if k <= resume {
+            // Safe for ticks 10..=10+hold (the hold's last tick still safe).
+            assert_eq!(sup.status().mode, SupervisorMode::Safe, "{k}");
+            assert!(out.degraded);
+            continue;
         }
-        assert!(out.degraded);
+        assert_eq!(sup.status().mode, SupervisorMode::Normal, "{k}");
+        let x = (f64::from(k - resume - 1) / n).min(1.0);
+        let s = x * x * (3.0 - 2.0 * x);
+        let ds = if x < 1.0 {
+            6.0 * x * (1.0 - x) / span
+        } else {
+            0.0
+        };
+        let d = desired(k);
+        let target = point(d.theta - e0 * (1.0 - s), d.omega + e0 * ds);
+        let expected = pd().step(&jumped(k), &target).unwrap();
+        assert!(
+            (out.torque - expected.torque).norm() < 1e-9,
+            "{k}: {out:?} vs {expected:?}"
+        );
     }
-    // Safe for ticks 10..=10+hold (the hold's last tick still safe), the law at the next.
-    assert_eq!(resumed_at, Some(10 + cfg.hold_ticks + 1));
     assert_eq!(sup.status().last_fault, Some(Fault::Jump { joint: 1 }));
 }
 

@@ -230,9 +230,17 @@ fn force_tapers_to_zero_approaching_type_ii() {
     let mut seen = [0usize; 3];
     for (name, rig) in common::rigs() {
         let pr = *rig.params();
-        for i in 0..cases() / 4 {
-            // Measures from 1e-9 up to 3 guard, log-spread.
-            let lo = 1e-9 * (3.0 * GUARD / 1e-9f64).powf(i as f64 / (cases() / 4) as f64);
+        let n = cases() / 4;
+        for i in 0..n {
+            // Measures from 1e-9 up to 3 guard, log-spread on even cases; the odd ones spread
+            // evenly over [guard, 3 guard], so that the taper and the full band (a few per
+            // cent of the log range) are covered at any FIVEBAR_CASES.
+            let x = i as f64 / n as f64;
+            let lo = if i % 2 == 0 {
+                1e-9 * (3.0 * GUARD / 1e-9f64).powf(x)
+            } else {
+                GUARD * (1.0 + 2.0 * x)
+            };
             let Some(q) = common::try_sample_near(
                 &mut rng,
                 &rig,

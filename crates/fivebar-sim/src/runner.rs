@@ -151,10 +151,10 @@ pub fn run_with(
         n => Some(Encoder::new(n)?),
     };
     let law = if s.supervised {
-        Law::Supervised(Supervisor::new(
+        Law::Supervised(Box::new(Supervisor::new(
             AnyLaw(controller),
             SupervisorConfig::new(dt, s.torque_limit),
-        )?)
+        )?))
     } else {
         Law::Plain(AnyLaw(controller))
     };
@@ -355,7 +355,7 @@ impl Controller<f64> for AnyLaw {
 /// The law as the tick runs it: bare, or under the core's supervisor.
 enum Law {
     Plain(AnyLaw),
-    Supervised(Supervisor<f64, AnyLaw>),
+    Supervised(Box<Supervisor<f64, AnyLaw>>),
 }
 
 impl Law {

@@ -14,12 +14,15 @@
 //! - `TrackingObserver::reset_to` accepted NaN, and the next update returned `Ok(NaN)`;
 //! - mutants that survived the suite: Pd's conditional integration (`||` to `&&`), `Sign`'s
 //!   integer forms, the `Display` impls, `Circle::paper` and its phase arithmetic,
-//!   `wrap_angle`'s large-angle branches.
+//!   `wrap_angle`'s large-angle branches, `ComputedTorque`'s degraded branches and fallback
+//!   inertia bound, `Params::with_bars`' slender bars and the default rig's values.
+
+mod common;
 
 use fivebar_core::nalgebra::{Vector2, Vector4};
 use fivebar_core::{
-    Assembly, Circle, Controller, Encoder, Error, FiveBar, JointPoint, JointState, Params,
-    PathCause, Pd, Sign, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
+    Assembly, Circle, ComputedTorque, Controller, Encoder, Error, FiveBar, JointPoint, JointState,
+    Params, PathCause, Pd, Sign, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
     try_wrap_angle, wrap_angle, wrap_limit,
 };
 
@@ -390,4 +393,131 @@ fn paper_circle_and_its_phase() {
     let end = c.sample(10.0);
     assert!((end.p - at(start + w * (10.0 - 0.5))).norm() < 1e-12);
     assert!(end.v.norm() < 1e-12);
+}
+
+/// `Params::with_bars`: slender bars, centre of mass mid-link and `J = m l²/12`; the default
+/// rig is the README's (d = 0.15 m, l = 0.20/0.25 m, 0.3/0.2 kg bars, 1e-4 kg m² rotors,
+/// horizontal, frictionless, margin 1e-6).
+#[test]
+fn slender_bars_and_the_default_rig() {
+    let p = Params::<f64>::with_bars([0.2, 0.3, 0.4, 0.5], 0.1, [1.0, 2.0, 3.0, 4.0]);
+    let expect = [(1.0, 0.2), (2.0, 0.3), (3.0, 0.4), (4.0, 0.5)];
+    for (link, (m, l)) in p.links.iter().zip(expect) {
+        assert_eq!(link.mass, m);
+        assert!((link.com - l / 2.0).abs() < 1e-15);
+        assert!((link.inertia - m * l * l / 12.0).abs() < 1e-15);
+    }
+    assert_eq!((p.l1, p.l2, p.l3, p.l4, p.d), (0.2, 0.3, 0.4, 0.5, 0.1));
+    assert_eq!(p.rotor, Vector2::zeros());
+    assert_eq!(
+        (p.payload, p.gravity, p.viscous),
+        (0.0, Vector2::zeros(), Vector2::zeros())
+    );
+    let r = Params::<f64>::default_rig();
+    assert_eq!(
+        (r.l1, r.l2, r.l3, r.l4, r.d),
+        (0.20, 0.25, 0.20, 0.25, 0.15)
+    );
+    for (link, (m, l)) in r
+        .links
+        .iter()
+        .zip([(0.3, 0.2), (0.2, 0.25), (0.3, 0.2), (0.2, 0.25)])
+    {
+        assert_eq!(link.mass, m);
+        assert!((link.com - l / 2.0).abs() < 1e-15);
+        assert!((link.inertia - m * l * l / 12.0).abs() < 1e-15);
+    }
+    assert_eq!(r.rotor, Vector2::repeat(1e-4));
+    assert_eq!(
+        (r.gravity, r.viscous, r.coulomb),
+        (Vector2::zeros(), Vector2::zeros(), Vector2::zeros())
+    );
+    assert_eq!((r.payload, r.margin), (0.0, 1e-6));
+}
+
+/// Computed torque's last resort: where neither the measured nor the desired configuration
+/// assembles, the outer-loop feedback (no feed-forward) is scaled by each chain's inertia
+/// about its motor at full stretch, `rotor + m1 l1²/3 + m2 (l1² + l1 l2 + l2²/3)` for slender
+/// bars: 0.026267 kg m² on the default rig.
+#[test]
+fn computed_torque_fallback_uses_the_stretched_arm_inertia() {
+    let rig = FiveBar::<f64>::default_rig();
+    let mut ct = ComputedTorque::new(rig, Assembly::Negative, 50.0, 1.0, 100.0).unwrap();
+    let (l1, l2, m1, m2) = (0.2, 0.25, 0.3, 0.2);
+    let bound = 1e-4 + m1 * l1 * l1 / 3.0 + m2 * (l1 * l1 + l1 * l2 + l2 * l2 / 3.0);
+    // θ1 = 0, θ3 = π: the elbows 0.55 m apart, more than l2 + l4 = 0.5 m.
+    let desired = JointPoint {
+        theta: Vector2::new(0.0, core::f64::consts::PI),
+        omega: Vector2::new(0.5, -0.5),
+        alpha: Vector2::new(30.0, -20.0),
+    };
+    let measured = JointState {
+        theta: desired.theta + Vector2::new(0.01, -0.02),
+        omega: Vector2::new(0.2, 0.1),
+    };
+    assert!(
+        rig.forward_kinematics(measured.theta, Assembly::Negative)
+            .is_err()
+    );
+    let out = ct.step(&measured, &desired).unwrap();
+    let fb = Vector2::new(2500.0 * -0.01 + 100.0 * 0.3, 2500.0 * 0.02 + 100.0 * -0.6);
+    assert!(out.degraded);
+    assert!(
+        (out.torque - fb * bound).norm() < 1e-12,
+        "{out:?} vs {}",
+        fb * bound
+    );
+}
+
+/// Computed torque's degraded branches: measured within `guard` of type II, desired clear,
+/// the model is evaluated at the desired configuration (checked against the reduced model
+/// there, `M_a u + h_a`); measured just outside the guard, at the measured one, undegraded.
+#[test]
+fn computed_torque_degraded_branches_against_the_reduced_model() {
+    let rig = FiveBar::<f64>::default_rig();
+    let mut rng = common::Rng::new(0x5eed_c7);
+    let at = |q: &fivebar_core::Configuration<f64>, w: Vector2<f64>, u: Vector2<f64>| {
+        let r = rig.reduced_model(q, w).unwrap();
+        r.ma * u + r.ha
+    };
+    let mut checked = [0usize; 2];
+    for _ in 0..40 {
+        let near = common::sample_near(&mut rng, &rig, SingularityKind::TypeII, 0.005, 0.04);
+        let asm = near.assembly();
+        let qd = rig
+            .forward_kinematics(near.theta_a + Vector2::new(0.05, -0.05), asm)
+            .ok()
+            .filter(|q| q.singularity().min().1 > 0.05 && q.assembly() == asm);
+        let Some(qd) = qd else { continue };
+        let mut ct = ComputedTorque::new(rig, asm, 50.0, 1.0, 1e6).unwrap();
+        let d = JointPoint {
+            theta: qd.theta_a,
+            omega: Vector2::new(0.3, -0.2),
+            alpha: Vector2::new(5.0, 2.0),
+        };
+        let m = JointState {
+            theta: near.theta_a,
+            omega: Vector2::new(0.1, 0.4),
+        };
+        let e = Vector2::new(
+            wrap_angle(d.theta.x - m.theta.x),
+            wrap_angle(d.theta.y - m.theta.y),
+        );
+        let u = d.alpha + e * 2500.0 + (d.omega - m.omega) * 100.0;
+        let out = ct.step(&m, &d).unwrap();
+        let measure = near.singularity().min().1;
+        let (expected, degraded) = if measure < 0.02 {
+            (at(&qd, d.omega, u), true)
+        } else {
+            (at(&near, m.omega, u), false)
+        };
+        assert_eq!(out.degraded, degraded, "measure {measure}");
+        assert!(
+            (out.torque - expected).norm() < 1e-9 * expected.norm().max(1.0),
+            "measure {measure}: {} vs {expected}",
+            out.torque
+        );
+        checked[usize::from(degraded)] += 1;
+    }
+    assert!(checked.iter().all(|&n| n >= 5), "{checked:?}");
 }

@@ -475,7 +475,7 @@ fn computed_torque_fallback_uses_the_stretched_arm_inertia() {
 #[test]
 fn computed_torque_degraded_branches_against_the_reduced_model() {
     let rig = FiveBar::<f64>::default_rig();
-    let mut rng = common::Rng::new(0x5eed_c7);
+    let mut rng = common::Rng::new(0x5eed_00c7);
     let at = |q: &fivebar_core::Configuration<f64>, w: Vector2<f64>, u: Vector2<f64>| {
         let r = rig.reduced_model(q, w).unwrap();
         r.ma * u + r.ha

@@ -20,6 +20,15 @@
 //! - **Stopped** (latched): zero torque once `max_faults` faults have come without
 //!   `forgive_ticks` fault-free ticks of the law between them. Only [`Controller::reset`]
 //!   leaves it: a rig that keeps faulting needs a person.
+//!
+//! # Limits
+//!
+//! Safe mode brakes only what it can see: a joint whose encoder is stuck reads no motion, so
+//! it coasts (on a horizontal rig nothing else stops it), and the law, when it resumes, may
+//! find the rig far from the path (`examples/faults.rs` measures this: a stuck encoder is
+//! better left to the law than to damping on the default rig). A tick that refuses a NaN
+//! reading does not call its law, so the supervisor sees the gap as a jump when readings
+//! return.
 
 use nalgebra::{RealField, Vector2};
 

@@ -521,3 +521,40 @@ fn computed_torque_degraded_branches_against_the_reduced_model() {
     }
     assert!(checked.iter().all(|&n| n >= 5), "{checked:?}");
 }
+
+/// Computed torque with finite but absurd measured rates: where the model at the measured
+/// state overflows (the reduced model there refuses it), the law must fall back (degraded),
+/// even when only one motor's torque overflowed; the torque stays within the limits.
+#[test]
+fn computed_torque_falls_back_when_either_model_torque_overflows() {
+    let rig = FiveBar::<f64>::default_rig();
+    let q = rig
+        .ik_configuration(Vector2::new(0.01, 0.24), WorkingMode::OUTWARD)
+        .unwrap();
+    let mut ct = ComputedTorque::new(rig, q.assembly(), 50.0, 1.0, 1.0).unwrap();
+    let d = JointPoint {
+        theta: q.theta_a,
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    let mut overflowed = 0;
+    for e in 100..308 {
+        for w in [
+            Vector2::new(10f64.powi(e), 0.0),
+            Vector2::new(0.0, -(10f64.powi(e))),
+            Vector2::new(10f64.powi(e), 1.5 * 10f64.powi(e)),
+        ] {
+            let m = JointState {
+                theta: q.theta_a,
+                omega: w,
+            };
+            let out = ct.step(&m, &d).unwrap();
+            assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1.0));
+            if rig.reduced_model(&q, w).is_err() {
+                overflowed += 1;
+                assert!(out.degraded, "rates {w}: {out:?}");
+            }
+        }
+    }
+    assert!(overflowed > 100, "{overflowed}");
+}

@@ -419,7 +419,8 @@ impl<T: RealField + Copy, C: Controller<T>> Supervisor<T, C> {
             return *d;
         };
         let n = self.config.rejoin_ticks;
-        if k >= n || self.mode != SupervisorMode::Normal {
+        // Only a law in normal mode rejoins: a fault clears the rejoin.
+        if k >= n {
             self.rejoin = None;
             return *d;
         }

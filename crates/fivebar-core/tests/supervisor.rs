@@ -70,9 +70,13 @@ fn a_jump_goes_safe_at_once_and_the_law_resumes_after_the_hold() {
     }
     // Joint C jumps by 0.12 rad: more than 40 rad/s · 2.5 ms = 0.1 rad.
     let omega = Vector2::new(1.0, 30.0);
+    // The caller's rate estimate spikes at the jump (30 rad/s at C), then settles.
     let jumped = |k: u32| {
         let m = following(k, 0.0);
-        state(m.theta + Vector2::new(0.0, 0.12), omega)
+        state(
+            m.theta + Vector2::new(0.0, 0.12),
+            if k == 10 { omega } else { m.omega },
+        )
     };
     let out = sup.step(&jumped(10), &desired(10)).unwrap();
     assert_eq!(sup.status().event, Some(Fault::Jump { joint: 1 }));
@@ -262,6 +266,17 @@ fn bad_config_and_input_are_errors() {
             ..
         })
     ));
+    for bad in [0.0, -1.0, f64::INFINITY] {
+        let mut c = config();
+        c.stale_motion = bad;
+        assert!(matches!(
+            Supervisor::new(pd(), c),
+            Err(Error::InvalidParameter {
+                name: "stale_motion",
+                ..
+            })
+        ));
+    }
     let mut c = config();
     c.hold_ticks = 0;
     assert!(matches!(
@@ -325,4 +340,10 @@ fn works_in_f32_and_names_its_faults() {
         Fault::Saturation { motor: 0 }.code(),
     ];
     assert_eq!(codes, [1, 2, 3, 4]);
+    let modes = [
+        SupervisorMode::Normal.code(),
+        SupervisorMode::Safe.code(),
+        SupervisorMode::Stopped.code(),
+    ];
+    assert_eq!(modes, [0, 1, 2]);
 }

@@ -347,3 +347,79 @@ fn works_in_f32_and_names_its_faults() {
     ];
     assert_eq!(modes, [0, 1, 2]);
 }
+
+/// A law that returns zero torque and keeps the desired point it was last given.
+#[derive(Debug, Clone, Copy, Default)]
+struct Spy {
+    seen: Option<JointPoint<f64>>,
+}
+
+impl Controller<f64> for Spy {
+    fn step(
+        &mut self,
+        _m: &JointState<f64>,
+        d: &JointPoint<f64>,
+    ) -> Result<fivebar_core::ControlOutput<f64>, Error> {
+        self.seen = Some(*d);
+        Pd::new(0.0, 0.0, 1.0, DT)
+            .unwrap()
+            .step(&state(d.theta, d.omega), d)
+    }
+    fn reset(&mut self) {}
+}
+
+/// The rejoin target, angle, rate and acceleration, against the smoothstep's closed forms:
+/// `θ = θ_d - e0 (1 - s)`, `ω = ω_d + e0 ṡ`, `α = α_d + e0 s̈`, `s = 3x² - 2x³`.
+#[test]
+fn rejoin_target_matches_the_smoothstep() {
+    // The offset stays, a tracking error by the reading: widen that bound.
+    let mut cfg = config();
+    cfg.max_tracking_error = 0.5;
+    let mut sup = Supervisor::new(Spy::default(), cfg).unwrap();
+    let accel = |k: u32| JointPoint {
+        alpha: Vector2::new(2.0, -3.0),
+        ..desired(k)
+    };
+    sup.step(&following(0, 0.0), &accel(0)).unwrap();
+    let off = Vector2::new(0.05, -0.07);
+    // A step of 0.05 at A (under the 0.1 rad bound) and -0.12 at C (over it).
+    let read = |k: u32| {
+        state(
+            following(k, 0.0).theta + off + Vector2::new(0.0, -0.05),
+            Vector2::repeat(1.0),
+        )
+    };
+    sup.step(&read(1), &accel(1)).unwrap();
+    assert_eq!(sup.status().event, Some(Fault::Jump { joint: 1 }));
+    let resume = 1 + cfg.hold_ticks;
+    let e0 = -(off + Vector2::new(0.0, -0.05));
+    let n = f64::from(cfg.rejoin_ticks);
+    let span = n * DT;
+    let mut checked = 0;
+    for k in 2..resume + cfg.rejoin_ticks + 5 {
+        sup.step(&read(k), &accel(k)).unwrap();
+        if k <= resume {
+            continue;
+        }
+        let seen = sup.inner().seen.unwrap();
+        let d = accel(k);
+        let x = (f64::from(k - resume - 1) / n).min(1.0);
+        let (s, ds, dds) = if x < 1.0 {
+            (
+                x * x * (3.0 - 2.0 * x),
+                6.0 * x * (1.0 - x) / span,
+                (6.0 - 12.0 * x) / (span * span),
+            )
+        } else {
+            (1.0, 0.0, 0.0)
+        };
+        assert!(
+            (seen.theta - (d.theta - e0 * (1.0 - s))).norm() < 1e-12,
+            "{k}"
+        );
+        assert!((seen.omega - (d.omega + e0 * ds)).norm() < 1e-9, "{k}");
+        assert!((seen.alpha - (d.alpha + e0 * dds)).norm() < 1e-6, "{k}");
+        checked += 1;
+    }
+    assert!(checked > 160);
+}

@@ -545,7 +545,7 @@ pub(crate) struct PyTrackingObserver {
 #[pymethods]
 impl PyTrackingObserver {
     #[new]
-    #[pyo3(signature = (dt = 0.0025, bandwidth_hz = 50.0))]
+    #[pyo3(signature = (dt = 0.0025, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ))]
     fn new(py: Python<'_>, dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
         TrackingObserver::new(dt, bandwidth_hz)
             .map(|inner| Self { inner })
@@ -578,17 +578,9 @@ impl PyTrackingObserver {
     ) -> PyResult<()> {
         let th = one_pair(Some(theta), "theta")?;
         let om = one_pair(Some(omega), "omega")?;
-        if !th.iter().chain(om.iter()).all(|x| x.is_finite()) {
-            return Err(simple(
-                py,
-                fivebar_core::Error::NonFinite {
-                    what: "theta or omega",
-                },
-                "TrackingObserver.reset_to",
-            ));
-        }
-        self.inner.reset_to(th, om);
-        Ok(())
+        self.inner
+            .reset_to(th, om)
+            .map_err(|e| simple(py, e, "TrackingObserver.reset_to"))
     }
 
     /// The current acceleration estimate, rad/s^2.

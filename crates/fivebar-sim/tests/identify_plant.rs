@@ -199,7 +199,9 @@ fn adaptive_hold(motion_gate: f64, hold: f64) -> AdaptiveRun {
         let truth = Vector2::new(st.theta[0], st.theta[1]);
         let measured = truth.map(|x| encoder.angle::<f64>(encoder.counts(x).unwrap()));
         let omega = if tick == 0 {
-            observer.reset_to(measured, Vector2::zeros());
+            observer
+                .reset_to(measured, Vector2::zeros())
+                .expect("finite readings");
             Vector2::zeros()
         } else {
             observer.update(measured).unwrap().omega
@@ -392,7 +394,9 @@ fn circle_angle_rms(
         let truth = Vector2::new(st.theta[0], st.theta[1]);
         let measured = truth.map(|x| encoder.angle::<f64>(encoder.counts(x).unwrap()));
         let omega = if tick == 0 {
-            observer.reset_to(measured, Vector2::zeros());
+            observer
+                .reset_to(measured, Vector2::zeros())
+                .expect("finite readings");
             Vector2::zeros()
         } else {
             observer.update(measured).unwrap().omega

@@ -692,7 +692,7 @@ class TrackingObserver:
     pole at ``bandwidth_hz``) sampled every ``dt`` seconds: angle and rate estimates from
     quantized angles, with no steady-state lag on ramps and parabolas."""
 
-    def __new__(cls, dt: float = 0.0025, bandwidth_hz: float = 50.0) -> "TrackingObserver": ...
+    def __new__(cls, dt: float = 0.0025, bandwidth_hz: float = 100.0) -> "TrackingObserver": ...
     def update(self, theta: _ArrayLike) -> Tuple[_FloatArray, _FloatArray]:
         """Feeds one measured angle pair (rad, unwrapped) and returns the filtered
         ``(theta, omega)``. The first call starts the observer at rest there."""

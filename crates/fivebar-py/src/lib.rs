@@ -15,7 +15,7 @@ mod traj;
 
 use pyo3::prelude::*;
 
-/// Wraps angles to (-pi, pi].
+/// Wraps angles to (-pi, pi]; refuses angles too large to wrap meaningfully.
 #[pyfunction]
 fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let a = convert::scalars(angle, "angle")?;
@@ -24,14 +24,7 @@ fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound
         py,
         n,
         &[&[]],
-        |i| {
-            let x = a.at(i);
-            if x.is_finite() {
-                Ok([fivebar_core::wrap_angle(x)])
-            } else {
-                Err(fivebar_core::Error::NonFinite { what: "angle" })
-            }
-        },
+        |i| fivebar_core::try_wrap_angle(a.at(i)).map(|w| [w]),
         |i| ("wrap_angle", format!("angle = {}", a.at(i.unwrap_or(0)))),
     )?)?;
     if n.is_none() {

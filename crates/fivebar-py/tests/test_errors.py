@@ -366,3 +366,23 @@ def test_anything_raises_value_or_type_error_or_works(junk):
         else:
             for a in out if isinstance(out, tuple) else (out,):
                 assert np.isfinite(a).all()
+
+
+@pytest.mark.parametrize("angle", [1e300, -1e19, 1e13])
+def test_wrap_angle_refuses_angles_too_large_to_wrap(angle):
+    """Past about 4.4e12 rad the float spacing exceeds a milliradian: wrapping would return
+    noise, so it is refused instead of returning a silent 0.0."""
+    with pytest.raises(fivebar.InvalidParameterError, match="angle"):
+        fivebar.wrap_angle(angle)
+
+
+@pytest.mark.parametrize("angle", [1e300, -1e19])
+def test_encoder_refuses_counts_that_do_not_fit(angle):
+    with pytest.raises(fivebar.InvalidParameterError, match="angle"):
+        fivebar.Encoder().counts(angle)
+
+
+def test_observer_reset_to_refuses_nan():
+    obs = fivebar.TrackingObserver()
+    with pytest.raises(fivebar.NonFiniteError):
+        obs.reset_to([float("nan"), 0.0], [0.0, 0.0])

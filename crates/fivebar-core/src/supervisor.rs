@@ -1,35 +1,4 @@
-//! A safety layer around any control law: it watches the measured angles and the law's
-//! output for what the rig cannot do or should not keep doing, falls back to damping, and
-//! stops for good when faults keep coming.
-//!
-//! # Policy
-//!
-//! - **Normal**: the wrapped law runs; every detector is armed.
-//! - **Safe** (on any fault): damping only, `τ = -D θ̇` (saturated), flagged as degraded,
-//!   with θ̇ the supervisor's own backward difference of the readings, taken as zero across
-//!   a jump (the caller's rate estimate is what a glitch corrupts: damping on it would drive
-//!   the rig). Only the jump detector stays armed (the law demands nothing, so a still
-//!   reading proves nothing, and tracking is not attempted). After `hold_ticks` ticks in a
-//!   row with no jump the law is reset (integrators cleared) and resumed: a fault that has
-//!   cleared stays cleared, one that has not is detected again.
-//! - **Rejoin** (the first `rejoin_ticks` of a resumed law): the path has moved on while
-//!   the rig was held, so the law is led back to it rather than thrown at it: its desired
-//!   point is the path less the error at the resume, `e0 (1 - s(x))` with `s` the cubic
-//!   smoothstep over the rejoin (rates and accelerations differentiated to match). The
-//!   detectors judge the law against that target.
-//! - **Stopped** (latched): zero torque once `max_faults` faults have come without
-//!   `forgive_ticks` fault-free ticks of the law between them. Only [`Controller::reset`]
-//!   leaves it: a rig that keeps faulting needs a person.
-//!
-//! # Limits
-//!
-//! Safe mode brakes only what it can see: a joint whose encoder is stuck reads no motion, so
-//! it coasts (on a horizontal rig nothing else stops it), and the law, when it resumes, may
-//! find the rig far from the path (`examples/faults.rs` measures this: a stuck encoder is
-//! better left to the law than to damping on the default rig). A tick that refuses a NaN
-//! reading does not call its law, so the supervisor sees the gap as a jump when readings
-//! return.
-
+//! A safety layer around any control law (see [`Supervisor`]).
 use nalgebra::{RealField, Vector2};
 
 use crate::control::{check_inputs, check_limit, saturate};
@@ -255,9 +224,41 @@ impl<T: RealField + Copy> Watch<T> {
     }
 }
 
-/// Any [`Controller`] with a safety layer: see the [module policy](self) for what it
-/// detects and does. It is itself a [`Controller`], so a [`crate::Tick`] runs it as it
-/// runs the bare law; [`Supervisor::status`] tells what happened at the last step.
+/// Any [`Controller`] with a safety layer. It is itself a [`Controller`], so a
+/// [`crate::Tick`] runs it as it runs the bare law; [`Supervisor::status`] tells what
+/// happened at the last step.
+///
+/// A safety layer around any control law: it watches the measured angles and the law's
+/// output for what the rig cannot do or should not keep doing, falls back to damping, and
+/// stops for good when faults keep coming.
+///
+/// # Policy
+///
+/// - **Normal**: the wrapped law runs; every detector is armed.
+/// - **Safe** (on any fault): damping only, `τ = -D θ̇` (saturated), flagged as degraded,
+///   with θ̇ the supervisor's own backward difference of the readings, taken as zero across
+///   a jump (the caller's rate estimate is what a glitch corrupts: damping on it would drive
+///   the rig). Only the jump detector stays armed (the law demands nothing, so a still
+///   reading proves nothing, and tracking is not attempted). After `hold_ticks` ticks in a
+///   row with no jump the law is reset (integrators cleared) and resumed: a fault that has
+///   cleared stays cleared, one that has not is detected again.
+/// - **Rejoin** (the first `rejoin_ticks` of a resumed law): the path has moved on while
+///   the rig was held, so the law is led back to it rather than thrown at it: its desired
+///   point is the path less the error at the resume, `e0 (1 - s(x))` with `s` the cubic
+///   smoothstep over the rejoin (rates and accelerations differentiated to match). The
+///   detectors judge the law against that target.
+/// - **Stopped** (latched): zero torque once `max_faults` faults have come without
+///   `forgive_ticks` fault-free ticks of the law between them. Only [`Controller::reset`]
+///   leaves it: a rig that keeps faulting needs a person.
+///
+/// # Limits
+///
+/// Safe mode brakes only what it can see: a joint whose encoder is stuck reads no motion, so
+/// it coasts (on a horizontal rig nothing else stops it), and the law, when it resumes, may
+/// find the rig far from the path (`examples/faults.rs` measures this: a stuck encoder is
+/// better left to the law than to damping on the default rig). A tick that refuses a NaN
+/// reading does not call its law, so the supervisor sees the gap as a jump when readings
+/// return.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Supervisor<T, C> {
     inner: C,

@@ -545,7 +545,7 @@ pub(crate) struct PyTrackingObserver {
 #[pymethods]
 impl PyTrackingObserver {
     #[new]
-    #[pyo3(signature = (dt = 0.0025, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ))]
+    #[pyo3(signature = (dt = 0.0025, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ), text_signature = "(dt=0.0025, bandwidth_hz=100.0)")]
     fn new(py: Python<'_>, dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
         TrackingObserver::new(dt, bandwidth_hz)
             .map(|inner| Self { inner })

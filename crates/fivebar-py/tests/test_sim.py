@@ -32,7 +32,8 @@ def test_simulate_returns_numpy_series_and_summary(logged, short_pd):
     for name in fivebar.Series.names():
         a = getattr(s, name)
         assert isinstance(a, np.ndarray) and a.shape == (len(s),), name
-        assert a.dtype == (bool if name in ("degraded", "saturated1", "saturated3") else np.float64)
+        dtype = {n: d for n, _, _, d in fivebar.Series.columns()}[name]
+        assert a.dtype == np.dtype(dtype), name
     np.testing.assert_allclose(np.diff(s.t), short_pd.control_period, rtol=1e-9)
     assert s.t[0] == 0.0
     np.testing.assert_allclose(s.error, np.hypot(s.pd_x - s.p_x, s.pd_y - s.p_y), rtol=1e-12)

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use fivebar_core::FiveBar;
 use fivebar_core::nalgebra::Vector2;
 use fivebar_sim::log::read_log;
-use fivebar_sim::record::{COLUMNS, Kind, Values};
+use fivebar_sim::record::{COLUMNS, Kind, Stored, Values};
 use fivebar_sim::{
     ControllerSpec, CtGains, ImpedanceGains, PdGains, Scenario, ScoreWindow, Series,
     VelocityEstimate,
@@ -755,7 +755,12 @@ pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
             Kind::F64 => "float64",
             Kind::Bool => "bool",
         };
-        (c.name, c.unit, c.doc, dtype)
+        let stored = match c.stored {
+            Stored::F64 => "float64",
+            Stored::F32 => "float32",
+            Stored::Bool => "bool",
+        };
+        (c.name, c.unit, c.doc, dtype, stored)
     });
     PyTuple::new(py, rows)
 }

@@ -243,9 +243,10 @@ def test_identify_log_gives_finite_results(logged_run):
 
 
 def test_identify_log_equals_identify_on_the_logged_columns(logged_run):
-    """The log path reads the record's encoder readings and applied torques, nothing else."""
+    """The log path reads the record's encoder readings and applied torques (as the log
+    stores them), nothing else."""
     sc, run, path = logged_run
-    s = run.series
+    s = run.series.as_logged()
     theta = np.column_stack([s.theta1_meas, s.theta3_meas])
     tau = np.column_stack([s.tau1, s.tau3])
     for friction in (True, False):

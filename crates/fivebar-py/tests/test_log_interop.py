@@ -1,6 +1,8 @@
-"""The simulator's logs read by the official MCAP reader (CRCs validated), every message
-valid against its channel's JSON Schema (jsonschema), the record channel equal to the run's
-series, and the scene against Foxglove's own schema."""
+"""The simulator's logs read by the official readers: the MCAP reader with CRCs validated,
+its summary and statistics against the run, the record decoded by the official protobuf
+support (`mcap-protobuf-support`, from the descriptor the log carries) and equal to the
+run's series as the log stores it, every scene message valid against Foxglove's own JSON
+Schema (jsonschema), and damage reported as damage."""
 
 import json
 
@@ -8,6 +10,7 @@ import jsonschema
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 import fivebar
 
@@ -26,51 +29,86 @@ def test_official_reader_validates_crcs_and_counts(run):
         assert summary is not None and summary.statistics is not None
         topics = {c.topic: c for c in summary.channels.values()}
         assert set(topics) == {"/record", "/scene"}
+        encodings = {t: (c.message_encoding, summary.schemas[c.schema_id].encoding) for t, c in topics.items()}
+        assert encodings == {"/record": ("protobuf", "protobuf"), "/scene": ("json", "jsonschema")}
         counts = summary.statistics.channel_message_counts
         assert counts[topics["/record"].id] == len(run.series)
+        assert summary.statistics.message_start_time == 0
+        assert summary.statistics.message_end_time == round(run.series.t[-1] * 1e9)
+        # One chunk for the schemas, then one per simulated second, their time spans in order.
+        spans = [(c.message_start_time, c.message_end_time) for c in summary.chunk_indexes[1:]]
+        assert len(spans) == 3 and spans == sorted(spans)
         seen = {"/record": 0, "/scene": 0}
         for schema, channel, message in reader.iter_messages():
             seen[channel.topic] += 1
-            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
         assert seen["/record"] == len(run.series)
         assert seen["/scene"] == counts[topics["/scene"].id]
 
 
-def test_every_message_matches_its_schema_and_the_series(run):
+def test_the_record_decodes_with_the_official_protobuf_support(run):
+    """Every record message, decoded from the log's own descriptor, holds every column at
+    its tick: the time and the encoder readings exactly, other floats as float32, flags as
+    they were."""
+    rows = []
+    with open(run.log, "rb") as f:
+        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages(topics=["/record"]):
+            assert schema.name == "fivebar.Record"
+            assert message.log_time == round(decoded.t * 1e9)
+            rows.append(decoded)
+    assert len(rows) == len(run.series)
+    fields = [f.name for f in rows[0].DESCRIPTOR.fields]
+    assert fields == list(fivebar.Series.names())
+    logged = run.series.as_logged()
+    for name, unit, doc, dtype in fivebar.Series.columns():
+        field = rows[0].DESCRIPTOR.fields_by_name[name]
+        column = np.array([getattr(r, name) for r in rows], dtype=dtype)
+        ours = getattr(run.series, name)
+        if fivebar.Series.logged_dtypes()[name] == "float64":
+            assert field.type == field.TYPE_DOUBLE, name
+            np.testing.assert_array_equal(column, ours)
+        elif dtype == "float64":
+            assert field.type == field.TYPE_FLOAT, name
+            # Rounded to float32 (numpy's own rounding as the reference), and so within half
+            # a float32 ulp of the series.
+            np.testing.assert_array_equal(column, ours.astype(np.float32).astype(np.float64), err_msg=name)
+            np.testing.assert_allclose(column, ours, rtol=2**-24, atol=0, err_msg=name)
+        else:
+            assert field.type == field.TYPE_BOOL, name
+            np.testing.assert_array_equal(column, ours, err_msg=name)
+        np.testing.assert_array_equal(column, getattr(logged, name), err_msg=name)
+
+
+def test_every_scene_message_matches_foxglove_schema(run):
     with open(run.log, "rb") as f:
         reader = make_reader(f, validate_crcs=True)
-        validators = {}
-        rows = []
-        for schema, channel, message in reader.iter_messages():
-            if channel.topic not in validators:
+        validator = None
+        n = 0
+        for schema, channel, message in reader.iter_messages(topics=["/scene"]):
+            if validator is None:
                 doc = json.loads(schema.data)
-                assert doc["title"] == schema.name
+                assert doc["title"] == schema.name == "foxglove.SceneUpdate"
                 cls = jsonschema.validators.validator_for(doc)
                 cls.check_schema(doc)
-                validators[channel.topic] = cls(doc)
-            msg = json.loads(message.data)
-            validators[channel.topic].validate(msg)
-            if channel.topic == "/record":
-                rows.append(msg)
-                assert message.log_time == round(msg["t"] * 1e9)
-    assert [n for n, *_ in fivebar.Series.columns()] == list(fivebar.Series.names())
-    for name, unit, doc, dtype in fivebar.Series.columns():
-        column = np.array([r[name] for r in rows], dtype=dtype)
-        np.testing.assert_array_equal(column, getattr(run.series, name), err_msg=name)
-    scene_schema = validators["/scene"].schema
-    assert scene_schema["title"] == "foxglove.SceneUpdate"
+                validator = cls(doc)
+            validator.validate(json.loads(message.data))
+            n += 1
+    assert n > 0
 
 
-def test_a_flipped_byte_in_a_chunk_fails_the_crc(run, tmp_path):
-    """A corrupt chunk is caught by the official reader's CRC check."""
+def test_a_flipped_byte_in_a_middle_chunk_is_corruption(run, tmp_path):
+    """A damaged chunk with more of the file after it is caught by the official reader's
+    CRC check, and `read_run` reports it as corruption, not as a shorter run."""
     data = bytearray(run.log.read_bytes())
     with open(run.log, "rb") as f:
         chunks = make_reader(f).get_summary().chunk_indexes
     middle = chunks[len(chunks) // 2]
-    at = middle.chunk_start_offset + middle.chunk_length - 20
+    at = middle.chunk_start_offset + middle.chunk_length // 2
     data[at] ^= 0xFF
     bad = tmp_path / "corrupt.mcap"
     bad.write_bytes(bytes(data))
     with open(bad, "rb") as f, pytest.raises(Exception):
         for _ in make_reader(f, validate_crcs=True).iter_messages():
             pass
+    with pytest.raises(fivebar.SimulationError, match="corrupt"):
+        fivebar.read_run(bad)

@@ -61,11 +61,12 @@ def test_series_follow_the_model(logged, short_pd):
 def test_read_run_equals_the_returned_series(logged, short_pd):
     log = fivebar.read_run(logged.log)
     assert log.complete
-    assert log.series.equals(logged.series)
+    assert log.series.equals(logged.series.as_logged())
+    assert not log.series.equals(logged.series)
     steps = short_pd.steps
     every = round(short_pd.control_rate / short_pd.scene_rate)
     assert log.message_counts == {"/record": steps, "/scene": (steps - 1) // every + 1}
-    assert log.format == 2
+    assert log.format == 3
     assert log.scenario["controller"]["kind"] == "pd"
     assert log.scenario["controller"]["kp"] == short_pd.controller.kp
     assert log.scenario["control_rate"] == short_pd.control_rate
@@ -82,7 +83,7 @@ def test_read_run_of_a_truncated_log(logged, tmp_path):
     n = len(log.series)
     # Chunks close every simulated second: at least the first one survives.
     assert 400 <= n < len(logged.series)
-    full = logged.series
+    full = logged.series.as_logged()
     for name in fivebar.Series.names():
         np.testing.assert_array_equal(getattr(log.series, name), getattr(full, name)[:n])
 
@@ -128,7 +129,7 @@ def test_read_run_of_a_killed_run(tmp_path):
     # tick is the long run's.
     short = long.replace(trajectory=fivebar.Circle.paper(60.0))
     assert n <= 59.5 * short.control_rate
-    full = fivebar.simulate(short).series
+    full = fivebar.simulate(short).series.as_logged()
     for name in fivebar.Series.names():
         np.testing.assert_array_equal(getattr(log.series, name), getattr(full, name)[:n])
 

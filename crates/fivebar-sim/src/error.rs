@@ -22,14 +22,23 @@ pub enum SimError {
     Log {
         /// The file.
         path: PathBuf,
-        /// What failed.
-        message: String,
+        /// What failed: the I/O, MCAP or encoding error (also as [`std::error::Error::source`]).
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
-    /// A log being read is not one this crate wrote, or is damaged beyond its last
-    /// complete chunk.
+    /// A log being read is not one this crate wrote, or of a format it cannot read.
     LogFormat {
         /// What is wrong.
         message: String,
+    },
+    /// A log being read is damaged before its end: a chunk whose CRC does not match, or one
+    /// that does not decompress or parse, with more of the file after it. (A log that merely
+    /// stops part way, as a killed run's does, is not corrupt: its complete chunks read.)
+    LogCorrupt {
+        /// Record messages read before the damaged chunk (every one of them intact: a chunk's
+        /// CRC is checked before its messages are read).
+        ticks_read: usize,
+        /// The MCAP reader's error.
+        source: mcap::McapError,
     },
     /// The plant left the model's validity: its loop opened or its state is not finite.
     PlantDiverged {
@@ -59,10 +68,15 @@ impl fmt::Display for SimError {
                 f,
                 "scenario setting {name} = {value} is invalid: expected {expected}"
             ),
-            Self::Log { path, message } => {
-                write!(f, "MCAP log {}: {message}", path.display())
+            Self::Log { path, source } => {
+                write!(f, "MCAP log {}: {source}", path.display())
             }
             Self::LogFormat { message } => write!(f, "unreadable MCAP log: {message}"),
+            Self::LogCorrupt { ticks_read, source } => write!(
+                f,
+                "corrupt MCAP log: damaged after {ticks_read} intact record messages, with more \
+                 of the file after the damage ({source})"
+            ),
             Self::PlantDiverged { time, gap } => write!(
                 f,
                 "the plant diverged at t = {time:.4} s (loop gap at P {gap:.3e} m)"
@@ -78,6 +92,8 @@ impl std::error::Error for SimError {
         match self {
             Self::Core(e) => Some(e),
             Self::Identify(e) => Some(e),
+            Self::Log { source, .. } => Some(source.as_ref()),
+            Self::LogCorrupt { source, .. } => Some(source),
             _ => None,
         }
     }

@@ -2,7 +2,7 @@
 //!
 //! The `record!` invocation below is the only list of the record's columns. It generates
 //! the per-tick [`Sample`], the column-wise [`Series`] and its `push`, and the [`COLUMNS`]
-//! table (name, unit, meaning, type) from which the log's schema, the log reader and the
+//! table (name, unit, meaning, type, how the log stores it) from which the log's schema, the log reader and the
 //! Python binding's numpy columns are all derived.
 
 use serde::{Deserialize, Serialize};
@@ -13,6 +13,20 @@ pub enum Kind {
     /// A float64 value.
     F64,
     /// A flag.
+    Bool,
+}
+
+/// How the log stores a column's values (the in-memory [`Series`] is always f64 or bool).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stored {
+    /// Exactly, as a double: the time, whose ticks must stay exact over long runs, and the
+    /// encoder readings, which identification differentiates (f32 would add a 1/1600 of a
+    /// count of noise to them).
+    F64,
+    /// As a single-precision float (7 significant digits): every other value. The plant is
+    /// itself single precision, so its states lose nothing; the log is half the size.
+    F32,
+    /// As a flag.
     Bool,
 }
 
@@ -27,6 +41,8 @@ pub struct Column {
     pub doc: &'static str,
     /// The type of its values.
     pub kind: Kind,
+    /// How the log stores them.
+    pub stored: Stored,
 }
 
 /// A column's values, moved out of a [`Series`].
@@ -50,6 +66,48 @@ impl From<Vec<bool>> for Values {
     }
 }
 
+/// One value of a sample's column, by reference (see [`Sample::fields_mut`]).
+#[derive(Debug)]
+pub enum FieldMut<'a> {
+    /// A float64 column.
+    F64(&'a mut f64),
+    /// A flag.
+    Bool(&'a mut bool),
+}
+
+impl<'a> From<&'a mut f64> for FieldMut<'a> {
+    fn from(v: &'a mut f64) -> Self {
+        Self::F64(v)
+    }
+}
+
+impl<'a> From<&'a mut bool> for FieldMut<'a> {
+    fn from(v: &'a mut bool) -> Self {
+        Self::Bool(v)
+    }
+}
+
+/// One value of a sample's column (see [`Sample::values`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scalar {
+    /// A float64 value.
+    F64(f64),
+    /// A flag.
+    Bool(bool),
+}
+
+impl From<f64> for Scalar {
+    fn from(v: f64) -> Self {
+        Self::F64(v)
+    }
+}
+
+impl From<bool> for Scalar {
+    fn from(v: bool) -> Self {
+        Self::Bool(v)
+    }
+}
+
 trait KindOf {
     const KIND: Kind;
 }
@@ -62,8 +120,24 @@ impl KindOf for bool {
     const KIND: Kind = Kind::Bool;
 }
 
+trait StoredAs {
+    const STORED: Stored;
+}
+
+impl StoredAs for f64 {
+    const STORED: Stored = Stored::F64;
+}
+
+impl StoredAs for f32 {
+    const STORED: Stored = Stored::F32;
+}
+
+impl StoredAs for bool {
+    const STORED: Stored = Stored::Bool;
+}
+
 macro_rules! record {
-    ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty, $unit:literal; )+) => {
+    ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty => $store:ty, $unit:literal; )+) => {
         /// One control tick's record, taken at the tick (before its torque is applied).
         /// Angles in rad, rates in rad/s, torques in N m, positions in m, forces in N; joints
         /// numbered as in the paper (1 and 3 active, 2 and 4 passive). A column missing from
@@ -72,6 +146,18 @@ macro_rules! record {
         #[serde(default)]
         pub struct Sample {
             $( $(#[doc = $doc])+ pub $name: $ty, )+
+        }
+
+        impl Sample {
+            /// The values in [`COLUMNS`] order.
+            pub fn values(&self) -> [Scalar; COLUMNS.len()] {
+                [$( Scalar::from(self.$name) ),+]
+            }
+
+            /// The fields in [`COLUMNS`] order, to set by column index.
+            pub fn fields_mut(&mut self) -> [FieldMut<'_>; COLUMNS.len()] {
+                [$( FieldMut::from(&mut self.$name) ),+]
+            }
         }
 
         /// One [`Sample`] per control tick, column by column (see [`COLUMNS`]).
@@ -104,6 +190,7 @@ macro_rules! record {
                 unit: $unit,
                 doc: concat!($($doc),+).trim_ascii(),
                 kind: <$ty as KindOf>::KIND,
+                stored: <$store as StoredAs>::STORED,
             }, )+
         ];
     };
@@ -111,77 +198,77 @@ macro_rules! record {
 
 record! {
     /// Simulated time, s.
-    t: f64, "s";
+    t: f64 => f64, "s";
     /// θ1 (active, at A), unwrapped.
-    theta1: f64, "rad";
+    theta1: f64 => f32, "rad";
     /// θ3 (active, at C), unwrapped.
-    theta3: f64, "rad";
+    theta3: f64 => f32, "rad";
     /// θ2 (passive, link 2 relative to link 1), wrapped to (-π, π].
-    theta2: f64, "rad";
+    theta2: f64 => f32, "rad";
     /// θ4 (passive, link 4 relative to link 3), wrapped to (-π, π].
-    theta4: f64, "rad";
+    theta4: f64 => f32, "rad";
     /// θ1 as the controller read it (the encoder's reading: quantized, less its zero offset).
-    theta1_meas: f64, "rad";
+    theta1_meas: f64 => f64, "rad";
     /// θ3 as the controller read it.
-    theta3_meas: f64, "rad";
+    theta3_meas: f64 => f64, "rad";
     /// True θ̇1.
-    omega1: f64, "rad/s";
+    omega1: f64 => f32, "rad/s";
     /// True θ̇3.
-    omega3: f64, "rad/s";
+    omega3: f64 => f32, "rad/s";
     /// θ̇1 as the controller estimated it.
-    omega1_est: f64, "rad/s";
+    omega1_est: f64 => f32, "rad/s";
     /// θ̇3 as the controller estimated it.
-    omega3_est: f64, "rad/s";
+    omega3_est: f64 => f32, "rad/s";
     /// Torque the law asked for at A, before saturation.
-    tau1_cmd: f64, "N m";
+    tau1_cmd: f64 => f32, "N m";
     /// Torque the law asked for at C, before saturation.
-    tau3_cmd: f64, "N m";
+    tau3_cmd: f64 => f32, "N m";
     /// Torque applied at A (saturated), held until the next tick.
-    tau1: f64, "N m";
+    tau1: f64 => f32, "N m";
     /// Torque applied at C (saturated), held until the next tick.
-    tau3: f64, "N m";
+    tau3: f64 => f32, "N m";
     /// Desired P, x.
-    pd_x: f64, "m";
+    pd_x: f64 => f32, "m";
     /// Desired P, y.
-    pd_y: f64, "m";
+    pd_y: f64 => f32, "m";
     /// Actual P (midpoint of the two chains' tips), x.
-    p_x: f64, "m";
+    p_x: f64 => f32, "m";
     /// Actual P, y.
-    p_y: f64, "m";
+    p_y: f64 => f32, "m";
     /// Tracking error |P_d - P|.
-    error: f64, "m";
+    error: f64 => f32, "m";
     /// The law fell back to its degraded form (near a singularity).
-    degraded: bool, "";
+    degraded: bool => bool, "";
     /// The motor at A saturated.
-    saturated1: bool, "";
+    saturated1: bool => bool, "";
     /// The motor at C saturated.
-    saturated3: bool, "";
+    saturated3: bool => bool, "";
     /// Loop-closure gap at P (distance between the chains' tips).
-    gap: f64, "m";
+    gap: f64 => f32, "m";
     /// Force from outside acting on P (the scenario's force field), x, held over the tick.
-    f_ext_x: f64, "N";
+    f_ext_x: f64 => f32, "N";
     /// Force from outside acting on P, y.
-    f_ext_y: f64, "N";
+    f_ext_y: f64 => f32, "N";
     /// Static force the applied torques exert at P on the model, `J⁻ᵀ τ`, x (zero near a
     /// type I singularity).
-    f_cmd_x: f64, "N";
+    f_cmd_x: f64 => f32, "N";
     /// Static force of the applied torques at P, y.
-    f_cmd_y: f64, "N";
+    f_cmd_y: f64 => f32, "N";
     /// Outside force on P estimated from the torques and the observer's acceleration
     /// (`FiveBar::estimate_force`), x: unfiltered, a count's jump in acceleration shows.
-    f_est_x: f64, "N";
+    f_est_x: f64 => f32, "N";
     /// Estimated outside force on P, y.
-    f_est_y: f64, "N";
+    f_est_y: f64 => f32, "N";
     /// An injected fault (`Scenario::faults`) is active at this tick.
-    fault_active: bool, "";
+    fault_active: bool => bool, "";
     /// The tick refused its input (e.g. a NaN reading) and commanded zero torque.
-    tick_error: bool, "";
+    tick_error: bool => bool, "";
     /// The supervisor's mode after the tick: 0 normal (or no supervisor), 1 safe (damping
     /// only), 2 stopped (zero torque, latched).
-    supervisor_mode: f64, "";
+    supervisor_mode: f64 => f32, "";
     /// The fault the supervisor detected at this tick: 0 none, 1 angle jump, 2 stale
     /// reading, 3 tracking error, 4 saturation (`fivebar_core::Fault::code`).
-    supervisor_event: f64, "";
+    supervisor_event: f64 => f32, "";
 }
 
 impl Series {

@@ -1,12 +1,15 @@
 //! MCAP logs: what a run writes reads back with the `mcap` crate's own readers, message for
-//! message equal to the runner's series, every message valid against its channel's JSON
-//! Schema; a log cut short still gives back every completed chunk.
+//! message equal to the runner's series as the log stores it, the record's protobuf
+//! descriptor naming every column, every scene message valid against Foxglove's JSON Schema;
+//! a log cut short still gives back every completed chunk, and a damaged one says so.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
-use fivebar_sim::log::{LOG_FORMAT, METADATA_NAME, RECORD, SCENE, TOPICS, read_log};
-use fivebar_sim::record::{COLUMNS, Values};
+use fivebar_sim::log::{
+    LOG_FORMAT, METADATA_NAME, RECORD, RECORD_SCHEMA_NAME, SCENE, TOPICS, as_logged, read_log,
+};
+use fivebar_sim::record::{COLUMNS, Series, Stored, Values};
 use fivebar_sim::{ControllerSpec, RunResult, Scenario, SimError, run};
 use mcap::read::{MessageStream, Options};
 use serde_json::Value;
@@ -110,6 +113,43 @@ fn validate(schema: &Value, v: &Value, at: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// The record's schema, decoded as protobuf's own `FileDescriptorSet`: one message
+/// `fivebar.Record` with one field per column, in order, numbered from 1, typed as the
+/// column is stored, each with its unit in its comment.
+fn check_descriptor(data: &[u8]) {
+    use prost::Message;
+    use prost_types::field_descriptor_proto::Type;
+    let set = prost_types::FileDescriptorSet::decode(data).expect("a FileDescriptorSet");
+    assert_eq!(set.file.len(), 1);
+    let file = &set.file[0];
+    assert_eq!(file.syntax(), "proto3");
+    let full = format!("{}.{}", file.package(), file.message_type[0].name());
+    assert_eq!(full, RECORD_SCHEMA_NAME);
+    let fields = &file.message_type[0].field;
+    assert_eq!(fields.len(), COLUMNS.len());
+    let comments = &file.source_code_info.as_ref().expect("comments").location;
+    for (i, (f, c)) in fields.iter().zip(COLUMNS).enumerate() {
+        assert_eq!(f.name(), c.name);
+        assert_eq!(f.number(), i as i32 + 1);
+        let want = match c.stored {
+            Stored::F64 => Type::Double,
+            Stored::F32 => Type::Float,
+            Stored::Bool => Type::Bool,
+        };
+        assert_eq!(f.r#type(), want, "{}", c.name);
+        let comment = comments
+            .iter()
+            .find(|l| l.path == [4, 0, 2, i as i32])
+            .map(|l| l.leading_comments());
+        assert!(
+            comment
+                .is_some_and(|t| t.contains(c.unit) && t.contains(&c.doc[..10.min(c.doc.len())])),
+            "{}",
+            c.name
+        );
+    }
+}
+
 /// Channels, counts, order, schemas, metadata and values of a whole log, read with the
 /// `mcap` crate's summary and message readers.
 #[test]
@@ -128,15 +168,26 @@ fn log_reads_back_equal_to_the_series() {
     let topics: BTreeSet<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
     assert_eq!(topics, TOPICS.iter().map(|t| t.to_string()).collect());
     for c in summary.channels.values() {
-        assert_eq!(c.message_encoding, "json");
         let schema = c.schema.as_ref().expect("every channel has a schema");
-        assert_eq!(schema.encoding, "jsonschema");
-        let parsed: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
-        assert_eq!(
-            parsed["title"],
-            Value::String(schema.name.clone()),
-            "name = title"
-        );
+        if c.topic == SCENE {
+            assert_eq!(
+                (c.message_encoding.as_str(), schema.encoding.as_str()),
+                ("json", "jsonschema")
+            );
+            let parsed: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
+            assert_eq!(
+                parsed["title"],
+                Value::String(schema.name.clone()),
+                "name = title"
+            );
+        } else {
+            assert_eq!(
+                (c.message_encoding.as_str(), schema.encoding.as_str()),
+                ("protobuf", "protobuf")
+            );
+            assert_eq!(schema.name, RECORD_SCHEMA_NAME);
+            check_descriptor(&schema.data);
+        }
         let expected = if c.topic == SCENE { scenes } else { steps };
         assert_eq!(
             stats.channel_message_counts[&c.id], expected as u64,
@@ -178,7 +229,7 @@ fn log_reads_back_equal_to_the_series() {
         summary
             .chunk_indexes
             .iter()
-            .all(|c| c.compressed_size < c.uncompressed_size / 3)
+            .all(|c| c.compressed_size < c.uncompressed_size / 2)
     );
     assert_eq!(summary.metadata_indexes.len(), 1);
 
@@ -192,11 +243,17 @@ fn log_reads_back_equal_to_the_series() {
         assert!(m.log_time >= last, "log time goes back");
         last = m.log_time;
         assert_eq!(m.publish_time, m.log_time);
-        let schema = schemas.entry(m.channel.topic.clone()).or_insert_with(|| {
-            serde_json::from_slice(&m.channel.schema.as_ref().expect("schema").data).expect("JSON")
-        });
-        let v: Value = serde_json::from_slice(&m.data).expect("message is JSON");
-        validate(schema, &v, &m.channel.topic).unwrap_or_else(|e| panic!("{e}"));
+        let v = if m.channel.topic == SCENE {
+            let schema = schemas.entry(m.channel.topic.clone()).or_insert_with(|| {
+                serde_json::from_slice(&m.channel.schema.as_ref().expect("schema").data)
+                    .expect("JSON")
+            });
+            let v: Value = serde_json::from_slice(&m.data).expect("message is JSON");
+            validate(schema, &v, &m.channel.topic).unwrap_or_else(|e| panic!("{e}"));
+            v
+        } else {
+            Value::Null
+        };
         let k = per_topic.get(&m.channel.topic).map_or(0, Vec::len);
         let tick = if m.channel.topic == SCENE { 13 * k } else { k };
         assert_eq!(m.log_time, (r.series.t[tick] * 1e9).round() as u64);
@@ -208,27 +265,43 @@ fn log_reads_back_equal_to_the_series() {
     }
     assert_eq!(per_topic[RECORD].len(), steps);
     assert_eq!(per_topic[SCENE].len(), scenes);
-    // The record's schema names every column, and every message holds each column's value
-    // at its tick exactly.
-    let record_schema = &schemas[RECORD];
-    let rec = &per_topic[RECORD];
+    // Every record message holds each column's value at its tick as the log stores it: the
+    // time exactly, floats rounded to f32 (checked here against a rounding of its own).
+    let back = read_log(&bytes).expect("reads");
     for (column, values) in r.series.clone().into_columns() {
-        assert!(
-            record_schema["required"]
-                .as_array()
-                .is_some_and(|a| a.iter().any(|n| n == column.name)),
-            "{} not required by the schema",
-            column.name
-        );
-        for (k, msg) in rec.iter().enumerate() {
-            let v = &msg[column.name];
-            match &values {
-                Values::F64(x) => assert_eq!(v.as_f64(), Some(x[k]), "{} at {k}", column.name),
-                Values::Bool(x) => assert_eq!(v.as_bool(), Some(x[k]), "{} at {k}", column.name),
+        let read = back.series.clone().into_columns();
+        let (_, got) = read
+            .iter()
+            .find(|(c, _)| c.name == column.name)
+            .expect("column");
+        match (&values, got, column.stored) {
+            (Values::F64(x), Values::F64(y), Stored::F64) => assert_eq!(x, y, "{}", column.name),
+            (Values::F64(x), Values::F64(y), Stored::F32) => {
+                for (k, (a, b)) in x.iter().zip(y).enumerate() {
+                    let rel = (a - b).abs() / a.abs().max(f64::MIN_POSITIVE);
+                    assert!(
+                        rel <= 0.5 * f64::from(f32::EPSILON),
+                        "{} at {k}: {a} vs {b}",
+                        column.name
+                    );
+                    assert_eq!(
+                        *b,
+                        f64::from(*b as f32),
+                        "{} at {k} is not an f32",
+                        column.name
+                    );
+                }
             }
+            (Values::Bool(x), Values::Bool(y), Stored::Bool) => assert_eq!(x, y, "{}", column.name),
+            _ => panic!("{}: kind and storage disagree", column.name),
         }
     }
-    assert_eq!(COLUMNS.len() + 1, rec[0].as_object().map_or(0, |o| o.len()));
+    let mut expected = Series::default();
+    for k in 0..steps {
+        expected.push(&as_logged(&r.series.get(k).expect("tick")));
+    }
+    assert_eq!(back.series, expected);
+    assert!(back.series.t == r.series.t);
     // The scene draws the linkage at 30 Hz and the path at the first scene of each chunk
     // (ticks 0, 403, 806: the first multiples of 13 past each second).
     let scene = &per_topic[SCENE];
@@ -239,10 +312,8 @@ fn log_reads_back_equal_to_the_series() {
     assert_eq!(drawn(32), Some(1));
     assert_eq!(drawn(62), Some(2));
 
-    // The crate's own reader gives back the series exactly, and the metadata.
-    let back = read_log(&bytes).expect("reads");
+    // The metadata.
     assert!(back.complete);
-    assert_eq!(back.series, r.series);
     let md = &back.metadata;
     for key in [
         "crate_version",
@@ -303,9 +374,66 @@ fn log_cut_short_reads_back_its_complete_chunks() {
             back.metadata.contains_key("scenario"),
             "metadata precedes the chunks"
         );
-        assert_eq!(back.series.t[..], r.series.t[..k]);
-        assert_eq!(back.series.error[..], r.series.error[..k]);
-        assert_eq!(back.series.tau1[..], r.series.tau1[..k]);
+        for i in 0..k {
+            let want = as_logged(&r.series.get(i).expect("tick"));
+            assert_eq!(back.series.get(i), Some(want), "tick {i}");
+        }
+    }
+}
+
+/// Cut anywhere, a log reads as a shorter run, never as a corrupt one: every prefix from
+/// the end of the first chunk on, in steps of 997 bytes.
+#[test]
+fn every_cut_is_a_torn_end_not_corruption() {
+    let (_, _, bytes) = logged_run("cuts.mcap");
+    let mut last = 0;
+    for cut in (2000..bytes.len()).step_by(997) {
+        match read_log(&bytes[..cut]) {
+            Ok(back) => {
+                assert!(!back.complete, "cut at {cut}");
+                assert!(
+                    back.series.len() >= last,
+                    "cut at {cut}: fewer ticks than a shorter cut"
+                );
+                last = back.series.len();
+            }
+            Err(e) => panic!("cut at {cut} of {}: {e}", bytes.len()),
+        }
+    }
+    assert!(last >= 800);
+}
+
+/// A flipped byte inside any chunk but the last is damage with more after it:
+/// `SimError::LogCorrupt`, naming how far the reading got, never a shorter run. (The
+/// official readers find the same with their CRC check: `test_log_interop.py`.)
+#[test]
+fn a_flipped_byte_in_a_middle_chunk_is_corruption() {
+    let (_, _, bytes) = logged_run("flip.mcap");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("parses")
+        .expect("summary");
+    let chunks = &summary.chunk_indexes;
+    assert_eq!(chunks.len(), 4);
+    for (k, chunk) in chunks.iter().enumerate().skip(1) {
+        // A byte in the compressed records, past the chunk's header.
+        let at = (chunk.chunk_start_offset + chunk.chunk_length / 2) as usize;
+        let mut bad = bytes.clone();
+        bad[at] ^= 0x5A;
+        match read_log(&bad) {
+            Err(e @ SimError::LogCorrupt { .. }) => {
+                let SimError::LogCorrupt { ticks_read, .. } = e else {
+                    unreachable!()
+                };
+                // Everything before the damaged chunk was read, and at most that chunk.
+                assert!(
+                    (400 * (k - 1)..=400 * k).contains(&ticks_read),
+                    "chunk {k}: {ticks_read}"
+                );
+                assert!(e.to_string().contains("corrupt"), "{e}");
+                assert!(std::error::Error::source(&e).is_some());
+            }
+            other => panic!("chunk {k}: expected LogCorrupt, got {other:?}"),
+        }
     }
 }
 
@@ -351,13 +479,31 @@ fn killed_run_leaves_its_complete_chunks() {
         !matches!(mcap::Summary::read(&bytes), Ok(Some(_))),
         "no summary"
     );
+    // The chunks on disk, counted record by record: the one with the schemas, then one per
+    // flushed second.
+    let complete_chunks =
+        mcap::read::LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into())
+            .expect("reader")
+            .take_while(Result::is_ok)
+            .filter(|r| matches!(r, Ok(mcap::records::Record::Chunk { .. })))
+            .count();
+    assert_eq!(complete_chunks, 3, "schemas + two flushed seconds");
     let back = read_log(&bytes).expect("a killed run's log reads");
     assert!(!back.complete);
-    assert_eq!(back.series.len(), 800, "two flushed seconds");
+    assert_eq!(
+        back.series.len(),
+        400 * (complete_chunks - 1),
+        "every tick of those chunks"
+    );
     let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
     s.duration = 2.5;
     let whole = run(&s, None).expect("run");
-    assert_eq!(back.series.p_x[..], whole.series.p_x[..800]);
+    for i in 0..back.series.len() {
+        assert_eq!(
+            back.series.get(i),
+            whole.series.get(i).map(|x| as_logged(&x))
+        );
+    }
 }
 
 /// Bytes that are not an MCAP log are an error, not an empty run.
@@ -402,10 +548,18 @@ fn unwritable_log_path_fails_before_the_run() {
         },
     );
     match r {
-        Err(SimError::Log { path, message }) => {
-            assert_eq!(path, bad);
-            assert!(!message.is_empty());
-            let text = SimError::Log { path, message }.to_string();
+        Err(e @ SimError::Log { .. }) => {
+            let SimError::Log { path, source } = &e else {
+                unreachable!()
+            };
+            assert_eq!(path, &bad);
+            // The I/O error itself, as the source.
+            let io = source
+                .downcast_ref::<std::io::Error>()
+                .expect("an I/O error");
+            assert!(!io.to_string().is_empty());
+            assert!(std::error::Error::source(&e).is_some());
+            let text = e.to_string();
             assert!(text.contains("run.mcap"), "{text}");
         }
         other => panic!("expected a log error, got {other:?}"),
@@ -431,6 +585,26 @@ fn format_1_logs_still_read() {
     for k in 0..41 {
         assert!((back.series.theta1[k] - now.series.theta1[k]).abs() < 1e-9);
         assert!((back.series.p_y[k] - now.series.p_y[k]).abs() < 1e-9);
+        assert_eq!(back.series.saturated3[k], now.series.saturated3[k]);
+    }
+}
+
+/// A log of format 2 (the record as JSON), written before the record became protobuf,
+/// reads back exactly (JSON kept every digit) and agrees with the same run made now.
+#[test]
+fn format_2_logs_still_read() {
+    let bytes = include_bytes!("data/format2.mcap");
+    let back = read_log(bytes).expect("a format-2 log reads");
+    assert_eq!(back.format, 2);
+    assert!(back.complete);
+    assert_eq!(back.series.len(), 41);
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 0.1;
+    let now = run(&s, None).expect("run");
+    assert_eq!(back.series.t, now.series.t);
+    for k in 0..41 {
+        assert!((back.series.theta1[k] - now.series.theta1[k]).abs() < 1e-9);
+        assert!((back.series.tau3[k] - now.series.tau3[k]).abs() < 1e-9);
         assert_eq!(back.series.saturated3[k], now.series.saturated3[k]);
     }
 }

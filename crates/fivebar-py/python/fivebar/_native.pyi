@@ -19,7 +19,7 @@ import numpy.typing as npt
 __version__: str
 """Version of the library."""
 
-SERIES_COLUMNS: Tuple[Tuple[str, str, str, str], ...]
+SERIES_COLUMNS: Tuple[Tuple[str, str, str, str, str], ...]
 """The run record's columns as (name, unit, meaning, dtype), in order: the one list
 :class:`fivebar.Series`, the simulator's series and its logs are made from."""
 

@@ -58,7 +58,24 @@ class Series:
     @staticmethod
     def columns() -> Tuple[Tuple[str, str, str, str], ...]:
         """Each column as (name, unit, meaning, dtype)."""
-        return tuple(_native.SERIES_COLUMNS)
+        return tuple(c[:4] for c in _native.SERIES_COLUMNS)
+
+    @staticmethod
+    def logged_dtypes() -> Dict[str, str]:
+        """How an MCAP log stores each column: ``float64`` (the time), ``float32`` (every
+        other value) or ``bool``."""
+        return {c[0]: c[4] for c in _native.SERIES_COLUMNS}
+
+    def as_logged(self) -> "Series":
+        """The series as its MCAP log stores it (and :func:`read_run` gives it back): each
+        column rounded to its :meth:`logged_dtypes`, still as float64 or bool."""
+        stored = self.logged_dtypes()
+        return Series(
+            **{
+                n: a.astype(stored[n]).astype(a.dtype) if stored[n] == "float32" else a
+                for n, a in self._arrays.items()
+            }
+        )
 
     def as_dict(self) -> Dict[str, np.ndarray]:
         """The series as a dict of arrays."""
@@ -126,7 +143,8 @@ class RunLog:
     complete: bool
     """Whether the file ended with its footer (False for a run cut short)."""
     format: int
-    """The log's format (2 today; 1 for logs with three data channels)."""
+    """The log's format (3 today, the record as protobuf; 2 for logs whose record was JSON,
+    1 for logs with three data channels)."""
 
 
 def _series(arrays: Dict[str, np.ndarray]) -> Series:
@@ -164,9 +182,12 @@ def read_run(path: PathLike) -> RunLog:
 
     Reads the file front to back with the simulator's own reader, so a log cut short (a run
     killed, or stopped by an error) still gives every message of its complete chunks;
-    ``complete`` is then False. Logs of the earlier format (three data channels) read too.
-    A file that is not an MCAP log of this library raises :class:`fivebar.SimulationError`
-    (a ValueError); a missing file, ``FileNotFoundError``.
+    ``complete`` is then False. The values are as the log stores them
+    (:meth:`Series.as_logged`: float32 precision but for the time). Logs of the earlier
+    formats read too. A file that is not an MCAP log of this library, or one damaged before
+    its end (a chunk failing its CRC), raises :class:`fivebar.SimulationError` (a
+    ValueError; the message says "corrupt" for damage); a missing file,
+    ``FileNotFoundError``.
     """
     arrays, counts, metadata, complete, fmt = _native._read_log(Path(os.fspath(path)))
     scenario = json.loads(metadata["scenario"]) if "scenario" in metadata else None

@@ -1,27 +1,39 @@
 //! MCAP logs of runs: writing as the run goes, and reading back (also a log cut short).
 //!
-//! Every message is JSON with a JSON Schema; log time and publish time are the simulated
-//! time in ns. Channels (format 2):
+//! Log time and publish time are the simulated time in ns. Channels (format 3):
 //!
-//! | topic | schema | rate | content |
-//! |---|---|---|---|
-//! | `/record` | `fivebar.Record` | every control tick | the run record, one field per column of [`crate::record::COLUMNS`], plus `timestamp` |
-//! | `/scene` | `foxglove.SceneUpdate` | [`crate::Scenario::scene_rate`] | the linkage, joints, desired and actual P, and the path |
+//! | topic | encoding | schema | rate | content |
+//! |---|---|---|---|---|
+//! | `/record` | protobuf | `fivebar.Record` ([`record_descriptor`]) | every control tick | the run record, one field per column of [`crate::record::COLUMNS`] |
+//! | `/scene` | JSON | `foxglove.SceneUpdate` (Foxglove's JSON Schema) | [`crate::Scenario::scene_rate`] | the linkage, joints, desired and actual P, and the path |
+//!
+//! **Why protobuf for the record.** It is the channel that costs: every control tick, some
+//! 26 varying numbers. As JSON each number is 10-20 characters that compress poorly (125 kB
+//! per simulated second with the scene); as protobuf a float is five bytes, the schema
+//! travels in the file as a `FileDescriptorSet` generated from the column table (with each
+//! column's unit and meaning as its comment), and Foxglove, the official `mcap` readers
+//! (with `mcap-protobuf-support` in Python) and any protobuf library decode it. The time is
+//! stored as a double, every other value as a float ([`crate::record::Stored`]), flags as
+//! bools; zeros are left out, as proto3 does. [`as_logged`] says what a sample reads back
+//! as. The scene stays JSON against Foxglove's own schema: it is a few messages a second.
 //!
 //! A metadata record `fivebar.run` holds the scenario (rig, plant errors, gains, rates), the
-//! crate version and `log_format`. Chunks are zstd compressed and closed every simulated
-//! second, so a run killed part way leaves every earlier second readable. Logs of format 1
-//! (three channels `/joint_state`, `/end_effector`, `/controller_status`) still read.
+//! crate version and `log_format`. Chunks are zstd compressed, CRC-checked on reading, and
+//! closed every simulated second, so a run killed part way leaves every earlier second
+//! readable. Logs of format 2 (the record as JSON) and format 1 (three channels
+//! `/joint_state`, `/end_effector`, `/controller_status`) still read.
 
 mod metadata;
+mod proto;
 mod reader;
 mod scene;
 mod schema;
 mod writer;
 
 pub use metadata::{params_json, scenario_json};
+pub use proto::as_logged;
 pub use reader::{LogContents, read_log};
-pub use schema::record_schema;
+pub use schema::{RECORD_SCHEMA_NAME, record_descriptor};
 pub use writer::RunLog;
 
 /// Topic of the run record channel.
@@ -33,7 +45,7 @@ pub const TOPICS: [&str; 2] = [RECORD, SCENE];
 /// Name of the run's metadata record.
 pub const METADATA_NAME: &str = "fivebar.run";
 /// The log format this crate writes (metadata entry `log_format`).
-pub const LOG_FORMAT: u32 = 2;
+pub const LOG_FORMAT: u32 = 3;
 
 fn nanos(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64

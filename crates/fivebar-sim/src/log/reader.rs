@@ -4,6 +4,11 @@ use std::collections::BTreeMap;
 
 use serde_json::Value;
 
+use mcap::McapError;
+use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
+use prost::Message;
+
+use super::proto::Record;
 use super::{LOG_FORMAT, METADATA_NAME, RECORD};
 use crate::SimError;
 use crate::record::{Sample, Series};
@@ -20,8 +25,29 @@ pub struct LogContents {
     pub metadata: BTreeMap<String, String>,
     /// Whether the file ended with its summary and footer (false for a run cut short).
     pub complete: bool,
-    /// The log's format: [`LOG_FORMAT`], or 1 for logs written before the record channel.
+    /// The log's format: [`LOG_FORMAT`]; 2 for logs whose record was JSON, 1 for logs
+    /// written before the record channel.
     pub format: u32,
+}
+
+/// The longest record (a chunk, compressed or not) the reader accepts: chunks are closed
+/// every simulated second (about 60 kB) and never exceed the writer's 4 MB backstop.
+const RECORD_LIMIT: usize = 64 << 20;
+
+/// Whether a read error is the file simply ending (a run killed part way), rather than
+/// damage with more of the file after it.
+/// (A record that would run past the end is what a killed writer leaves: mcap writes a
+/// chunk's length as u64::MAX until it closes the chunk.)
+fn torn(e: &McapError) -> bool {
+    match e {
+        McapError::UnexpectedEof
+        | McapError::UnexpectedEoc
+        | McapError::BadChunkLength { .. }
+        | McapError::RecordTooLarge { .. } => true,
+        McapError::Parse(p) => p.is_eof(),
+        McapError::Io(io) => io.kind() == std::io::ErrorKind::UnexpectedEof,
+        _ => false,
+    }
 }
 
 fn bad(message: String) -> SimError {
@@ -29,15 +55,20 @@ fn bad(message: String) -> SimError {
 }
 
 /// Reads a log written by [`crate::run`], whole or cut short: messages of every complete
-/// chunk are returned, and a torn end is not an error (`complete` tells).
+/// chunk are returned, and a torn end is not an error (`complete` tells). Chunk CRCs are
+/// checked.
 ///
 /// Errors: [`SimError::LogFormat`] for bytes that are not MCAP, messages that are not this
-/// crate's, or a log of a format newer than this crate reads (it says which).
+/// crate's, or a log of a format newer than this crate reads (it says which);
+/// [`SimError::LogCorrupt`] for damage before the end (a chunk failing its CRC, or one that
+/// does not decompress or parse).
 pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(bad("not an MCAP file (no magic at the start)".into()));
     }
     let opts = mcap::read::Options::IgnoreEndMagic.into();
+    // A file with its summary and footer has no torn end: an error in it is damage.
+    let finished = mcap::Summary::read(bytes).ok().flatten().is_some();
     let mut metadata = BTreeMap::new();
     let mut complete = true;
     for r in
@@ -48,9 +79,15 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
                 metadata = md.metadata;
             }
             Ok(_) => {}
-            Err(_) => {
+            Err(e) if torn(&e) && !finished => {
                 complete = false;
                 break;
+            }
+            Err(source) => {
+                return Err(SimError::LogCorrupt {
+                    ticks_read: 0,
+                    source,
+                });
             }
         }
     }
@@ -66,32 +103,63 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
              read it with a newer fivebar-sim"
         )));
     }
+    // Each chunk's CRC is checked before any of its messages is let out (so damage reads as
+    // damage, not as a message that does not decode), and no record may claim more than
+    // `RECORD_LIMIT` bytes (so a damaged length cannot make the reader allocate it).
+    let options = LinearReaderOptions::default()
+        .with_skip_end_magic(true)
+        .with_prevalidate_chunk_crcs(true)
+        .with_record_length_limit(RECORD_LIMIT);
+    let mut reader = MessageReader::new_with_options(options);
+    let mut rest = bytes;
+    let mut raw: Vec<(String, Vec<u8>)> = Vec::new();
+    let mut records = 0;
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(MessageReadEvent::ReadRequest(n)) => {
+                let (now, later) = rest.split_at(n.min(rest.len()));
+                reader.insert(now.len()).copy_from_slice(now);
+                reader.notify_read(now.len());
+                rest = later;
+            }
+            Ok(MessageReadEvent::Message(m)) => {
+                records += usize::from(m.channel.topic == RECORD);
+                raw.push((m.channel.topic.clone(), m.data.into_owned()));
+            }
+            Err(e) if torn(&e) && !finished => {
+                complete = false;
+                break;
+            }
+            Err(source) => {
+                return Err(SimError::LogCorrupt {
+                    ticks_read: records,
+                    source,
+                });
+            }
+        }
+    }
     let mut series = Series::default();
     let mut legacy = legacy::Rows::default();
     let mut counts = BTreeMap::new();
-    let stream =
-        mcap::read::MessageStream::new_with_options(bytes, opts).map_err(|e| bad(e.to_string()))?;
-    for m in stream {
-        let Ok(m) = m else {
-            complete = false;
-            break;
-        };
-        let topic = m.channel.topic.as_str();
-        *counts.entry(topic.to_string()).or_insert(0) += 1;
+    for (topic, data) in &raw {
+        *counts.entry(topic.clone()).or_insert(0) += 1;
         if topic == RECORD {
-            let s: Sample = serde_json::from_slice(&m.data)
-                .map_err(|e| bad(format!("{RECORD} message {}: {e}", series.len())))?;
+            let what =
+                |e: &dyn std::fmt::Display| bad(format!("{RECORD} message {}: {e}", series.len()));
+            let s: Sample = if format >= 3 {
+                Record::decode(&data[..]).map_err(|e| what(&e))?.0
+            } else {
+                serde_json::from_slice(data).map_err(|e| what(&e))?
+            };
             series.push(&s);
         } else if format == 1 {
-            legacy.take(topic, &m.data)?;
+            legacy.take(topic, data)?;
         }
     }
     if format == 1 {
         series = legacy.series()?;
     }
-    if complete {
-        complete = mcap::Summary::read(bytes).ok().flatten().is_some();
-    }
+    complete &= finished;
     Ok(LogContents {
         series,
         message_counts: counts,

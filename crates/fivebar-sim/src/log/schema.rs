@@ -1,51 +1,77 @@
-//! JSON Schemas of the log's channels: the record's generated from its column table.
+//! The channels' schemas: the record's protobuf descriptor generated from its column table,
+//! and Foxglove's own JSON Schema of the scene.
 
-use serde_json::{Map, Value, json};
+use prost::Message;
+use prost_types::field_descriptor_proto::{Label, Type};
+use prost_types::{
+    DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet, SourceCodeInfo,
+    source_code_info::Location,
+};
 
-use crate::record::{COLUMNS, Kind};
+use crate::record::{COLUMNS, Stored};
 
 /// Foxglove's own schema of `foxglove.SceneUpdate` (@foxglove/schemas 2.1.0).
 pub(super) const SCENE_SCHEMA: &str = include_str!("../../schemas/foxglove.SceneUpdate.json");
 
-/// Name (and title) of the record's schema.
-pub(super) const RECORD_SCHEMA_NAME: &str = "fivebar.Record";
+/// Full name of the record's protobuf message (and its MCAP schema's name).
+pub const RECORD_SCHEMA_NAME: &str = "fivebar.Record";
 
-/// The JSON Schema of a `/record` message: one required field per record column.
-pub fn record_schema() -> Value {
-    let mut props = Map::new();
-    props.insert(
-        "timestamp".into(),
-        json!({
-            "type": "object",
-            "properties": {
-                "sec": {"type": "integer", "minimum": 0},
-                "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}
-            },
-            "required": ["sec", "nsec"]
-        }),
-    );
-    for c in COLUMNS {
-        let kind = match c.kind {
-            Kind::F64 => "number",
-            Kind::Bool => "boolean",
-        };
-        let description = if c.unit.is_empty() {
-            c.doc.to_string()
-        } else {
-            format!("{} ({})", c.doc, c.unit)
-        };
-        props.insert(
-            c.name.into(),
-            json!({"type": kind, "description": description}),
-        );
+/// The protobuf field number of column `i` of [`COLUMNS`]: numbers are never reused, so a
+/// column is only ever appended.
+pub(super) fn field_number(i: usize) -> u32 {
+    i as u32 + 1
+}
+
+/// The record's protobuf schema: a serialized `FileDescriptorSet` holding the message
+/// `fivebar.Record`, one field per column of [`COLUMNS`] (double for the time, float for the
+/// other values, bool for flags), with each column's unit and meaning as the field's comment.
+/// This is what an MCAP `protobuf` schema holds; Foxglove and the official readers decode the
+/// messages from it.
+pub fn record_descriptor() -> Vec<u8> {
+    let field = COLUMNS
+        .iter()
+        .enumerate()
+        .map(|(i, c)| FieldDescriptorProto {
+            name: Some(c.name.into()),
+            json_name: Some(c.name.into()),
+            number: Some(field_number(i) as i32),
+            label: Some(Label::Optional as i32),
+            r#type: Some(match c.stored {
+                Stored::F64 => Type::Double,
+                Stored::F32 => Type::Float,
+                Stored::Bool => Type::Bool,
+            } as i32),
+            ..Default::default()
+        })
+        .collect();
+    // Comments sit at path [4 (message_type), 0, 2 (field), i].
+    let location = COLUMNS
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Location {
+            path: vec![4, 0, 2, i as i32],
+            leading_comments: Some(if c.unit.is_empty() {
+                format!(" {}\n", c.doc)
+            } else {
+                format!(" {} ({})\n", c.doc, c.unit)
+            }),
+            ..Default::default()
+        })
+        .collect();
+    let (package, name) = RECORD_SCHEMA_NAME.split_once('.').unwrap_or(("", ""));
+    FileDescriptorSet {
+        file: vec![FileDescriptorProto {
+            name: Some("fivebar/record.proto".into()),
+            package: Some(package.into()),
+            message_type: vec![DescriptorProto {
+                name: Some(name.into()),
+                field,
+                ..Default::default()
+            }],
+            source_code_info: Some(SourceCodeInfo { location }),
+            syntax: Some("proto3".into()),
+            ..Default::default()
+        }],
     }
-    let mut required: Vec<&str> = vec!["timestamp"];
-    required.extend(COLUMNS.iter().map(|c| c.name));
-    json!({
-        "title": RECORD_SCHEMA_NAME,
-        "description": "The 5-bar run record at one control tick",
-        "type": "object",
-        "properties": props,
-        "required": required,
-    })
+    .encode_to_vec()
 }

@@ -7,23 +7,16 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
-use serde::Serialize;
+use prost::Message;
 
 use super::metadata::metadata;
-use super::scene::{Scene, Stamp};
-use super::schema::{RECORD_SCHEMA_NAME, SCENE_SCHEMA, record_schema};
+use super::proto::Record;
+use super::scene::Scene;
+use super::schema::{RECORD_SCHEMA_NAME, SCENE_SCHEMA, record_descriptor};
 use super::{METADATA_NAME, RECORD, SCENE, nanos};
 use crate::SimError;
 use crate::record::Sample;
 use crate::scenario::Scenario;
-
-/// A `/record` message: the sample's columns, flat, with Foxglove's `timestamp`.
-#[derive(Serialize)]
-struct RecordMsg<'a> {
-    timestamp: Stamp,
-    #[serde(flatten)]
-    sample: &'a Sample,
-}
 
 /// An open log, written tick by tick: what [`crate::run`] writes, for loops of your own (a
 /// processor-in-the-loop run, a real rig) that want the same file.
@@ -43,31 +36,34 @@ pub struct RunLog {
 }
 
 impl RunLog {
-    fn err(path: &Path, e: &dyn std::fmt::Display) -> SimError {
+    fn err(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SimError {
         SimError::Log {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source: e.into(),
         }
     }
 
     /// Creates the file and writes schemas, channels and metadata; fails before any run.
     pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
-        let err = |e: &dyn std::fmt::Display| Self::err(path, e);
-        let file = File::create(path).map_err(|e| err(&e))?;
+        let err = |e: mcap::McapError| Self::err(path, e);
+        let file = File::create(path).map_err(|e| Self::err(path, e))?;
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             // Chunks are closed every simulated second; this bound is only a backstop.
             .chunk_size(Some(4 << 20))
+            // Message indexes (16 bytes a message, a tenth of the log) are optional in MCAP:
+            // a chunk holds one simulated second and its chunk index gives its time span, so
+            // readers seek by chunk and decode it whole.
+            .emit_message_indexes(false)
             .library(concat!("fivebar-sim ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
-            .map_err(|e| err(&e))?;
-        let schema = record_schema().to_string();
+            .map_err(err)?;
         let id = writer
-            .add_schema(RECORD_SCHEMA_NAME, "jsonschema", schema.as_bytes())
-            .map_err(|e| err(&e))?;
+            .add_schema(RECORD_SCHEMA_NAME, "protobuf", &record_descriptor())
+            .map_err(err)?;
         let record = writer
-            .add_channel(id, RECORD, "json", &BTreeMap::new())
-            .map_err(|e| err(&e))?;
+            .add_channel(id, RECORD, "protobuf", &BTreeMap::new())
+            .map_err(err)?;
         let scene = if s.scene_rate > 0.0 {
             let id = writer
                 .add_schema(
@@ -75,10 +71,10 @@ impl RunLog {
                     "jsonschema",
                     SCENE_SCHEMA.as_bytes(),
                 )
-                .map_err(|e| err(&e))?;
+                .map_err(err)?;
             let channel = writer
                 .add_channel(id, SCENE, "json", &BTreeMap::new())
-                .map_err(|e| err(&e))?;
+                .map_err(err)?;
             Some((channel, Scene::new(s)))
         } else {
             None
@@ -88,10 +84,10 @@ impl RunLog {
                 name: METADATA_NAME.into(),
                 metadata: metadata(s),
             })
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
         // Closing the first chunk now puts the schemas and channels on disk, so that even a
         // run killed in its first second leaves a log whose later chunks can be decoded.
-        writer.flush().map_err(|e| err(&e))?;
+        writer.flush().map_err(err)?;
         let per_chunk = (s.control_rate.round() as u32).max(1);
         Ok(Self {
             path: path.to_path_buf(),
@@ -114,7 +110,7 @@ impl RunLog {
             publish_time: log_time,
         };
         let result = self.writer.write_to_known_channel(&header, &self.buf);
-        result.map_err(|e| Self::err(&self.path, &e))
+        result.map_err(|e| Self::err(&self.path, e))
     }
 
     /// Writes one tick (and the scene when it is due), closing the chunk once a simulated
@@ -122,11 +118,9 @@ impl RunLog {
     pub fn write(&mut self, x: &Sample) -> Result<(), SimError> {
         let log_time = nanos(x.t);
         self.buf.clear();
-        let msg = RecordMsg {
-            timestamp: Stamp::at(x.t),
-            sample: x,
-        };
-        serde_json::to_writer(&mut self.buf, &msg).map_err(|e| Self::err(&self.path, &e))?;
+        Record(*x)
+            .encode(&mut self.buf)
+            .map_err(|e| Self::err(&self.path, e))?;
         self.put(self.record, self.sequence, log_time)?;
         if let Some((channel, scene)) = &self.scene
             && self.sequence.is_multiple_of(self.scene_every)
@@ -136,22 +130,20 @@ impl RunLog {
             let with_path = self.sequence % self.per_chunk < self.scene_every;
             scene
                 .write(&mut self.buf, x, with_path)
-                .map_err(|e| Self::err(&self.path, &e))?;
+                .map_err(|e| Self::err(&self.path, e))?;
             self.put(channel, self.scenes, log_time)?;
             self.scenes += 1;
         }
         self.sequence += 1;
         if self.sequence.is_multiple_of(self.per_chunk) {
-            self.writer.flush().map_err(|e| Self::err(&self.path, &e))?;
+            self.writer.flush().map_err(|e| Self::err(&self.path, e))?;
         }
         Ok(())
     }
 
     /// Writes the summary and footer.
     pub fn finish(mut self) -> Result<(), SimError> {
-        self.writer
-            .finish()
-            .map_err(|e| Self::err(&self.path, &e))?;
+        self.writer.finish().map_err(|e| Self::err(&self.path, e))?;
         Ok(())
     }
 }

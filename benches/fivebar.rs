@@ -1,6 +1,6 @@
 //! The one criterion harness of the workspace: the control steps first (what a firmware
 //! loop pays per tick), then kinematics, dynamics (the W route and the Lagrange-multiplier
-//! baseline), the trajectory point and the simulator.
+//! baseline), the trajectory point, the simulator, and what its log costs.
 //!
 //! Every benchmark walks a fixed seeded set of configurations of the default rig, one input
 //! per iteration, so that the figures are per call yet not those of one lucky point. Setup
@@ -12,6 +12,7 @@ mod control;
 mod dynamics;
 mod inputs;
 mod kinematics;
+mod log;
 mod simulation;
 
 criterion_group!(
@@ -20,6 +21,7 @@ criterion_group!(
     inputs::bench,
     kinematics::bench,
     dynamics::bench,
-    simulation::bench
+    simulation::bench,
+    log::bench
 );
 criterion_main!(benches);

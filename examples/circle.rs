@@ -148,13 +148,17 @@ fn main() -> ExitCode {
     );
     println!("\nLogs (open in Foxglove; /scene draws the linkage):");
     for (c, s, _, wall, log) in &rows {
+        let bytes = std::fs::metadata(log).map_or(0, |m| m.len());
         println!(
-            "  {:<4} {}  ({:.1} s simulated in {:.2} s wall, {:.0}x real time)",
+            "  {:<4} {}  ({:.1} s simulated in {:.2} s wall, {:.0}x real time; {:.0} kB, {:.1} kB \
+             per simulated second)",
             c.name(),
             log.display(),
             s.duration,
             wall,
-            s.duration / wall
+            s.duration / wall,
+            bytes as f64 / 1e3,
+            bytes as f64 / 1e3 / s.duration
         );
     }
     ExitCode::SUCCESS

@@ -11,7 +11,15 @@ use prost_types::{
 use crate::record::{COLUMNS, Stored};
 
 /// Foxglove's own schema of `foxglove.SceneUpdate` (@foxglove/schemas 2.1.0).
-pub(super) const SCENE_SCHEMA: &str = include_str!("../../schemas/foxglove.SceneUpdate.json");
+const SCENE_SCHEMA: &str = include_str!("../../schemas/foxglove.SceneUpdate.json");
+
+/// [`SCENE_SCHEMA`] without its indentation: the same schema in 22 of its 50 kB (the
+/// summary repeats it uncompressed in every file).
+pub(super) fn scene_schema() -> Vec<u8> {
+    serde_json::from_str::<serde_json::Value>(SCENE_SCHEMA)
+        .map(|v| v.to_string().into_bytes())
+        .unwrap_or_else(|_| SCENE_SCHEMA.as_bytes().to_vec())
+}
 
 /// Full name of the record's protobuf message (and its MCAP schema's name).
 pub const RECORD_SCHEMA_NAME: &str = "fivebar.Record";

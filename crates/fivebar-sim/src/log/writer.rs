@@ -12,7 +12,7 @@ use prost::Message;
 use super::metadata::metadata;
 use super::proto::Record;
 use super::scene::Scene;
-use super::schema::{RECORD_SCHEMA_NAME, SCENE_SCHEMA, record_descriptor};
+use super::schema::{RECORD_SCHEMA_NAME, record_descriptor, scene_schema};
 use super::{METADATA_NAME, RECORD, SCENE, nanos};
 use crate::SimError;
 use crate::record::Sample;
@@ -69,7 +69,7 @@ impl RunLog {
                 .add_schema(
                     "foxglove.SceneUpdate",
                     "jsonschema",
-                    SCENE_SCHEMA.as_bytes(),
+                    &scene_schema(),
                 )
                 .map_err(err)?;
             let channel = writer

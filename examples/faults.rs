@@ -29,7 +29,18 @@ fn mode_name(code: f64) -> &'static str {
     match code as u8 {
         0 => "normal",
         1 => "safe (damping)",
+        3 => "blind (feed-forward on the stale joint)",
         _ => "stopped (latched)",
+    }
+}
+
+/// How far from normal a mode code is: normal, blind (the law still runs), safe, stopped.
+fn severity(code: f64) -> u8 {
+    match code as u8 {
+        0 => 0,
+        3 => 1,
+        1 => 2,
+        _ => 3,
     }
 }
 
@@ -62,9 +73,9 @@ fn row(name: &str, supervised: bool, r: &RunResult, s: &Scenario, baseline_mm: f
         .iter()
         .filter(|e| **e != 0.0)
         .count();
-    let worst_mode = se.supervisor_mode[from..]
-        .iter()
-        .fold(0.0f64, |m, x| m.max(*x));
+    let worst_mode = se.supervisor_mode[from..].iter().fold(0.0f64, |m, x| {
+        if severity(*x) > severity(m) { *x } else { m }
+    });
     let safe_ticks = se.supervisor_mode.iter().filter(|m| **m != 0.0).count();
     let zero_ticks = se.tick_error.iter().filter(|e| **e).count();
     let did = if !supervised {

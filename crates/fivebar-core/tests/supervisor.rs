@@ -2,6 +2,8 @@
 //! threshold predicts, the safe torque is the damping it documents, the law resumes after
 //! the hold, and repeated faults latch a stop that only `reset` clears.
 
+mod common;
+
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
     Controller, Error, Fault, JointPoint, JointState, Pd, Supervisor, SupervisorConfig,
@@ -144,8 +146,8 @@ fn a_still_reading_is_stale_only_while_the_path_moves() {
             break;
         }
     }
-    // Still since tick 0, so `stale_ticks` ticks still at tick 20; the path has moved
-    // 0.05 rad > 0.01 by then, and the error (0.05) is under the tracking bound.
+    // Still since tick 0, so `stale_ticks` ticks still at tick 5; the path has moved
+    // 0.0125 rad > 0.01 by then, and the error is under the tracking bound.
     assert_eq!(found, Some((cfg.stale_ticks, Fault::Stale { joint: 0 })));
     // At rest on a path at rest, a still reading is no fault.
     let mut rest = Supervisor::new(pd(), cfg).unwrap();
@@ -200,15 +202,25 @@ fn saturation_for_long_enough() {
 fn repeated_faults_latch_a_stop_that_only_reset_clears() {
     let cfg = config();
     let mut sup = Supervisor::new(pd(), cfg).unwrap();
-    let stuck = state(Vector2::new(0.3, 1.2), Vector2::new(2.0, 2.0));
+    // A reading that glitches by 0.12 rad (over the 0.1 rad jump bound) on and off every
+    // 10 ticks: each edge is a jump, none with a clean hold between.
+    let glitchy = |k: u32| {
+        let m = following(k, 0.0);
+        let on = (k / 10) % 2 == 1;
+        state(
+            m.theta + Vector2::new(if on { 0.12 } else { 0.0 }, 0.0),
+            m.omega,
+        )
+    };
     let mut faults = 0;
     let mut k = 0;
     while sup.status().mode != SupervisorMode::Stopped && k < 10_000 {
-        sup.step(&stuck, &desired(k)).unwrap();
+        sup.step(&glitchy(k), &desired(k)).unwrap();
         faults += u32::from(sup.status().event.is_some());
         k += 1;
     }
     assert_eq!(faults, cfg.max_faults);
+    assert_eq!(k, 10 * cfg.max_faults + 1);
     assert_eq!(sup.status().recent_faults, cfg.max_faults);
     // Stopped: zero torque whatever comes, even good readings, for as long as it runs.
     for j in 0..2000 {
@@ -348,19 +360,23 @@ fn works_in_f32_and_names_its_faults() {
     assert_eq!(modes, [0, 1, 2]);
 }
 
-/// A law that returns zero torque and keeps the desired point it was last given.
+/// A law that returns zero torque and keeps the state and desired point it was last given.
 #[derive(Debug, Clone, Copy, Default)]
 struct Spy {
     seen: Option<JointPoint<f64>>,
+    measured: Option<JointState<f64>>,
+    steps: u32,
 }
 
 impl Controller<f64> for Spy {
     fn step(
         &mut self,
-        _m: &JointState<f64>,
+        m: &JointState<f64>,
         d: &JointPoint<f64>,
     ) -> Result<fivebar_core::ControlOutput<f64>, Error> {
         self.seen = Some(*d);
+        self.measured = Some(*m);
+        self.steps += 1;
         Pd::new(0.0, 0.0, 1.0, DT)
             .unwrap()
             .step(&state(d.theta, d.omega), d)
@@ -422,4 +438,182 @@ fn rejoin_target_matches_the_smoothstep() {
         checked += 1;
     }
     assert!(checked > 160);
+}
+
+/// A stuck encoder at A: stale after `stale_ticks`, then the law runs blind on A (its
+/// reading and rate replaced by the path's, C's left alone), degraded, until A's reading
+/// moves again; that move, 0.15 rad at once (past the jump bound), is a resynchronisation:
+/// no jump, the law back in normal mode on the real readings and the path itself.
+#[test]
+fn a_stale_joint_runs_on_the_path_until_its_reading_returns() {
+    let cfg = config();
+    let mut sup = Supervisor::new(Spy::default(), cfg).unwrap();
+    let stuck_at = following(0, 0.0).theta.x;
+    let read = |k: u32, stuck: bool| {
+        let m = following(k, 0.0);
+        let mut theta = m.theta;
+        if stuck {
+            theta.x = stuck_at;
+        }
+        state(theta, Vector2::new(if stuck { 0.0 } else { 1.0 }, 1.0))
+    };
+    let back = 60;
+    let mut blind = 0;
+    for k in 0..back {
+        let out = sup.step(&read(k, true), &desired(k)).unwrap();
+        let st = *sup.status();
+        if k < cfg.stale_ticks {
+            assert_eq!((st.mode, st.event), (SupervisorMode::Normal, None), "{k}");
+            continue;
+        }
+        if k == cfg.stale_ticks {
+            assert_eq!(st.event, Some(Fault::Stale { joint: 0 }));
+        } else {
+            assert_eq!(st.event, None, "{k}");
+        }
+        assert_eq!(st.mode, SupervisorMode::Blind, "{k}");
+        assert!(out.degraded);
+        let m = sup.inner().measured.unwrap();
+        let d = desired(k);
+        assert_eq!((m.theta.x, m.omega.x), (d.theta.x, d.omega.x), "{k}");
+        assert_eq!((m.theta.y, m.omega.y), (read(k, true).theta.y, 1.0), "{k}");
+        assert_eq!(sup.inner().seen.unwrap(), d);
+        blind += 1;
+    }
+    assert_eq!(blind, back - cfg.stale_ticks);
+    // A reads again, 0.15 rad from where it stuck.
+    assert!((read(back, false).theta.x - stuck_at).abs() > cfg.max_rate * DT);
+    for k in back..back + 300 {
+        let out = sup.step(&read(k, false), &desired(k)).unwrap();
+        assert_eq!(sup.status().event, None, "{k}");
+        assert_eq!(sup.status().mode, SupervisorMode::Normal, "{k}");
+        assert!(!out.degraded);
+        assert_eq!(sup.inner().measured.unwrap(), read(k, false));
+        assert_eq!(sup.inner().seen.unwrap(), desired(k));
+    }
+    assert_eq!(sup.status().total_faults, 1);
+}
+
+/// A reading that never comes back: blind for `max_blind_ticks`, then stopped (latched,
+/// zero torque), the stale joint named.
+#[test]
+fn a_stale_reading_that_never_returns_stops_the_rig() {
+    let cfg = config();
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    let stuck = |k: u32| {
+        let m = following(k, 0.0);
+        state(Vector2::new(m.theta.x, 1.2), m.omega)
+    };
+    let mut k = 0;
+    while sup.status().mode != SupervisorMode::Stopped && k < 10_000 {
+        sup.step(&stuck(k), &desired(k)).unwrap();
+        k += 1;
+    }
+    // Stale at tick `stale_ticks`, blind from there for `max_blind_ticks` steps.
+    assert_eq!(k, cfg.stale_ticks + cfg.max_blind_ticks + 1);
+    assert_eq!(sup.status().event, Some(Fault::Stale { joint: 1 }));
+    assert_eq!(sup.status().total_faults, 2);
+    for j in 0..100 {
+        let out = sup.step(&following(k + j, 0.0), &desired(k + j)).unwrap();
+        assert_eq!(out.torque, Vector2::zeros());
+    }
+}
+
+/// Steps the caller skipped (a tick that refused its input does not call its law): the path
+/// moved on 100 periods and the readings with it, 0.25 rad, far past the jump bound. Not a
+/// jump: the law runs on as it would bare (the same torque as an unsupervised law fed the
+/// same steps), and while it catches up the tracking detector is off for `rejoin_ticks`.
+/// The same readings with the path not having moved on are a jump.
+#[test]
+fn readings_across_missed_steps_are_a_resynchronisation_not_a_jump() {
+    let cfg = config();
+    let mut sup = Supervisor::new(Pd::new(1.0, 0.0, 1.0, DT).unwrap(), cfg).unwrap();
+    let mut bare = Pd::new(1.0, 0.0, 1.0, DT).unwrap();
+    for k in 0..10 {
+        let (m, d) = (following(k, 0.0), desired(k));
+        assert_eq!(sup.step(&m, &d).unwrap(), bare.step(&m, &d).unwrap());
+    }
+    // After the gap the rig reads 0.15 rad behind the path (past the tracking bound), and
+    // stays so for longer than `tracking_ticks`, under `rejoin_ticks`.
+    let gap = 100;
+    for k in 10 + gap..10 + gap + 2 * cfg.tracking_ticks {
+        let (m, d) = (following(k, 0.15), desired(k));
+        assert_eq!(sup.step(&m, &d).unwrap(), bare.step(&m, &d).unwrap(), "{k}");
+        assert_eq!(sup.status().event, None, "{k}");
+        assert_eq!(sup.status().mode, SupervisorMode::Normal);
+    }
+    assert!(2 * cfg.tracking_ticks < cfg.rejoin_ticks);
+    // Without the gap in the path, the same jump in the readings is one.
+    let mut seq = Supervisor::new(pd(), cfg).unwrap();
+    for k in 0..10 {
+        seq.step(&following(k, 0.0), &desired(k)).unwrap();
+    }
+    let jumped = state(following(10 + gap, 0.0).theta, Vector2::repeat(1.0));
+    seq.step(&jumped, &desired(10)).unwrap();
+    assert_eq!(seq.status().event, Some(Fault::Jump { joint: 0 }));
+}
+
+/// A law at its limit for longer than `saturation_ticks` while its error shrinks (a motor
+/// back after a dropout, catching up) is left alone; the same with the error holding is a
+/// stall (`saturation_for_long_enough`).
+#[test]
+fn saturation_while_gaining_ground_is_recovery() {
+    let cfg = config();
+    let mut sup = Supervisor::new(Pd::new(100.0, 0.0, 1.0, DT).unwrap(), cfg).unwrap();
+    for k in 0..2 * cfg.saturation_ticks {
+        // From 0.09 rad behind, gaining 0.2 mrad a tick: over 0.01 rad (1 N m at Kp 100)
+        // all along, under the tracking bound.
+        let lag = 0.09 - 2e-4 * f64::from(k);
+        let out = sup.step(&following(k, lag), &desired(k)).unwrap();
+        assert!(out.saturated[0], "{k}");
+        assert_eq!(sup.status().event, None, "{k}");
+    }
+}
+
+/// Whatever the readings do (jumps, stale stretches, gaps in the path, NaN refused), every
+/// torque is finite and within the limit, and the supervisor never panics.
+#[test]
+fn torques_stay_finite_and_limited_under_any_readings() {
+    let mut rng = common::Rng::new(0x5afe);
+    let cfg = config();
+    let law = Pd::with_gains(
+        Vector2::repeat(400.0),
+        Vector2::repeat(5.0),
+        Vector2::repeat(50.0),
+        Vector2::repeat(1.0),
+        DT,
+    )
+    .unwrap();
+    for case in 0..common::cases().min(200) {
+        let mut sup = Supervisor::new(law, cfg).unwrap();
+        let mut k = 0u32;
+        let mut held = following(0, 0.0);
+        for _ in 0..600 {
+            k += if rng.below(50) == 0 {
+                1 + rng.below(200) as u32
+            } else {
+                1
+            };
+            let mut m = following(k, rng.uniform(-0.2, 0.2) * f64::from(u8::from(rng.coin())));
+            match rng.below(20) {
+                0 => m.theta.x += rng.uniform(-3.0, 3.0),
+                1 => m.theta = held.theta,
+                2 => m.omega = rng.vec2(-1e3, 1e3),
+                3 => m.theta.y = f64::NAN,
+                _ => {}
+            }
+            if rng.below(10) == 0 {
+                held = m;
+            }
+            match sup.step(&m, &desired(k)) {
+                Ok(out) => {
+                    assert!(
+                        out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1.0),
+                        "case {case}, tick {k}: {out:?}"
+                    );
+                }
+                Err(e) => assert!(matches!(e, Error::NonFinite { .. }), "{e}"),
+            }
+        }
+    }
 }

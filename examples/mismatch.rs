@@ -11,87 +11,25 @@
 //! The cases run in parallel over the local cores; each is deterministic and the results
 //! are collected in order, so the table is that of a serial run.
 //!
+//! The rows, columns and identification are `fivebar_sim::mismatch`'s, which the tests that
+//! pin this table (`crates/fivebar-sim/tests/pinned.rs`) run too.
+//!
 //! `cargo run --release --example mismatch`
 
 use std::ops::ControlFlow;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use fivebar_sim::fivebar_core::{
-    Assembly, BaseVector, FiveBar, FourierSeries, Params, WorkingMode,
+use fivebar_sim::fivebar_core::FourierSeries;
+use fivebar_sim::mismatch::{
+    Change, Column, EXCITATION_MARGIN, EXCITATION_S, MismatchError, SCORED_TURNS, columns,
+    excitation, identified, rows, scenario,
 };
-use fivebar_sim::fivebar_fit::{ExcitationOptions, IdentifyOptions, design_excitation};
-use fivebar_sim::{
-    ControllerSpec, CtGains, Scenario, SimError, TrajectorySpec, identify_series, run_with,
-};
+use fivebar_sim::{ControllerSpec, SimError, run_with};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-/// Full-speed turns scored per run (one more settles first).
-const SCORED_TURNS: u32 = 5;
-
-/// Scales the mass and inertia of the given links (1-based) of the plant.
-fn heavier(p: &mut Params<f64>, links: &[usize], factor: f64) {
-    for &i in links {
-        p.links[i - 1].mass *= factor;
-        p.links[i - 1].inertia *= factor;
-    }
-}
-
-type Change = fn(&mut Scenario);
-
-fn cases() -> Vec<(&'static str, Change)> {
-    vec![
-        ("exact model (the paper's experiment)", |_| {}),
-        ("payload 0.1 kg at P, unknown", |s| s.plant.payload = 0.1),
-        ("payload 0.2 kg at P, unknown", |s| s.plant.payload = 0.2),
-        ("distal links 2, 4 +20 % mass and inertia", |s| {
-            heavier(&mut s.plant, &[2, 4], 1.2)
-        }),
-        ("all links +20 %", |s| {
-            heavier(&mut s.plant, &[1, 2, 3, 4], 1.2)
-        }),
-        ("all links -20 %", |s| {
-            heavier(&mut s.plant, &[1, 2, 3, 4], 0.8)
-        }),
-        ("payload 0.2 kg + distal links +20 %", |s| {
-            s.plant.payload = 0.2;
-            heavier(&mut s.plant, &[2, 4], 1.2);
-        }),
-        ("viscous friction 0.02 N m s/rad, unknown", |s| {
-            s.plant.viscous = [0.02, 0.02].into()
-        }),
-        ("Coulomb friction 0.03 N m, unknown", |s| {
-            s.plant.coulomb = [0.03, 0.03].into()
-        }),
-        ("encoders 4,096 counts/rev", |s| s.encoder_counts = 4096),
-        ("encoders 8,192 counts/rev", |s| s.encoder_counts = 8192),
-        ("encoders exact (no quantization)", |s| s.encoder_counts = 0),
-        ("control at 200 Hz", |s| {
-            s.control_rate = 200.0;
-            s.substeps = 10;
-        }),
-        ("control at 1 kHz", |s| {
-            s.control_rate = 1000.0;
-            s.substeps = 2;
-        }),
-    ]
-}
-
-/// Length of the excitation each row's plant runs before identification, s.
-const EXCITATION_S: f64 = 20.0;
-/// Its singularity margin, as in the identify example: at the design's default the path
-/// saturates the heavier plants near a type II singularity, which spoils the fit.
-const EXCITATION_MARGIN: f64 = 0.2;
-
 static STOP: AtomicBool = AtomicBool::new(false);
-
-/// What a column runs: a law on the nominal model, or identification then CT.
-#[derive(Clone, Copy)]
-enum Column {
-    Law(ControllerSpec),
-    Identified,
-}
 
 fn stop_flow() -> ControlFlow<()> {
     if STOP.load(Ordering::SeqCst) {
@@ -101,57 +39,19 @@ fn stop_flow() -> ControlFlow<()> {
     }
 }
 
-/// Excites the plant of `s` (its sensors and rates too) with `series` under CT on the
-/// nominal model, identifies the base parameters with friction, and returns `s` with the
-/// identified rig as its model.
-fn identified(s: &Scenario, series: FourierSeries<f64>) -> Result<Scenario, String> {
-    let assembly = Assembly::default();
-    let mut excite = s.with_trajectory(TrajectorySpec::Excitation { series, assembly });
-    excite.controller = ControllerSpec::COMPUTED_TORQUE;
-    excite.velocity = fivebar_sim::VelocityEstimate::tuned_for(&excite.controller);
-    let run = run_with(&excite, None, &mut |_| stop_flow()).map_err(|e| match e {
-        SimError::Aborted { .. } => "stopped".to_string(),
-        e => format!("excitation failed: {e}"),
-    })?;
-    let nominal = FiveBar::new(s.model).map_err(|e| e.to_string())?;
-    let id = identify_series(
-        &run.series,
-        &nominal,
-        assembly,
-        true,
-        &IdentifyOptions::default(),
-    )
-    .map_err(|e| format!("identification failed: {e}"))?;
-    // A plant without friction comes out with friction estimates a little either side of
-    // zero; no rig has a negative one, so those are set to zero before the rig is built.
-    let friction = id.base_set.index("FV1").unwrap_or(usize::MAX);
-    let mut phi = BaseVector::zeros();
-    for (i, (x, v)) in phi.iter_mut().zip(&id.base_parameters).enumerate() {
-        *x = if i >= friction { v.max(0.0) } else { *v };
-    }
-    let rig = FiveBar::from_base_parameters(&nominal, id.base_set, &phi)
-        .map_err(|e| format!("no consistent rig: {e}"))?;
-    Ok(Scenario {
-        model: *rig.params(),
-        ..*s
-    })
-}
-
-/// One cell: the circle on case `change` under `column`.
+/// One cell: the circle on case `change` under `column`; `Err` when stopped.
 fn cell(change: Change, column: Column, series: FourierSeries<f64>) -> Result<String, ()> {
-    let controller = match column {
-        Column::Law(c) => c,
-        Column::Identified => ControllerSpec::COMPUTED_TORQUE,
+    let s = match column {
+        Column::Law(c) => scenario(change, c),
+        Column::Identified => {
+            let s = scenario(change, ControllerSpec::COMPUTED_TORQUE);
+            match identified(&s, series, &mut |_| stop_flow()) {
+                Ok(s) => s,
+                Err(MismatchError::Excitation(SimError::Aborted { .. })) => return Err(()),
+                Err(e) => return Ok(e.to_string()),
+            }
+        }
     };
-    let mut s = Scenario::circle(controller, SCORED_TURNS);
-    change(&mut s);
-    if let Column::Identified = column {
-        s = match identified(&s, series) {
-            Ok(s) => s,
-            Err(e) if e == "stopped" => return Err(()),
-            Err(e) => return Ok(e),
-        };
-    }
     Ok(match run_with(&s, None, &mut |_| stop_flow()) {
         Ok(r) => {
             let m = r.summary;
@@ -169,50 +69,16 @@ fn cell(change: Change, column: Column, series: FourierSeries<f64>) -> Result<St
 
 fn main() -> ExitCode {
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
-    let columns = [
-        ("PD", Column::Law(ControllerSpec::PD)),
-        ("PID", Column::Law(ControllerSpec::PID)),
-        ("CT wn 50", Column::Law(ControllerSpec::COMPUTED_TORQUE)),
-        (
-            "CT wn 100",
-            Column::Law(ControllerSpec::ComputedTorque(CtGains {
-                natural_frequency: 100.0,
-                damping: 1.0,
-            })),
-        ),
-        (
-            "CT+I",
-            Column::Law(ControllerSpec::COMPUTED_TORQUE_INTEGRAL),
-        ),
-        ("Adaptive CT", Column::Law(ControllerSpec::ADAPTIVE)),
-        ("identified CT", Column::Identified),
-    ];
+    let columns = columns();
     // One excitation for every row: it is designed on what is known, the nominal model.
-    let nominal = Scenario::circle(ControllerSpec::COMPUTED_TORQUE, SCORED_TURNS);
-    let series = match FiveBar::new(nominal.model)
-        .map_err(|e| e.to_string())
-        .and_then(|rig| {
-            design_excitation(
-                &rig,
-                EXCITATION_S,
-                nominal.torque_limit,
-                WorkingMode::OUTWARD,
-                Assembly::default(),
-                0,
-                &ExcitationOptions {
-                    margin: EXCITATION_MARGIN,
-                    ..ExcitationOptions::default()
-                },
-            )
-            .map_err(|e| e.to_string())
-        }) {
-        Ok(t) => *t.series(),
+    let series = match excitation() {
+        Ok(series) => series,
         Err(e) => {
-            eprintln!("cannot design the excitation: {e}");
+            eprintln!("{e}");
             return ExitCode::FAILURE;
         }
     };
-    let cases = cases();
+    let cases = rows();
     let jobs: Vec<(Change, Column)> = cases
         .iter()
         .flat_map(|(_, change)| columns.iter().map(move |(_, c)| (*change, *c)))

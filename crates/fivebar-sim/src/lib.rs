@@ -5,6 +5,7 @@ mod error;
 mod force;
 mod identify;
 pub mod log;
+pub mod mismatch;
 mod plant;
 pub mod record;
 mod runner;

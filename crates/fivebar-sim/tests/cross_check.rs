@@ -247,3 +247,39 @@ fn model_gravity_torques_hold_the_plant() {
     assert!(fall.amax() * 0.5 * 0.25 > 1.0, "gravity should matter here");
     assert!(moved < 1e-4, "moved {moved:.3e} rad");
 }
+
+/// Coulomb friction, applied by the plant each physics step from the rates at its start
+/// (`f sign ω` at A and C) and by the core's model in `forward_dynamics` (its `viscous` and
+/// `coulomb` terms): on the asymmetric rig (gravity off) with 6 and 4 mN m of Coulomb
+/// friction on top of the viscous, the plant stays within the same tolerance of the model
+/// and converges at first order as without it; the sign switches where a joint reverses
+/// cost one step's worth of friction impulse each, which first-order convergence absorbs.
+/// The friction is no rounding error either: the model without its Coulomb term is many
+/// times the tolerance away from the plant with it.
+#[test]
+fn plant_matches_model_with_coulomb_friction() {
+    let p = Params {
+        gravity: Vector2::zeros(),
+        coulomb: Vector2::new(0.006, 0.004),
+        ..loaded_rig()
+    };
+    check_converging("Coulomb friction", &p, LOADED);
+    // The same plant against the model without the Coulomb term.
+    let without = FiveBar::new(Params {
+        coulomb: Vector2::zeros(),
+        ..p
+    })
+    .expect("valid rig");
+    let q = without
+        .ik_configuration(LOADED.start, WorkingMode::OUTWARD)
+        .expect("start point reachable");
+    let (th0, asm) = (q.theta_a(), q.assembly());
+    let frictionless = model_run(&without, LOADED, th0, asm, 1.5);
+    let (plant, _) = plant_run(&p, LOADED, th0, asm, 1.5, 5);
+    let apart = max_error(&plant, &frictionless);
+    eprintln!("Coulomb friction left out of the model: {apart:.3e} rad");
+    assert!(
+        apart > 10.0 * TOLERANCE,
+        "Coulomb friction moved the plant by {apart:.3e} rad"
+    );
+}

@@ -208,3 +208,106 @@ fn bad_faults_are_refused() {
         Err(SimError::InvalidScenario { name: "faults", .. })
     ));
 }
+
+/// The faults of `examples/faults.rs` (the README's table): each from t = 2 s for 0.25 s on
+/// the paper's circle with computed torque.
+const TABLE_START: f64 = 2.0;
+const TABLE_DURATION: f64 = 0.25;
+
+/// Peak error from the fault on and max error over the last scored turn (mm), and whether
+/// the supervisor (if any) ended in normal mode.
+fn fault_run(kind: FaultKind, supervised: bool) -> (f64, f64, bool, RunResult) {
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE)
+        .with_fault(FaultSpec {
+            kind,
+            start: TABLE_START,
+            duration: TABLE_DURATION,
+        })
+        .unwrap();
+    s.supervised = supervised;
+    s.scene_rate = 0.0;
+    let r = run(&s, None).unwrap();
+    let dt = s.control_period();
+    let x = &r.series;
+    let max = |a: usize, b: usize| 1e3 * x.error[a..b].iter().fold(0.0f64, |m, e| m.max(*e));
+    let from = (TABLE_START / dt).round() as usize;
+    let peak = max(from, x.len());
+    let last = max(
+        ((s.score.end - 1.0) / dt).round() as usize,
+        (s.score.end / dt).round() as usize,
+    );
+    let normal = x.supervisor_mode.last() == Some(&0.0);
+    (peak, last, normal, r)
+}
+
+/// On every fault of the README's table the supervised run is no worse than the bare law
+/// on peak error (within 2 % + 0.05 mm: the runs differ only once the supervisor acts, and
+/// where it does nothing they are the same run), and it recovers wherever the bare law
+/// does: the last scored turn within twice the fault-free max error + 0.1 mm, back in
+/// normal mode. Where the supervisor acts it helps: the glitch is damped (measured 54 mm
+/// against 63), the stuck encoder is bridged on the path's feed-forward (71 mm against
+/// 181; it was 297 and unrecovered under damping alone), and neither the NaN gap nor the
+/// dead motor's catch-up is taken for a new fault.
+#[test]
+fn supervisor_is_no_worse_than_the_bare_law_on_any_fault() {
+    let clean = run(&Scenario::paper(ControllerSpec::COMPUTED_TORQUE), None).unwrap();
+    let baseline = clean.summary.max_error_mm;
+    let faults = [
+        FaultKind::EncoderGlitch {
+            joint: 0,
+            counts: 1000,
+        },
+        FaultKind::StuckEncoder { joint: 0 },
+        FaultKind::DeadMotor { motor: 0 },
+        FaultKind::NanReading { joint: 0 },
+        FaultKind::DelayedTorque,
+    ];
+    for kind in faults {
+        let (bare_peak, bare_last, _, _) = fault_run(kind, false);
+        let (peak, last, normal, r) = fault_run(kind, true);
+        eprintln!(
+            "{}: peak {peak:.2} mm supervised, {bare_peak:.2} bare; last turn {last:.3} / \
+             {bare_last:.3} mm",
+            kind.name()
+        );
+        assert!(
+            peak <= 1.02 * bare_peak + 0.05,
+            "{}: supervised peak {peak:.2} mm, bare {bare_peak:.2}",
+            kind.name()
+        );
+        let recovered = |last: f64| last <= 2.0 * baseline + 0.1;
+        if recovered(bare_last) {
+            assert!(
+                recovered(last) && normal,
+                "{}: last turn {last:.3} mm, normal at the end: {normal}",
+                kind.name()
+            );
+        }
+        let events: Vec<f64> = r
+            .series
+            .supervisor_event
+            .iter()
+            .copied()
+            .filter(|e| *e != 0.0)
+            .collect();
+        match kind {
+            // A jump on and a jump off.
+            FaultKind::EncoderGlitch { .. } => {
+                assert_eq!(events, [1.0, 1.0]);
+                assert!(peak < 0.95 * bare_peak);
+            }
+            // Stale once, bridged (mode 3), and the reading's return is no jump.
+            FaultKind::StuckEncoder { .. } => {
+                assert_eq!(events, [2.0]);
+                assert!(r.series.supervisor_mode.contains(&3.0));
+                assert!(peak < 0.5 * bare_peak);
+            }
+            // The tick refuses the NaN; the readings after it are a resynchronisation.
+            FaultKind::NanReading { .. }
+            | FaultKind::DeadMotor { .. }
+            | FaultKind::DelayedTorque => {
+                assert_eq!(events, [0.0; 0], "{}", kind.name());
+            }
+        }
+    }
+}

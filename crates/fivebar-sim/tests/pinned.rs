@@ -3,8 +3,15 @@
 //! (now the core's `Tick`, as a firmware runs it) must give each within ±15 % (results are
 //! chaotic at the scale of single encoder counts, so a few per cent move with any change of
 //! arithmetic), never saturate, and measure the error against the trajectory's own P.
+//!
+//! Three rows of the README's table "When the model is wrong" (`cargo run --release
+//! --example mismatch`, five scored turns, the scenarios of `fivebar_sim::mismatch`): every
+//! figure a row shows within ±20 % and the orderings the README's prose states for it.
+
+use std::ops::ControlFlow;
 
 use fivebar_core::{Circle, TaskTrajectory};
+use fivebar_sim::mismatch::{self, Column, MismatchError};
 use fivebar_sim::{ControllerSpec, Scenario, TrajectorySpec, run};
 
 fn pinned(controller: ControllerSpec, readme_mm: f64) {
@@ -47,4 +54,187 @@ fn pid_as_in_the_readme() {
 #[test]
 fn computed_torque_as_in_the_readme() {
     pinned(ControllerSpec::COMPUTED_TORQUE, 0.0091);
+}
+
+/// A cell of the README's table "When the model is wrong": RMS error (mm), peak torque
+/// (N m) and the fraction of ticks saturated (0 where the cell shows none).
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    rms_mm: f64,
+    peak: f64,
+    sat: f64,
+}
+
+const fn cell(rms_mm: f64, peak: f64, sat_percent: f64) -> Cell {
+    Cell {
+        rms_mm,
+        peak,
+        sat: sat_percent / 100.0,
+    }
+}
+
+/// The study's figures are as chaotic as the circle's, and over fewer turns: ±20 %.
+const MISMATCH_TOLERANCE: f64 = 0.2;
+
+fn within(what: &str, measured: f64, readme: f64) {
+    let (lo, hi) = (
+        (1.0 - MISMATCH_TOLERANCE) * readme,
+        (1.0 + MISMATCH_TOLERANCE) * readme,
+    );
+    assert!(
+        (lo..=hi).contains(&measured),
+        "{what}: measured {measured:.4}, README {readme} (bounds {lo:.4}..{hi:.4})"
+    );
+}
+
+/// Runs `row` of the study (by its name in the table) under every column the README
+/// shows a figure for, checks each figure against `readme` (`None` for the identified
+/// column where its cell is an error), and returns the measured cells in the table's
+/// column order (the identified one last, `None` where it gave no rig).
+fn mismatch_row(row: &str, readme: [Option<Cell>; 7]) -> Vec<Option<Cell>> {
+    let change = mismatch::row(row).expect("a row of the study");
+    let series = mismatch::excitation().expect("the excitation designs");
+    let mut out = Vec::new();
+    for ((name, column), expected) in mismatch::columns().into_iter().zip(readme) {
+        let s = match column {
+            Column::Law(c) => mismatch::scenario(change, c),
+            Column::Identified => {
+                let s = mismatch::scenario(change, ControllerSpec::COMPUTED_TORQUE);
+                match mismatch::identified(&s, series, &mut |_| ControlFlow::Continue(())) {
+                    Ok(s) => s,
+                    Err(MismatchError::NoConsistentRig(e)) if expected.is_none() => {
+                        eprintln!("{row}, {name}: no consistent rig ({e})");
+                        out.push(None);
+                        continue;
+                    }
+                    Err(e) => panic!("{row}, {name}: {e}"),
+                }
+            }
+        };
+        let expected = expected.unwrap_or_else(|| panic!("{row}, {name}: the README has no rig"));
+        let m = run(&s, None).expect("run").summary;
+        eprintln!(
+            "{row}, {name}: {:.4} mm ({:.2} N m, sat {:.1} %)",
+            m.rms_error_mm,
+            m.peak_torque,
+            100.0 * m.saturation_fraction
+        );
+        within(
+            &format!("{row}, {name}, RMS mm"),
+            m.rms_error_mm,
+            expected.rms_mm,
+        );
+        within(
+            &format!("{row}, {name}, peak N m"),
+            m.peak_torque,
+            expected.peak,
+        );
+        if expected.sat == 0.0 {
+            assert_eq!(m.saturation_fraction, 0.0, "{row}, {name}: saturated");
+        } else {
+            within(
+                &format!("{row}, {name}, saturated"),
+                m.saturation_fraction,
+                expected.sat,
+            );
+        }
+        assert!(m.peak_torque <= s.torque_limit, "{row}, {name}");
+        out.push(Some(Cell {
+            rms_mm: m.rms_error_mm,
+            peak: m.peak_torque,
+            sat: m.saturation_fraction,
+        }));
+    }
+    out
+}
+
+/// The measured cells by column: PD, PID, CT wn 50, CT wn 100, CT+I, adaptive, identified.
+fn rms(cells: &[Option<Cell>], i: usize) -> f64 {
+    cells[i].expect("a figure").rms_mm
+}
+
+/// "payload 0.2 kg at P, unknown": each figure within ±20 %, and the prose's orderings:
+/// computed torque on the nominal model worse than PD; ωn 100 buys most of it back
+/// (under half the error) for more torque; integral action better than plain CT but not
+/// than PID with a payload; identified CT better than PID.
+#[test]
+fn mismatch_payload_as_in_the_readme() {
+    let c = mismatch_row(
+        "payload 0.2 kg at P, unknown",
+        [
+            Some(cell(0.0612, 0.84, 0.0)),
+            Some(cell(0.0281, 0.74, 0.0)),
+            Some(cell(0.4714, 0.47, 0.0)),
+            Some(cell(0.1191, 0.70, 0.0)),
+            Some(cell(0.0605, 0.58, 0.0)),
+            Some(cell(0.0159, 0.45, 0.0)),
+            Some(cell(0.0110, 0.62, 0.0)),
+        ],
+    );
+    let (pd, pid, ct50, ct100, cti, _, id) = (
+        rms(&c, 0),
+        rms(&c, 1),
+        rms(&c, 2),
+        rms(&c, 3),
+        rms(&c, 4),
+        rms(&c, 5),
+        rms(&c, 6),
+    );
+    assert!(ct50 > pd, "CT wn 50 {ct50} not worse than PD {pd}");
+    assert!(ct100 < 0.5 * ct50, "wn 100 {ct100} against wn 50 {ct50}");
+    assert!(
+        c[3].unwrap().peak > c[2].unwrap().peak,
+        "wn 100 takes more torque"
+    );
+    assert!(cti < ct50 && cti > pid, "CT+I {cti}, CT {ct50}, PID {pid}");
+    assert!(id < pid, "identified CT {id} against PID {pid}");
+}
+
+/// "encoders 4,096 counts/rev": each figure within ±20 % (every law saturates), the
+/// identified parameters admit no physical rig (the cell's error), and coarse encoders
+/// hurt the stiff laws most: CT at ωn 50 beats PD, PID and CT at ωn 100.
+#[test]
+fn mismatch_coarse_encoders_as_in_the_readme() {
+    let c = mismatch_row(
+        "encoders 4,096 counts/rev",
+        [
+            Some(cell(0.2594, 1.00, 81.0)),
+            Some(cell(0.2324, 1.00, 74.0)),
+            Some(cell(0.1401, 1.00, 13.0)),
+            Some(cell(0.3260, 1.00, 71.0)),
+            Some(cell(0.2307, 1.00, 44.0)),
+            Some(cell(0.2322, 1.00, 12.0)),
+            None,
+        ],
+    );
+    assert!(c[6].is_none());
+    let ct50 = rms(&c, 2);
+    for i in [0, 1, 3] {
+        assert!(ct50 < rms(&c, i), "CT wn 50 {ct50} against column {i}");
+    }
+}
+
+/// "control at 200 Hz": each figure within ±20 %, and only computed torque survives: PD
+/// and PID saturate most of the time at over 1 mm, every computed-torque column stays
+/// unsaturated at under a tenth of their error.
+#[test]
+fn mismatch_slow_control_as_in_the_readme() {
+    let c = mismatch_row(
+        "control at 200 Hz",
+        [
+            Some(cell(1.2844, 1.00, 97.0)),
+            Some(cell(1.1574, 1.00, 97.0)),
+            Some(cell(0.0151, 0.35, 0.0)),
+            Some(cell(0.0297, 0.70, 0.0)),
+            Some(cell(0.0202, 0.47, 0.0)),
+            Some(cell(0.0146, 0.30, 0.0)),
+            Some(cell(0.0158, 0.34, 0.0)),
+        ],
+    );
+    let best_pd = rms(&c, 0).min(rms(&c, 1));
+    assert!(best_pd > 1.0);
+    for i in 2..7 {
+        assert!(rms(&c, i) < 0.1 * best_pd, "column {i}: {}", rms(&c, i));
+        assert_eq!(c[i].unwrap().sat, 0.0);
+    }
 }

@@ -115,6 +115,140 @@ fn validate_names_every_bad_field() {
         f64::NAN,
         Box::new(|s| s.external_force = ForceField::Constant(Vector2::new(f64::NAN, 0.0))),
     ));
+    // The force field's own checks, one per setting: a bad direction (non-finite, or zero
+    // with its length 0 as the value), a negative or non-finite magnitude or time.
+    let push = ForceField::Push {
+        direction: Vector2::new(1.0, 0.0),
+        peak: 5.0,
+        start: 0.5,
+        rise: 0.1,
+        hold: 0.1,
+        fall: 0.1,
+    };
+    let wall = ForceField::Wall {
+        point: Vector2::new(0.0, 0.3),
+        normal: Vector2::new(0.0, -1.0),
+        stiffness: 1e4,
+        damping: 10.0,
+    };
+    type Field = fn(&mut ForceField, f64);
+    let fields: [(&str, ForceField, Field, f64); 11] = [
+        (
+            "force.push.direction",
+            push,
+            |f, v| {
+                if let ForceField::Push { direction, .. } = f {
+                    direction.y = v
+                }
+            },
+            f64::NAN,
+        ),
+        (
+            "force.push.direction",
+            push,
+            |f, v| {
+                if let ForceField::Push { direction, .. } = f {
+                    *direction *= v
+                }
+            },
+            0.0,
+        ),
+        (
+            "force.push.peak",
+            push,
+            |f, v| {
+                if let ForceField::Push { peak, .. } = f {
+                    *peak = v
+                }
+            },
+            -1.0,
+        ),
+        (
+            "force.push.start",
+            push,
+            |f, v| {
+                if let ForceField::Push { start, .. } = f {
+                    *start = v
+                }
+            },
+            f64::NAN,
+        ),
+        (
+            "force.push.rise",
+            push,
+            |f, v| {
+                if let ForceField::Push { rise, .. } = f {
+                    *rise = v
+                }
+            },
+            -0.1,
+        ),
+        (
+            "force.push.hold",
+            push,
+            |f, v| {
+                if let ForceField::Push { hold, .. } = f {
+                    *hold = v
+                }
+            },
+            f64::INFINITY,
+        ),
+        (
+            "force.push.fall",
+            push,
+            |f, v| {
+                if let ForceField::Push { fall, .. } = f {
+                    *fall = v
+                }
+            },
+            -0.1,
+        ),
+        (
+            "force.wall.point",
+            wall,
+            |f, v| {
+                if let ForceField::Wall { point, .. } = f {
+                    point.x = v
+                }
+            },
+            f64::NAN,
+        ),
+        (
+            "force.wall.normal",
+            wall,
+            |f, v| {
+                if let ForceField::Wall { normal, .. } = f {
+                    *normal *= v
+                }
+            },
+            0.0,
+        ),
+        (
+            "force.wall.stiffness",
+            wall,
+            |f, v| {
+                if let ForceField::Wall { stiffness, .. } = f {
+                    *stiffness = v
+                }
+            },
+            -1.0,
+        ),
+        (
+            "force.wall.damping",
+            wall,
+            |f, v| {
+                if let ForceField::Wall { damping, .. } = f {
+                    *damping = v
+                }
+            },
+            f64::NAN,
+        ),
+    ];
+    for (name, field, set, v) in fields {
+        let mut f = field;
+        set(&mut f, v);
+        cases.push((name, v, Box::new(move |s| s.external_force = f)));
+    }
     for v in [f64::NAN, -1.0] {
         cases.push(("scene_rate", v, Box::new(move |s| s.scene_rate = v)));
     }
@@ -233,7 +367,9 @@ fn validate_names_every_bad_field() {
         Box::new(|s| s.velocity = VelocityEstimate::Difference),
         Box::new(move |s| s.controller = pd(0.0, 0.0, 0.0)),
         Box::new(move |s| s.controller = ControllerSpec::ComputedTorque(ct(0.0, 0.0))),
-        Box::new(|s| s.controller = ControllerSpec::IMPEDANCE),
+        Box::new(move |s| s.controller = ControllerSpec::IMPEDANCE),
+        Box::new(move |s| s.external_force = push),
+        Box::new(move |s| s.external_force = wall),
         fault(FaultKind::DelayedTorque, 0.0, 1e-3),
         fault(
             FaultKind::EncoderGlitch {

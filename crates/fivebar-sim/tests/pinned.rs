@@ -154,9 +154,10 @@ fn rms(cells: &[Option<Cell>], i: usize) -> f64 {
 }
 
 /// "payload 0.2 kg at P, unknown": each figure within ±20 %, and the prose's orderings:
-/// computed torque on the nominal model worse than PD; ωn 100 buys most of it back
-/// (under half the error) for more torque; integral action better than plain CT but not
-/// than PID with a payload; identified CT better than PID.
+/// computed torque on the nominal model 13-65x worse than on the exact model, and worse
+/// than PD; ωn 100 buys most of it back (under half the error) for more torque; integral
+/// action at least 5x better than plain CT but not better than PID with a payload;
+/// identified CT at least 1.5x better than PID.
 #[test]
 fn mismatch_payload_as_in_the_readme() {
     let c = mismatch_row(
@@ -180,14 +181,24 @@ fn mismatch_payload_as_in_the_readme() {
         rms(&c, 5),
         rms(&c, 6),
     );
+    // "each model error makes it at wn 50 13-65x worse" than on the exact model.
+    let exact = mismatch::scenario(|_| {}, ControllerSpec::COMPUTED_TORQUE);
+    let exact = run(&exact, None).expect("run").summary.rms_error_mm;
+    let worse = ct50 / exact;
+    assert!((13.0..=65.0).contains(&worse), "CT wn 50 {worse:.1}x worse");
     assert!(ct50 > pd, "CT wn 50 {ct50} not worse than PD {pd}");
     assert!(ct100 < 0.5 * ct50, "wn 100 {ct100} against wn 50 {ct50}");
     assert!(
         c[3].unwrap().peak > c[2].unwrap().peak,
         "wn 100 takes more torque"
     );
-    assert!(cti < ct50 && cti > pid, "CT+I {cti}, CT {ct50}, PID {pid}");
-    assert!(id < pid, "identified CT {id} against PID {pid}");
+    // Integral action at least 5x better than plain CT, but not better than PID here.
+    assert!(
+        cti < ct50 / 5.0 && cti > pid,
+        "CT+I {cti}, CT {ct50}, PID {pid}"
+    );
+    // Identified CT at least 1.5x better than PID.
+    assert!(id < pid / 1.5, "identified CT {id} against PID {pid}");
 }
 
 /// "encoders 4,096 counts/rev": each figure within ±20 % (every law saturates), the

@@ -264,7 +264,8 @@ record! {
     /// The tick refused its input (e.g. a NaN reading) and commanded zero torque.
     tick_error: bool => bool, "";
     /// The supervisor's mode after the tick: 0 normal (or no supervisor), 1 safe (damping
-    /// only), 2 stopped (zero torque, latched).
+    /// only), 2 stopped (zero torque, latched), 3 blind (a stale joint run on the path's
+    /// feed-forward) (`fivebar_core::SupervisorMode::code`).
     supervisor_mode: f64 => f32, "";
     /// The fault the supervisor detected at this tick: 0 none, 1 angle jump, 2 stale
     /// reading, 3 tracking error, 4 saturation (`fivebar_core::Fault::code`).

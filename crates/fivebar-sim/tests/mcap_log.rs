@@ -434,6 +434,18 @@ fn a_flipped_byte_in_a_middle_chunk_is_corruption() {
             }
             other => panic!("chunk {k}: expected LogCorrupt, got {other:?}"),
         }
+        // The same damage in a log that is also cut short (no summary, a torn last chunk):
+        // still damage, since a complete chunk failed its CRC.
+        let last = chunks.last().expect("chunks");
+        let cut = (last.chunk_start_offset + last.chunk_length / 2) as usize;
+        if at < last.chunk_start_offset as usize {
+            match read_log(&bad[..cut]) {
+                Err(SimError::LogCorrupt { ticks_read, .. }) => {
+                    assert_eq!(ticks_read, 400 * (k - 1), "cut, chunk {k}");
+                }
+                other => panic!("cut, chunk {k}: expected LogCorrupt, got {other:?}"),
+            }
+        }
     }
 }
 

@@ -66,11 +66,7 @@ impl RunLog {
             .map_err(err)?;
         let scene = if s.scene_rate > 0.0 {
             let id = writer
-                .add_schema(
-                    "foxglove.SceneUpdate",
-                    "jsonschema",
-                    &scene_schema(),
-                )
+                .add_schema("foxglove.SceneUpdate", "jsonschema", &scene_schema())
                 .map_err(err)?;
             let channel = writer
                 .add_channel(id, SCENE, "json", &BTreeMap::new())

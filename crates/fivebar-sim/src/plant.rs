@@ -9,6 +9,16 @@
 //! fixed ground), held between [`Plant::set_torque`] calls; friction at A and C is applied on
 //! every physics step from the current rates. An external force at P
 //! ([`Plant::set_external_force`]) is held the same way.
+//!
+//! What it costs: a rapier step of this linkage is mostly fixed overhead (the pipeline, the
+//! island and joint assembly), not the substeps that integrate it, so the plant keeps that
+//! overhead down without changing the numbers it computes:
+//! - it touches a body only when the load on it changes: any mutable access marks the body
+//!   modified, and rapier then rebuilds its joint assembly on the next step;
+//! - with no colliders there is nothing for CCD to do, so it is off (the broad and narrow
+//!   phases have no public switch, and cost little with nothing in them).
+//!
+//! The engine's solver has no public entry point below [`PhysicsPipeline::step`].
 
 use fivebar_core::{Assembly, FiveBar, Params, wrap_angle};
 use nalgebra::{Vector2, Vector4};
@@ -208,6 +218,8 @@ impl Plant {
         let ip = IntegrationParameters {
             dt: config.dt as f32,
             num_solver_iterations: config.solver_iterations,
+            // No colliders: nothing to sweep.
+            max_ccd_substeps: 0,
             ..IntegrationParameters::default()
         };
         Ok(Self {
@@ -258,16 +270,7 @@ impl Plant {
     /// solver.
     pub fn step(&mut self) {
         let pr = &self.params;
-        for (i, h) in [(0usize, self.links[0]), (1, self.links[2])] {
-            let Some(rb) = self.bodies.get_mut(h) else {
-                continue;
-            };
-            let w = f64::from(rb.angvel());
-            let (b, f) = if i == 0 {
-                (pr.viscous.x, pr.coulomb.x)
-            } else {
-                (pr.viscous.y, pr.coulomb.y)
-            };
+        let friction = |w: f64, b: f64, f: f64| {
             let sign = if w > 0.0 {
                 1.0
             } else if w < 0.0 {
@@ -275,11 +278,15 @@ impl Plant {
             } else {
                 0.0
             };
-            let tau = self.torque[i] - b * w - f * sign;
-            rb.reset_torques(false);
-            rb.add_torque(tau as f32, true);
-        }
-        self.apply_external_force();
+            b * w + f * sign
+        };
+        let [w1, _, w3, _] = self.rates();
+        let tau1 = self.torque.x - friction(w1, pr.viscous.x, pr.coulomb.x);
+        let tau3 = self.torque.y - friction(w3, pr.viscous.y, pr.coulomb.y);
+        self.hold_load(0, Vector::ZERO, tau1 as f32);
+        self.hold_load(2, Vector::ZERO, tau3 as f32);
+        let (force, torque) = self.external_load();
+        self.hold_load(1, force, torque);
         self.pipeline.step(
             self.gravity,
             &self.ip,
@@ -298,9 +305,30 @@ impl Plant {
         self.steps += 1;
         // Counting steps keeps the clock exact over long runs.
         self.time = self.steps as f64 * self.dt();
-        let a = self.body_angles();
-        for k in 0..2 {
-            self.unwrapped[k] += wrap_angle(a[2 * k] - self.unwrapped[k]);
+        for (k, link) in [(0, 0), (1, 2)] {
+            let a = self.body_angle(link);
+            self.unwrapped[k] += wrap_angle(a - self.unwrapped[k]);
+        }
+    }
+
+    /// Makes `force` (N, world frame, at the centre of mass) and `torque` (N m) the user load
+    /// rapier holds on link `link`, touching the body only if that changes it: any mutable
+    /// access marks the body modified, and rapier then rebuilds its joint assembly (colouring
+    /// and constraint builders) on the next step.
+    fn hold_load(&mut self, link: usize, force: Vector, torque: f32) {
+        let h = self.links[link];
+        let held = self
+            .bodies
+            .get(h)
+            .is_some_and(|rb| rb.user_force() == force && rb.user_torque() == torque);
+        if held {
+            return;
+        }
+        if let Some(rb) = self.bodies.get_mut(h) {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(force, true);
+            rb.add_torque(torque, true);
         }
     }
 
@@ -316,27 +344,20 @@ impl Plant {
         self.external.force
     }
 
-    /// Replaces last step's external force on link 2 by the current one, at the tip of
-    /// link 2 where it is now: rapier keeps user forces until they are reset, and a force
-    /// off the centre of mass is a force at the centre plus a torque.
-    fn apply_external_force(&mut self) {
+    /// The external force at the tip of link 2 as rapier takes it on that body: a force at
+    /// the centre of mass plus the torque of its lever (N, N m).
+    fn external_load(&self) -> (Vector, f32) {
         let f = self.external.force;
-        let (l2, com) = (self.params.l2, self.external.com);
-        let Some(rb) = self.bodies.get_mut(self.links[1]) else {
-            return;
-        };
-        rb.reset_forces(false);
-        rb.reset_torques(false);
         if f == Vector2::zeros() {
-            return;
+            return (Vector::ZERO, 0.0);
         }
+        let (l2, com) = (self.params.l2, self.external.com);
+        let angle = self.body_angle(1);
         // The body frame sits at B with link 2 along +x: tip at (l2, 0), centre of mass at
         // (com, 0); the lever is their difference, rotated to the world.
-        let angle = f64::from(rb.rotation().angle());
         let lever = Vector2::new(angle.cos(), angle.sin()) * (l2 - com);
         let torque = lever.x * f.y - lever.y * f.x;
-        rb.add_force(Vector::new(f.x as f32, f.y as f32), true);
-        rb.add_torque(torque as f32, true);
+        (Vector::new(f.x as f32, f.y as f32), torque as f32)
     }
 
     /// Runs `n` physics steps with the torque held.
@@ -351,13 +372,22 @@ impl Plant {
         self.time
     }
 
+    /// Absolute angle of link `link` (0 to 3), rad.
+    fn body_angle(&self, link: usize) -> f64 {
+        self.bodies
+            .get(self.links[link])
+            .map_or(0.0, |b| f64::from(b.rotation().angle()))
+    }
+
     /// Absolute angles of the four bodies, rad, in link order 1..4.
     fn body_angles(&self) -> [f64; 4] {
-        self.links.map(|h| {
-            self.bodies
-                .get(h)
-                .map_or(0.0, |b| f64::from(b.rotation().angle()))
-        })
+        [0, 1, 2, 3].map(|k| self.body_angle(k))
+    }
+
+    /// Absolute angular rates of the four bodies, rad/s, in link order 1..4.
+    fn rates(&self) -> [f64; 4] {
+        self.links
+            .map(|h| self.bodies.get(h).map_or(0.0, |b| f64::from(b.angvel())))
     }
 
     fn tip(&self, link: usize, length: f64) -> Vector2<f64> {
@@ -374,9 +404,7 @@ impl Plant {
     /// The current state.
     pub fn state(&self) -> PlantState {
         let a = self.body_angles();
-        let w = self
-            .links
-            .map(|h| self.bodies.get(h).map_or(0.0, |b| f64::from(b.angvel())));
+        let w = self.rates();
         let (t2, t4) = (self.tip(1, self.params.l2), self.tip(3, self.params.l4));
         PlantState {
             time: self.time,

@@ -2,29 +2,46 @@
 //! core's model.
 //!
 //! Four dynamic bodies, one per link, each with its frame at the link's proximal joint (the
-//! link along its local +x) and exactly the given mass, centre of mass and inertia (no
-//! colliders). Revolute impulse joints at A, B, C and D, and one more at P joining the tips
-//! of links 2 and 4: that joint closes the loop, so the engine, not a kinematic formula,
-//! keeps the chains together. The motors are pure torques on links 1 and 3 (reacting on the
-//! fixed ground), held between [`Plant::set_torque`] calls; friction at A and C is applied on
-//! every physics step from the current rates. An external force at P
+//! link along its local +x), no colliders. Links 2 and 4 have exactly the given mass, centre
+//! of mass and inertia. Links 1 and 3 turn about the fixed axes A and C: their translation
+//! is locked, so rapier, which turns a body about its centre of mass, gets their mass on the
+//! axis and their inertia about it (the rotor's included), which is all of their dynamics
+//! that the rest of the linkage feels; their gravity torque about the axis, which the moved
+//! mass would lose, is applied with the motor torque, at the angle each link reaches
+//! mid-step. Revolute impulse joints at B and D, and one more at P joining the tips of links
+//! 2 and 4: that joint closes the loop, so the engine, not a kinematic formula, keeps the
+//! chains together. The motors are pure torques on links 1 and 3 (reacting on the fixed
+//! ground), held between [`Plant::set_torque`] calls; friction at A and C is applied on every
+//! physics step from the current rates. An external force at P
 //! ([`Plant::set_external_force`]) is held the same way.
 //!
-//! What it costs: a rapier step of this linkage is mostly fixed overhead (the pipeline, the
-//! island and joint assembly), not the substeps that integrate it, so the plant keeps that
-//! overhead down without changing the numbers it computes:
-//! - it touches a body only when the load on it changes: any mutable access marks the body
+//! Why it is built so: a rapier step of this linkage is mostly fixed overhead (the pipeline,
+//! the island and joint assembly) and then a cost per joint and substep, and rapier's solver
+//! has no public entry point below [`PhysicsPipeline::step`]. So the plant
+//! - uses three joints where pins at A and C would make five (locked axes are exact for a
+//!   link that only turns about a fixed axis);
+//! - touches a body only when the load on it changes: any mutable access marks the body
 //!   modified, and rapier then rebuilds its joint assembly on the next step;
-//! - with no colliders there is nothing for CCD to do, so it is off (the broad and narrow
-//!   phases have no public switch, and cost little with nothing in them).
-//!
-//! The engine's solver has no public entry point below [`PhysicsPipeline::step`].
+//! - turns CCD off: with no colliders there is nothing to sweep (the broad and narrow phases
+//!   have no public switch, and cost little with nothing in them);
+//! - when nothing changes from one step to the next (no friction, gravity or external force:
+//!   the loads are held), runs several physics steps of [`Plant::advance`] as one rapier
+//!   step of as many times the solver iterations. rapier integrates each iteration as a
+//!   substep of the same length either way, so the physics is that of the single steps; what
+//!   differs is the f32 rounding where rapier moves each body between its frame and its
+//!   centre of mass at a step's ends. rapier's cap on rotation per step (a guard for CCD) is
+//!   off, so that it does not depend on how long a step is.
 
 use fivebar_core::{Assembly, FiveBar, Params, wrap_angle};
 use nalgebra::{Vector2, Vector4};
 use rapier2d::prelude::*;
 
 use crate::SimError;
+
+/// Most physics steps [`Plant::advance`] runs as one rapier step: a link turning fast enough
+/// to pass half a turn in that time would fool the count of turns, and spans of more than a
+/// few steps gain little.
+const MAX_SPAN: u32 = 8;
 
 /// Physics settings of a [`Plant`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +97,10 @@ pub struct Plant {
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
     links: [RigidBodyHandle; 4],
+    ground: RigidBodyHandle,
+    /// Mass times the distance of the centre of mass from the axis, links 1 and 3, kg m:
+    /// their gravity torques about A and C.
+    moment: Vector2<f64>,
     torque: Vector2<f64>,
     external: ExternalForce,
     time: f64,
@@ -186,14 +207,34 @@ impl Plant {
             ),
         ];
         let external = ExternalForce::new(specs[1].2);
+        let moment = Vector2::new(specs[0].2, specs[2].2)
+            .map(|m| f64::from(m.mass()) * f64::from(m.local_com.x));
+        // Links 1 and 3 turn about A and C only: their translation is locked, and so their
+        // centre of mass is put on the axis (rapier turns a body about its centre of mass)
+        // with the inertia about the axis.
+        let mut specs = specs;
+        for k in [0, 2] {
+            let m = specs[k].2;
+            let j = f64::from(m.principal_inertia())
+                + f64::from(m.mass()) * f64::from(m.local_com.x).powi(2);
+            specs[k].2 = MassProperties::new(Vector::ZERO, m.mass(), j as f32);
+        }
         let mut bodies = RigidBodySet::new();
         let ground = bodies.insert(RigidBodyBuilder::fixed().build());
-        let links = specs.map(|(origin, angle, mass)| {
+        let links = [0, 1, 2, 3].map(|k| {
+            let (origin, angle, mass) = specs[k];
+            let axis = k % 2 == 0;
             bodies.insert(
                 RigidBodyBuilder::dynamic()
+                    .locked_axes(if axis {
+                        LockedAxes::TRANSLATION_LOCKED
+                    } else {
+                        LockedAxes::empty()
+                    })
                     .translation(v(origin))
                     .rotation(angle as f32)
                     .can_sleep(false)
+                    .allow_fast_rotation(true)
                     .additional_mass_properties(mass)
                     .build(),
             )
@@ -209,9 +250,7 @@ impl Plant {
         let z = Vector2::zeros();
         let along = |l: f64| Vector2::new(l, 0.0);
         let [h1, h2, h3, h4] = links;
-        impulse_joints.insert(ground, h1, pin(a, z), true);
         impulse_joints.insert(h1, h2, pin(along(p.l1), z), true);
-        impulse_joints.insert(ground, h3, pin(c, z), true);
         impulse_joints.insert(h3, h4, pin(along(p.l3), z), true);
         impulse_joints.insert(h2, h4, pin(along(p.l2), along(p.l4)), true);
 
@@ -237,6 +276,8 @@ impl Plant {
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
             links,
+            ground,
+            moment,
             torque: Vector2::zeros(),
             external,
             time: 0.0,
@@ -269,6 +310,12 @@ impl Plant {
     /// (`b ω + f sign ω` at A and C, from the rates at the start of the step), then rapier's
     /// solver.
     pub fn step(&mut self) {
+        self.span(1);
+    }
+
+    /// `n` physics steps with the loads of the first held, as one rapier step of `n dt` and
+    /// `n` times the solver iterations: the same substeps.
+    fn span(&mut self, n: u32) {
         let pr = &self.params;
         let friction = |w: f64, b: f64, f: f64| {
             let sign = if w > 0.0 {
@@ -281,15 +328,30 @@ impl Plant {
             b * w + f * sign
         };
         let [w1, _, w3, _] = self.rates();
-        let tau1 = self.torque.x - friction(w1, pr.viscous.x, pr.coulomb.x);
-        let tau3 = self.torque.y - friction(w3, pr.viscous.y, pr.coulomb.y);
+        let g = pr.gravity;
+        // Gravity on link `link` about its axis, at the angle the link reaches mid-span (the
+        // torque is held over the span).
+        let gravity = |link: usize, w: f64, moment: f64| {
+            if g == Vector2::zeros() {
+                return 0.0;
+            }
+            let a = self.body_angle(link) + w * 0.5 * self.dt() * f64::from(n);
+            moment * (a.cos() * g.y - a.sin() * g.x)
+        };
+        let tau1 = self.torque.x - friction(w1, pr.viscous.x, pr.coulomb.x)
+            + gravity(0, w1, self.moment.x);
+        let tau3 = self.torque.y - friction(w3, pr.viscous.y, pr.coulomb.y)
+            + gravity(2, w3, self.moment.y);
         self.hold_load(0, Vector::ZERO, tau1 as f32);
         self.hold_load(2, Vector::ZERO, tau3 as f32);
         let (force, torque) = self.external_load();
         self.hold_load(1, force, torque);
+        let mut ip = self.ip;
+        ip.dt *= n as f32;
+        ip.num_solver_iterations *= n as usize;
         self.pipeline.step(
             self.gravity,
-            &self.ip,
+            &ip,
             &mut self.islands,
             &mut self.broad_phase,
             &mut self.narrow_phase,
@@ -302,12 +364,36 @@ impl Plant {
             &(),
             &(),
         );
-        self.steps += 1;
+        self.steps += u64::from(n);
         // Counting steps keeps the clock exact over long runs.
         self.time = self.steps as f64 * self.dt();
         for (k, link) in [(0, 0), (1, 2)] {
             let a = self.body_angle(link);
             self.unwrapped[k] += wrap_angle(a - self.unwrapped[k]);
+        }
+    }
+
+    /// How many of the next `n` steps [`Self::advance`] may run as one rapier step: one
+    /// unless the loads hold over them (no friction, gravity or external force: they change
+    /// from step to step), the substep comes out the same in f32, and neither motor link can
+    /// pass half a turn in that time.
+    fn span_len(&self, n: u32) -> u32 {
+        let z = Vector2::zeros();
+        let p = &self.params;
+        let steady = p.viscous == z && p.coulomb == z && p.gravity == z;
+        if n < 2 || !steady || self.external.force != z {
+            return n.min(1);
+        }
+        let span = n.min(MAX_SPAN);
+        let iterations = self.ip.num_solver_iterations as f32;
+        let h = self.ip.dt / iterations;
+        let h_span = self.ip.dt * span as f32 / (iterations * span as f32);
+        let [w1, _, w3, _] = self.rates();
+        let turn = w1.abs().max(w3.abs()) * self.dt() * f64::from(span);
+        if h_span == h && turn < 0.5 * std::f64::consts::PI {
+            span
+        } else {
+            1
         }
     }
 
@@ -362,8 +448,11 @@ impl Plant {
 
     /// Runs `n` physics steps with the torque held.
     pub fn advance(&mut self, n: u32) {
-        for _ in 0..n {
-            self.step();
+        let mut left = n;
+        while left > 0 {
+            let span = self.span_len(left);
+            self.span(span);
+            left -= span;
         }
     }
 
@@ -422,8 +511,8 @@ impl Plant {
 }
 
 /// Hard stops on the motor joints at A and C: the range of each active angle the stops
-/// allow, enforced by rapier's revolute joint limits. They are stiff: under a 0.05 N m push
-/// on the default rig a stop gives about 1e-7 rad, at the f32 resolution of the angles.
+/// allow, enforced by rapier's joint limits. They are stiff: under a 0.05 N m push on the
+/// default rig a stop gives a few 1e-7 rad, near the f32 resolution of the angles.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HardStops {
     /// `[min, max]` of θ1 at A, rad, within (-π, π]; `None` for no stop.
@@ -433,8 +522,9 @@ pub struct HardStops {
 }
 
 impl Plant {
-    /// This plant with hard stops on its motor joints (the joints ground-link 1 at A and
-    /// ground-link 3 at C; rapier measures their angles as the links' absolute angles).
+    /// This plant with hard stops on its motor joints: joints between the ground and links 1
+    /// and 3 that only limit their angles (rapier measures them as the links' absolute
+    /// angles).
     ///
     /// Errors: a range not inside [-π, π] with min < max, or one that does not hold the
     /// current angle (the stop would kick the link on the first step).
@@ -463,15 +553,12 @@ impl Plant {
                     value: a,
                 });
             }
-            // The motor joint is the only one whose second body is the proximal link: the
-            // elbow joints have it (or the distal link) first.
-            for (_, joint) in self.impulse_joints.iter_mut() {
-                if joint.body2() == body {
-                    joint
-                        .data
-                        .set_limits(JointAxis::AngX, [lo as f32, hi as f32]);
-                }
-            }
+            // A joint that only limits the angle: the link's axis needs no pin.
+            let mut stop = GenericJointBuilder::new(JointAxesMask::empty())
+                .contacts_enabled(false)
+                .build();
+            stop.set_limits(JointAxis::AngX, [lo as f32, hi as f32]);
+            self.impulse_joints.insert(self.ground, body, stop, true);
         }
         Ok(self)
     }

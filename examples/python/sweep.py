@@ -5,10 +5,13 @@ table of RMS tracking errors, the best pair and one summary line (runs, engine, 
 runs per second). ``--engine`` picks where the runs go: "local" (a thread pool on this
 machine), "dask" (a two-process distributed.LocalCluster on the loopback interface) or
 "ray" (a local Ray). ``--check-serial`` runs the grid again one run after the other with
-fivebar.simulate and exits with status 1 unless every summary is identical. ``--small`` is a
-2 x 2 grid of one-turn runs (for tests).
+fivebar.simulate and exits with status 1 unless every summary is identical, and says how
+many times the serial throughput the engine gave. ``--grid 20x10 --turns 10`` sets the grid
+(Kp values x Kd values) and the scored turns per run; ``--small`` is a 2 x 2 grid of
+one-turn runs (for tests).
 
     python examples/python/sweep.py [--engine local|dask|ray] [--check-serial] [--small]
+        [--grid KPxKD] [--turns N]
 """
 
 import argparse
@@ -21,11 +24,12 @@ import numpy as np
 import fivebar
 
 
-def grid(small: bool):
+def grid(small: bool, shape: str, turns: int):
     if small:
         kps, kds, turns = [600.0, 900.0], [2.5, 3.5], 1
     else:
-        kps, kds, turns = list(np.linspace(300.0, 1500.0, 7)), list(np.linspace(1.0, 6.0, 6)), 3
+        nkp, nkd = (int(n) for n in shape.lower().split("x"))
+        kps, kds = list(np.linspace(300.0, 1500.0, nkp)), list(np.linspace(1.0, 6.0, nkd))
     return [
         fivebar.Scenario.circle(fivebar.PdGains(kp=float(kp), kd=float(kd)), turns)
         for kp in kps
@@ -38,9 +42,11 @@ def main() -> int:
     ap.add_argument("--engine", choices=("local", "dask", "ray"), default="local")
     ap.add_argument("--check-serial", action="store_true", help="rerun serially and compare")
     ap.add_argument("--small", action="store_true", help="a 2 x 2 grid of one-turn runs")
+    ap.add_argument("--grid", default="7x6", help="Kp values x Kd values (default 7x6)")
+    ap.add_argument("--turns", type=int, default=3, help="scored turns per run (default 3)")
     args = ap.parse_args()
 
-    scenarios = grid(args.small)
+    scenarios = grid(args.small, args.grid, args.turns)
     # Two workers on the cluster engines: the machine this runs on is small.
     with fivebar.study_engine(args.engine, workers=2) as executor:
         t0 = time.perf_counter()
@@ -58,7 +64,9 @@ def main() -> int:
     check = ""
     status = 0
     if args.check_serial:
+        t0 = time.perf_counter()
         serial = [dataclasses.asdict(fivebar.simulate(s).summary) for s in scenarios]
+        serial_wall = time.perf_counter() - t0
         differ = 0
         for (_, row), want in zip(table.iterrows(), serial):
             got = {
@@ -67,7 +75,10 @@ def main() -> int:
             }
             if row["error"] is not None or got != want:
                 differ += 1
-        check = f"; serial check: {len(scenarios) - differ}/{len(scenarios)} identical"
+        check = (
+            f"; serial check: {len(scenarios) - differ}/{len(scenarios)} identical, serial "
+            f"{serial_wall:.2f} s, {args.engine} {serial_wall / wall:.2f}x the serial throughput"
+        )
         status = 1 if differ else 0
     status = status or (1 if len(failed) else 0)
     print(

@@ -343,7 +343,7 @@ fn report() -> Result<(), SimError> {
         .and_then(|()| fs::write(path, csv.as_bytes()))
         .map_err(|e| SimError::Log {
             path: path.into(),
-            message: e.to_string(),
+            source: e.into(),
         })?;
     println!("\nforce/penetration samples of the table's runs: {path}");
     Ok(())

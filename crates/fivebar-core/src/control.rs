@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{c, finite2, to_f64, wrap_angle};
+use crate::util::{angles2, c, finite2, to_f64, wrap_angle};
 use crate::{Assembly, Error, FiveBar, JointPoint};
 
 /// Measured state of the active joints.
@@ -73,9 +73,9 @@ pub(crate) fn check_inputs<T: RealField + Copy>(
     m: &JointState<T>,
     d: &JointPoint<T>,
 ) -> Result<(), Error> {
-    finite2(&m.theta, "measured theta")?;
+    angles2(&m.theta, "measured theta")?;
     finite2(&m.omega, "measured omega")?;
-    finite2(&d.theta, "desired theta")?;
+    angles2(&d.theta, "desired theta")?;
     finite2(&d.omega, "desired omega")?;
     finite2(&d.alpha, "desired alpha")
 }

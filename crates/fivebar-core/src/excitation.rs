@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, finite2, to_f64};
+use crate::util::{c, check_steps, finite2, to_f64};
 use crate::{
     Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, SingularityKind,
     TaskPoint, WorkingMode,
@@ -222,6 +222,7 @@ impl<T: RealField + Copy> FourierTrajectory<T> {
     ) -> Result<Self, Error> {
         series.validate()?;
         check.validate()?;
+        check_steps(series.duration, check.step)?;
         let margin = check.margin.max(rig.p.margin);
         let dur = series.duration;
         let mut t = T::zero();

@@ -16,7 +16,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{c, finite2, to_f64};
+use crate::util::{angles2, c, to_f64};
 use crate::{Error, Sign};
 
 /// Settings of a [`Homing`] run. All angles are true (offset-free) angles or angle
@@ -128,7 +128,8 @@ impl<T: RealField + Copy> HomingConfig<T> {
                 value: 0.0,
             });
         }
-        Ok(())
+        // Finite stops (checked above) must also be angles that mean something.
+        angles2(&self.stop_angle, "stop_angle")
     }
 }
 
@@ -242,7 +243,7 @@ impl<T: RealField + Copy> Homing<T> {
         if let Some(e) = self.error {
             return Err(e);
         }
-        finite2(&reading, "reading")?;
+        angles2(&reading, "reading")?;
         if !(dt.is_finite() && dt > T::zero()) {
             return Err(Error::InvalidParameter {
                 name: "dt",

@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2, Vector4};
 
-use crate::util::{c, cross, finite2, to_f64, unit, wrap_angle};
+use crate::util::{angles2, c, cross, finite2, to_f64, unit, wrap_angle};
 use crate::{Chain, Error, FiveBar, SingularityKind};
 
 /// +1 or -1.
@@ -295,14 +295,15 @@ impl<T: RealField + Copy> FiveBar<T> {
     ///
     /// P is the intersection of the circles of radius l2 about B and l4 about D; the
     /// assembly sign picks the side of the line B-D. Errors: [`Error::NonFinite`],
-    /// [`Error::Unreachable`] when the chains cannot meet (|B-D| out of [|l2-l4|, l2+l4]).
+    /// [`Error::InvalidParameter`] for an angle beyond [`crate::wrap_limit`] (its sine and
+    /// cosine would be rounding), [`Error::Unreachable`] when the chains cannot meet (|B-D| out of [|l2-l4|, l2+l4]).
     /// At exactly a type II singularity the two branches coincide and are both returned.
     pub fn forward_kinematics(
         &self,
         theta_a: Vector2<T>,
         assembly: Assembly,
     ) -> Result<Configuration<T>, Error> {
-        finite2(&theta_a, "theta_a")?;
+        angles2(&theta_a, "theta_a")?;
         let pr = &self.p;
         let e1 = unit(theta_a.x);
         let e3 = unit(theta_a.y);

@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{c, finite2, to_f64};
+use crate::util::{angles2, c, finite2, to_f64};
 use crate::{Error, JointState};
 
 /// An incremental encoder: angles quantized to `counts_per_rev` counts per turn, rounded to
@@ -127,7 +127,7 @@ impl<T: RealField + Copy> TrackingObserver<T> {
     /// so far from the estimate that the update overflows (`"observer state (angle jump
     /// too large)"`: a jump of ~1e300 rad); either way the observer is left as it was.
     pub fn update(&mut self, theta: Vector2<T>) -> Result<JointState<T>, Error> {
-        finite2(&theta, "theta")?;
+        angles2(&theta, "theta")?;
         if !self.started {
             self.started = true;
             self.x = theta;
@@ -169,7 +169,7 @@ impl<T: RealField + Copy> TrackingObserver<T> {
     /// Errors: [`Error::NonFinite`] (`"theta"` or `"omega"`) for a non-finite component; the
     /// observer is then left as it was.
     pub fn reset_to(&mut self, theta: Vector2<T>, omega: Vector2<T>) -> Result<(), Error> {
-        finite2(&theta, "theta")?;
+        angles2(&theta, "theta")?;
         finite2(&omega, "omega")?;
         self.x = theta;
         self.v = omega;

@@ -3,7 +3,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, finite2, perp, to_f64, unit};
+use crate::util::{c, check_steps, finite2, perp, to_f64, unit};
 use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
 
 /// A point of a task-space trajectory: position, velocity and acceleration of P.
@@ -243,7 +243,8 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
     /// (dimensionless; e.g. 0.05 keeps a useful distance, the rig's own margin is the floor).
     ///
     /// Errors: [`Error::PathRefused`] with the first bad time and its cause;
-    /// [`Error::InvalidParameter`] for a non-positive step or duration.
+    /// [`Error::InvalidParameter`] for a non-positive step or duration, or a duration of more
+    /// than [`crate::MAX_CHECK_STEPS`] steps.
     pub fn new(
         rig: FiveBar<T>,
         path: Tr,
@@ -266,6 +267,7 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
                 value: to_f64(step),
             });
         }
+        check_steps(dur, step)?;
         let margin = margin.max(rig.p.margin);
         let refuse = |t: T, cause| Error::PathRefused {
             time: to_f64(t),

@@ -77,11 +77,52 @@ pub fn try_wrap_angle<T: RealField + Copy>(a: T) -> Result<T, Error> {
     if a.abs() > wrap_limit::<T>() {
         return Err(Error::InvalidParameter {
             name: "angle",
-            expected: "|angle| <= 2^-10 / epsilon (4.4e12 rad in f64, 8192 rad in f32)",
+            expected: WRAP_EXPECTED,
             value: to_f64(a),
         });
     }
     Ok(wrap_angle(a))
+}
+
+/// What [`try_wrap_angle`] and [`angles2`] expect of an angle.
+const WRAP_EXPECTED: &str = "|angle| <= 2^-10 / epsilon (4.4e12 rad in f64, 8192 rad in f32)";
+
+/// `Ok(())` when both angles are finite and within [`wrap_limit`]: beyond it the spacing of
+/// floats exceeds 1 mrad, and an angle's sine, cosine or wrapped value is mostly rounding.
+///
+/// Errors: [`Error::NonFinite`] (`what`); [`Error::InvalidParameter`] (`what`).
+pub(crate) fn angles2<T: RealField + Copy>(
+    v: &Vector2<T>,
+    what: &'static str,
+) -> Result<(), Error> {
+    finite2(v, what)?;
+    match [v.x, v.y].into_iter().find(|a| a.abs() > wrap_limit::<T>()) {
+        Some(a) => Err(Error::InvalidParameter {
+            name: what,
+            expected: WRAP_EXPECTED,
+            value: to_f64(a),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The most steps a path check walks ([`crate::JointTrajectory::new`],
+/// [`crate::FourierTrajectory::new`]): 10^7, seconds of checking, 2.8 hours of path at the
+/// usual 1 ms step. A longer check would run for hours, or for ever once `t + step` rounds
+/// back to `t` (a duration of 1e300 s).
+pub const MAX_CHECK_STEPS: f64 = 1e7;
+
+/// `Ok(())` when checking `duration` s at every `step` s takes at most [`MAX_CHECK_STEPS`].
+pub(crate) fn check_steps<T: RealField + Copy>(duration: T, step: T) -> Result<(), Error> {
+    if duration / step <= c(MAX_CHECK_STEPS) {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "duration",
+            expected: "at most 1e7 steps of the path check (duration / step <= 1e7)",
+            value: to_f64(duration),
+        })
+    }
 }
 
 /// `Ok(())` when both components are finite.

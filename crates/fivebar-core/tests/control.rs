@@ -112,6 +112,19 @@ fn controllers_never_return_nan_or_exceed_the_limit() {
                     alpha: wild2(&mut rng, 200.0),
                 };
                 let ctx = || format!("{name} measured {m:?} desired {d:?}");
+                // Angles past the wrap limit mean nothing (their sine, cosine and wrapped
+                // difference are rounding): both laws refuse them.
+                let limit_angle = fivebar_core::wrap_limit::<f64>();
+                if m.theta.amax() > limit_angle || d.theta.amax() > limit_angle {
+                    for r in [pd.step(&m, &d), ct.step(&m, &d)] {
+                        assert!(
+                            matches!(r, Err(Error::InvalidParameter { .. })),
+                            "{}",
+                            ctx()
+                        );
+                    }
+                    continue;
+                }
                 let out = pd.step(&m, &d).unwrap();
                 assert!(!out.degraded);
                 check_output(&out, limit, &mut wp, ctx);

@@ -515,3 +515,75 @@ fn wild_finite_inputs_give_errors_or_finite_values() {
     }
     w.finish();
 }
+
+/// Angles beyond `wrap_limit` (where their sine, cosine and wrapped value are rounding) are
+/// refused wherever an angle is read: forward kinematics, a control step's measured and
+/// desired angles, the tracking observer; angles up to the limit are accepted.
+#[test]
+fn angles_too_large_to_mean_anything_are_refused() {
+    use fivebar_core::{Controller, JointPoint, JointState, Pd, TrackingObserver, wrap_limit};
+    let rig = FiveBar::default_rig();
+    let theta = rig
+        .inverse_kinematics(Vector2::new(0.01, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let limit = wrap_limit::<f64>();
+    let refused = |r: Result<(), Error>, name: &str, value: f64| match r {
+        Err(Error::InvalidParameter {
+            name: n, value: v, ..
+        }) => {
+            assert_eq!((n, v), (name, value));
+        }
+        other => panic!("{name} = {value}: {other:?}"),
+    };
+    // The largest accepted angle is one whose value is still a multiple of 2 pi away from
+    // theta: accepted, and the configuration the same to within float spacing at the limit.
+    let turns = (limit / (2.0 * PI)).floor() * 2.0 * PI;
+    let far = rig.forward_kinematics(theta + Vector2::new(turns, 0.0), Assembly::Negative);
+    let near = rig.forward_kinematics(theta, Assembly::Negative).unwrap();
+    assert!((far.unwrap().p - near.p).amax() < 1e-2);
+    for big in [1.01 * limit, -1e300, 1e300] {
+        let th = Vector2::new(theta.x, big);
+        refused(
+            rig.forward_kinematics(th, Assembly::Negative).map(|_| ()),
+            "theta_a",
+            big,
+        );
+        let mut pd = Pd::with_gains(
+            Vector2::repeat(2.0),
+            Vector2::repeat(0.1),
+            Vector2::zeros(),
+            Vector2::repeat(1.0),
+            0.0025,
+        )
+        .unwrap();
+        let m = JointState {
+            theta: th,
+            omega: Vector2::zeros(),
+        };
+        let d = JointPoint {
+            theta,
+            omega: Vector2::zeros(),
+            alpha: Vector2::zeros(),
+        };
+        refused(pd.step(&m, &d).map(|_| ()), "measured theta", big);
+        let m = JointState {
+            theta,
+            omega: Vector2::zeros(),
+        };
+        let d = JointPoint { theta: th, ..d };
+        refused(pd.step(&m, &d).map(|_| ()), "desired theta", big);
+        let mut obs = TrackingObserver::new(0.0025, 100.0).unwrap();
+        refused(obs.update(th).map(|_| ()), "theta", big);
+        refused(obs.reset_to(th, Vector2::zeros()), "theta", big);
+        let dirs = [fivebar_core::Sign::Positive; 2];
+        let far_stop = fivebar_core::HomingConfig::new(th, dirs, 0.3);
+        refused(
+            fivebar_core::Homing::new(far_stop).map(|_| ()),
+            "stop_angle",
+            big,
+        );
+        let stops = fivebar_core::HomingConfig::new(Vector2::new(0.5, -0.5), dirs, 0.3);
+        let mut homing = fivebar_core::Homing::new(stops).unwrap();
+        refused(homing.step(th, 0.0025).map(|_| ()), "reading", big);
+    }
+}

@@ -216,6 +216,17 @@ fn check_refuses_bad_paths() {
             other => panic!("{name}: {other:?}"),
         }
     }
+    // A check of more than MAX_CHECK_STEPS steps is refused before it starts.
+    let long = FourierSeries {
+        duration: 1e300,
+        ..base
+    };
+    match FourierTrajectory::new(rig, long, mode, asm, check) {
+        Err(Error::InvalidParameter { name, value, .. }) => {
+            assert_eq!((name, value), ("duration", 1e300));
+        }
+        other => panic!("{other:?}"),
+    }
     let mut c = check;
     c.torque_share = 1.5;
     assert!(matches!(

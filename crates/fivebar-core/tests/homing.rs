@@ -227,10 +227,21 @@ fn bad_settings_and_readings_are_refused() {
         h.step(Vector2::zeros(), 0.0),
         Err(Error::InvalidParameter { name: "dt", .. })
     ));
-    // Absurd but finite readings: torque still bounded and finite.
-    let out = h.step(Vector2::new(1e300, -1e300), 0.0025).unwrap();
+    // Absurd but finite readings: angles past the wrap limit are refused; up to it the
+    // torque is still bounded and finite.
+    for r in [Vector2::new(1e300, -1e300), Vector2::new(-1e300, 1e300)] {
+        assert!(matches!(
+            h.step(r, 0.0025),
+            Err(Error::InvalidParameter {
+                name: "reading",
+                ..
+            })
+        ));
+    }
+    let big = fivebar_core::wrap_limit::<f64>();
+    let out = h.step(Vector2::new(big, -big), 0.0025).unwrap();
     assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 0.05));
-    let out = h.step(Vector2::new(-1e300, 1e300), 1e-300).unwrap();
+    let out = h.step(Vector2::new(-big, big), 1e-300).unwrap();
     assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 0.05));
 }
 

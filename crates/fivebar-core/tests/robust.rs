@@ -174,6 +174,15 @@ fn integral_law_computes_its_formula() {
             let e = d.theta - m.theta;
             let u = d.alpha + (d.omega - m.omega) * kd + e * kp + z * ki;
             let want = rig.inverse_dynamics(&q, m.omega, u).unwrap();
+            // Angles past the wrap limit mean nothing: the law refuses them.
+            let beyond = fivebar_core::wrap_limit::<f64>();
+            if m.theta.amax() > beyond || d.theta.amax() > beyond {
+                assert!(matches!(
+                    ctl.step(&m, &d),
+                    Err(fivebar_core::Error::InvalidParameter { .. })
+                ));
+                continue;
+            }
             let out = ctl.step(&m, &d).unwrap();
             assert!(!out.degraded && !out.saturated.iter().any(|s| *s));
             w.record((out.torque - want).amax() / (1.0 + want.amax()), || {
@@ -286,6 +295,15 @@ fn integral_law_is_finite_and_saturated_on_wild_inputs() {
                 omega: wild2(&mut rng, 10.0),
                 alpha: wild2(&mut rng, 100.0),
             };
+            // Angles past the wrap limit mean nothing: the law refuses them.
+            let beyond = fivebar_core::wrap_limit::<f64>();
+            if m.theta.amax() > beyond || d.theta.amax() > beyond {
+                assert!(matches!(
+                    ctl.step(&m, &d),
+                    Err(fivebar_core::Error::InvalidParameter { .. })
+                ));
+                continue;
+            }
             let out = ctl.step(&m, &d).unwrap();
             check_output(&out, 1.0, &mut w, || format!("step {k}: {m:?} {d:?}"));
             assert!(ctl.integral_term().iter().all(|x| x.is_finite()));
@@ -348,6 +366,15 @@ fn adaptive_law_computes_its_formula() {
             let ma = rig.reduced_model(&q, Vector2::zeros()).unwrap().ma;
             let want = rig.inverse_dynamics(&qd, d.omega, d.alpha).unwrap()
                 + ma * (e * 2500.0 + de * 100.0);
+            // Angles past the wrap limit mean nothing: the law refuses them.
+            let beyond = fivebar_core::wrap_limit::<f64>();
+            if m.theta.amax() > beyond || d.theta.amax() > beyond {
+                assert!(matches!(
+                    ctl.step(&m, &d),
+                    Err(fivebar_core::Error::InvalidParameter { .. })
+                ));
+                continue;
+            }
             let out = ctl.step(&m, &d).unwrap();
             assert!(
                 !out.degraded && !out.saturated.iter().any(|s| *s),
@@ -523,6 +550,15 @@ fn adaptive_law_is_finite_and_saturated_on_wild_inputs() {
                 omega: wild2(&mut rng, 10.0),
                 alpha: wild2(&mut rng, 100.0),
             };
+            // Angles past the wrap limit mean nothing: the law refuses them.
+            let beyond = fivebar_core::wrap_limit::<f64>();
+            if m.theta.amax() > beyond || d.theta.amax() > beyond {
+                assert!(matches!(
+                    a.step(&m, &d),
+                    Err(fivebar_core::Error::InvalidParameter { .. })
+                ));
+                continue;
+            }
             let before = a.base_parameters();
             let out = a.step(&m, &d).unwrap();
             check_output(&out, 1.0, &mut w, || format!("step {k}: {m:?} {d:?}"));

@@ -508,6 +508,17 @@ fn trajectory_bad_input_is_an_error() {
             })
         ));
     }
+    // A path whose check would take more than MAX_CHECK_STEPS steps is refused at once
+    // (1e300 s would otherwise never end: t + step rounds back to t).
+    for (duration, step) in [(1e300, 1e-3), (1e5, 1e-3), (1.0, 1e-300)] {
+        let long = Circle { duration, ..circle };
+        match JointTrajectory::new(rig, long, mode, 0.05, step) {
+            Err(Error::InvalidParameter { name, value, .. }) => {
+                assert_eq!((name, value), ("duration", duration));
+            }
+            other => panic!("duration {duration}, step {step}: {other:?}"),
+        }
+    }
     let nan = Circle {
         center: Vector2::new(f64::NAN, 0.25),
         ..circle

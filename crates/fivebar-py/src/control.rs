@@ -9,7 +9,10 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::convert::{Batch, assembly as parse_assembly, pair_or_scalar, pairs, run_batch};
+pub(crate) use crate::convert::tuple2;
+use crate::convert::{
+    Ctx, Input, array2, assembly as parse_assembly, item_if, pair_or_scalar, run, to_int,
+};
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 use crate::traj::hash_floats;
@@ -25,21 +28,25 @@ pub(crate) const DEFAULT_KD: f64 = 100.0;
 /// See [`DEFAULT_LIMIT`].
 pub(crate) const DEFAULT_DT: f64 = 0.0025;
 
+/// 2^63: the counts an i64 holds are those in [-2^63, 2^63).
+const I64_BOUND: f64 = 9_223_372_036_854_775_808.0;
+
 /// One state pair (shape (2,)); batches make no sense for a stateful step.
-pub(crate) fn one_pair(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector2<f64>> {
+pub(crate) fn one_pair(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &'static str,
+) -> PyResult<Vector2<f64>> {
     let Some(obj) = obj else {
         return Ok(Vector2::zeros());
     };
-    match pairs(obj, name)? {
-        Batch::One(v) => Ok(v),
-        Batch::Many(_) => Err(PyValueError::new_err(format!(
+    let v = Input::pairs(obj, name)?;
+    let v = v.view();
+    if v.is_batch() {
+        return Err(PyValueError::new_err(format!(
             "{name} must have shape (2,): a control step takes one state"
-        ))),
+        )));
     }
-}
-
-pub(crate) fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
-    (v.x, v.y)
+    Ok(v.pair(0))
 }
 
 /// What a control step returns: saturated torques and the step's status.
@@ -53,12 +60,12 @@ impl PyControlOutput {
     /// Torques to apply at A and C, N m, within the limits.
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        crate::convert::array2(py, &self.inner.torque)
+        array2(py, &self.inner.torque)
     }
     /// The law's torques before saturation, N m.
     #[getter]
     fn demanded<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        crate::convert::array2(py, &self.inner.demanded)
+        array2(py, &self.inner.demanded)
     }
     /// Whether each motor hit its limit.
     #[getter]
@@ -460,27 +467,13 @@ impl PyEncoder {
         py: Python<'py>,
         angle: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let a = crate::convert::scalars(angle, "angle")?;
-        let n = crate::convert::common_len(&[crate::convert::len_of("angle", &a)])?;
+        let a = Input::scalars(angle, "angle")?;
+        let v = [a.view()];
         let enc = self.inner;
-        let out = crate::convert::first(run_batch::<1, _, _>(
-            py,
-            n,
-            &[&[]],
-            |i| enc.counts(a.at(i)).map(|c| [c as f64]),
-            |i| {
-                (
-                    "Encoder.counts",
-                    format!("angle = {}", a.at(i.unwrap_or(0))),
-                )
-            },
-        )?)?;
-        let ints = out.call_method1("astype", ("int64",))?;
-        if n.is_none() {
-            ints.call_method0("item")
-        } else {
-            Ok(ints)
-        }
+        let [out] = run(py, "Encoder.counts", &v, Ctx::None, [&[]], |i| {
+            enc.counts(v[0].scalar(i)).map(|c| [c as f64])
+        })?;
+        to_int(out, !v[0].is_batch())
     }
 
     /// The angle(s) in radians that count(s) stand for.
@@ -489,37 +482,23 @@ impl PyEncoder {
         py: Python<'py>,
         counts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let c = crate::convert::scalars(counts, "counts")?;
-        let n = crate::convert::common_len(&[crate::convert::len_of("counts", &c)])?;
+        let c = Input::scalars(counts, "counts")?;
+        let v = [c.view()];
         let enc = self.inner;
-        let out = crate::convert::first(run_batch::<1, _, _>(
-            py,
-            n,
-            &[&[]],
-            |i| {
-                let k = c.at(i);
-                if k.is_finite() && k.fract() == 0.0 {
-                    Ok([enc.angle::<f64>(k as i64)])
-                } else {
-                    Err(fivebar_core::Error::InvalidParameter {
-                        name: "counts",
-                        expected: "whole numbers",
-                        value: k,
-                    })
-                }
-            },
-            |i| {
-                (
-                    "Encoder.angle",
-                    format!("counts = {}", c.at(i.unwrap_or(0))),
-                )
-            },
-        )?)?;
-        if n.is_none() {
-            out.call_method0("item")
-        } else {
-            Ok(out)
-        }
+        let [out] = run(py, "Encoder.angle", &v, Ctx::None, [&[]], |i| {
+            let k = v[0].scalar(i);
+            // Whole numbers that an i64 holds (`as` would saturate 1e300 to i64::MAX).
+            if k.fract() == 0.0 && (-I64_BOUND..I64_BOUND).contains(&k) {
+                Ok([enc.angle::<f64>(k as i64)])
+            } else {
+                Err(fivebar_core::Error::InvalidParameter {
+                    name: "counts",
+                    expected: "whole numbers within the range of a 64-bit integer",
+                    value: k,
+                })
+            }
+        })?;
+        item_if(out, !v[0].is_batch())
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
@@ -563,10 +542,7 @@ impl PyTrackingObserver {
             .inner
             .update(th)
             .map_err(|e| simple(py, e, "TrackingObserver.update"))?;
-        Ok((
-            crate::convert::array2(py, &s.theta),
-            crate::convert::array2(py, &s.omega),
-        ))
+        Ok((array2(py, &s.theta), array2(py, &s.omega)))
     }
 
     /// Starts the observer at a known state.
@@ -586,7 +562,7 @@ impl PyTrackingObserver {
     /// The current acceleration estimate, rad/s^2.
     #[getter]
     fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        crate::convert::array2(py, &self.inner.acceleration())
+        array2(py, &self.inner.acceleration())
     }
 }
 

@@ -3,41 +3,17 @@
 
 use fivebar_core::nalgebra::{Matrix2, Vector2};
 use fivebar_core::{Assembly, Error, Sign, WorkingMode};
-use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{
-    IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::errors::{Site, core_error};
-
-/// One input of a batchable function: a single value or one per point.
-pub(crate) enum Batch<T> {
-    One(T),
-    Many(Vec<T>),
-}
-
-impl<T: Copy> Batch<T> {
-    fn len(&self) -> Option<usize> {
-        match self {
-            Self::One(_) => None,
-            Self::Many(v) => Some(v.len()),
-        }
-    }
-
-    /// Point `i`, a single value standing for every point.
-    #[inline]
-    pub(crate) fn at(&self, i: usize) -> T {
-        match self {
-            Self::One(x) => *x,
-            // `i` < the common length, which every `Many` input has (`common_len`).
-            Self::Many(v) => v[i],
-        }
-    }
-}
 
 /// A scalar from a Python int or float (bools are refused: they are almost always a bug).
 fn plain_number(item: &Bound<'_, PyAny>) -> Option<f64> {
@@ -50,7 +26,30 @@ fn plain_number(item: &Bound<'_, PyAny>) -> Option<f64> {
     None
 }
 
+/// Two plain numbers from a tuple, a list or a float64 array of two: the single call's
+/// fast path, with no numpy conversion.
+fn two_numbers(obj: &Bound<'_, PyAny>) -> Option<[f64; 2]> {
+    let two = |a: Option<f64>, b: Option<f64>| Some([a?, b?]);
+    if let Ok(t) = obj.cast::<PyTuple>() {
+        if t.len() == 2 {
+            let item = |i| t.get_borrowed_item(i).ok().and_then(|x| plain_number(&x));
+            return two(item(0), item(1));
+        }
+    } else if let Ok(l) = obj.cast::<PyList>() {
+        if l.len() == 2 {
+            let item = |i| l.get_item(i).ok().and_then(|x| plain_number(&x));
+            return two(item(0), item(1));
+        }
+    } else if let Ok(a) = obj.cast::<PyArray1<f64>>()
+        && a.len() == 2
+    {
+        return two(a.get_owned([0]), a.get_owned([1]));
+    }
+    None
+}
+
 static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static CONTIGUOUS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 static FLOAT64: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 
 /// `numpy.asarray(obj)` as float64, refusing what is not a real number (bool, complex,
@@ -60,32 +59,29 @@ fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, 
         return Ok(a.clone());
     }
     let py = obj.py();
-    let asarray = ASARRAY.import(py, "numpy", "asarray")?;
-    let arr = asarray.call1((obj,)).map_err(|e| {
-        let msg = format!(
-            "{name}: cannot be read as an array of numbers: {}",
-            e.value(py)
-        );
-        if e.is_instance_of::<PyTypeError>(py) {
-            PyTypeError::new_err(msg)
-        } else {
-            PyValueError::new_err(msg)
-        }
-    })?;
-    let untyped = arr.cast::<numpy::PyUntypedArray>()?;
-    let dtype = untyped.dtype();
-    match dtype.kind() {
-        b'f' | b'i' | b'u' => {}
-        _ => {
-            return Err(PyTypeError::new_err(format!(
-                "{name}: expected real numbers (a float array), got dtype {}",
-                dtype.str()?
-            )));
-        }
+    let arr = ASARRAY
+        .import(py, "numpy", "asarray")?
+        .call1((obj,))
+        .map_err(|e| {
+            let msg = format!(
+                "{name}: cannot be read as an array of numbers: {}",
+                e.value(py)
+            );
+            if e.is_instance_of::<PyTypeError>(py) {
+                PyTypeError::new_err(msg)
+            } else {
+                PyValueError::new_err(msg)
+            }
+        })?;
+    let dtype = arr.cast::<numpy::PyUntypedArray>()?.dtype();
+    if !matches!(dtype.kind(), b'f' | b'i' | b'u') {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected real numbers (a float array), got dtype {}",
+            dtype.str()?
+        )));
     }
     let float64 = FLOAT64.import(py, "numpy", "float64")?;
-    let converted = arr.call_method1("astype", (float64,))?;
-    Ok(converted.cast_into::<PyArrayDyn<f64>>()?)
+    Ok(arr.call_method1("astype", (float64,))?.cast_into()?)
 }
 
 fn shape_text(shape: &[usize]) -> String {
@@ -102,56 +98,261 @@ fn shape_text(shape: &[usize]) -> String {
     }
 }
 
-/// A pair-valued input: shape (2,) for one point, (N, 2) for a batch.
-pub(crate) fn pairs(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Batch<Vector2<f64>>> {
-    // Fast path for the common single call with a tuple or list of two numbers.
-    let seq = obj
-        .cast::<PyTuple>()
-        .ok()
-        .map(|t| (t.len(), t.get_item(0).ok(), t.get_item(1).ok()))
-        .or_else(|| {
-            obj.cast::<PyList>()
-                .ok()
-                .map(|l| (l.len(), l.get_item(0).ok(), l.get_item(1).ok()))
-        });
-    if let Some((2, Some(a), Some(b))) = seq
-        && let (Some(x), Some(y)) = (plain_number(&a), plain_number(&b))
-    {
-        return Ok(Batch::One(Vector2::new(x, y)));
-    }
-    // Fast path for a single point given as a float64 array of two.
-    if let Ok(a) = obj.cast::<PyArray1<f64>>()
-        && a.len() == 2
-        && let (Some(x), Some(y)) = (a.get_owned([0]), a.get_owned([1]))
-    {
-        return Ok(Batch::One(Vector2::new(x, y)));
-    }
-    let arr = float_array(obj, name)?;
-    // Copies (to_vec, to_owned_array) rather than borrows: cheaper for the small arrays
-    // of single calls, and the data is copied for the GIL-free loop anyway.
-    match arr.shape() {
-        [2] => {
-            let v = arr.to_owned_array();
-            Ok(Batch::One(Vector2::new(v[[0]], v[[1]])))
+fn shape_error(name: &str, expected: &str, shape: &[usize]) -> PyErr {
+    PyValueError::new_err(format!(
+        "{name} must {expected}, got shape {}",
+        shape_text(shape)
+    ))
+}
+
+/// One batchable input: a value standing for every point, or a batch of `width` numbers
+/// per point, a C-contiguous float64 array borrowed (not copied) for the loop.
+pub(crate) struct Input<'py> {
+    name: &'static str,
+    width: usize,
+    one: [f64; 2],
+    many: Option<PyReadonlyArrayDyn<'py, f64>>,
+}
+
+impl<'py> Input<'py> {
+    fn one(name: &'static str, width: usize, one: [f64; 2]) -> Self {
+        Self {
+            name,
+            width,
+            one,
+            many: None,
         }
-        // C-contiguous (the usual case): one pass over the memory in logical order.
-        [_, 2] if arr.is_c_contiguous() => Ok(Batch::Many(
-            arr.to_vec()
-                .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?
-                .chunks_exact(2)
-                .map(|c| Vector2::new(c[0], c[1]))
-                .collect(),
-        )),
-        [_, 2] => Ok(Batch::Many(
-            arr.to_owned_array()
-                .outer_iter()
-                .map(|r| Vector2::new(r[[0]], r[[1]]))
-                .collect(),
-        )),
-        s => Err(PyValueError::new_err(format!(
-            "{name} must have shape (2,) or (N, 2), got shape {}",
-            shape_text(s)
-        ))),
+    }
+
+    fn many(name: &'static str, width: usize, arr: Bound<'py, PyArrayDyn<f64>>) -> PyResult<Self> {
+        let arr = if arr.is_c_contiguous() {
+            arr
+        } else {
+            let py = arr.py();
+            CONTIGUOUS
+                .import(py, "numpy", "ascontiguousarray")?
+                .call1((arr,))?
+                .cast_into()?
+        };
+        let many = arr
+            .try_readonly()
+            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+        Ok(Self {
+            name,
+            width,
+            one: [0.0; 2],
+            many: Some(many),
+        })
+    }
+
+    /// A pair-valued input: shape (2,) for one point, (N, 2) for a batch.
+    pub(crate) fn pairs(obj: &Bound<'py, PyAny>, name: &'static str) -> PyResult<Self> {
+        if let Some(v) = two_numbers(obj) {
+            return Ok(Self::one(name, 2, v));
+        }
+        let arr = float_array(obj, name)?;
+        match *arr.shape() {
+            [2] => {
+                let v = arr.to_owned_array();
+                Ok(Self::one(name, 2, [v[0], v[1]]))
+            }
+            [_, 2] => Self::many(name, 2, arr),
+            ref s => Err(shape_error(name, "have shape (2,) or (N, 2)", s)),
+        }
+    }
+
+    /// A scalar-valued input: a number, or a 1-D array of them.
+    pub(crate) fn scalars(obj: &Bound<'py, PyAny>, name: &'static str) -> PyResult<Self> {
+        if let Some(x) = plain_number(obj) {
+            return Ok(Self::one(name, 1, [x, 0.0]));
+        }
+        let arr = float_array(obj, name)?;
+        match arr.shape() {
+            [] => Ok(Self::one(
+                name,
+                1,
+                [arr.to_vec()?.first().copied().unwrap_or(f64::NAN), 0.0],
+            )),
+            [_] => Self::many(name, 1, arr),
+            s => Err(shape_error(name, "be a number or have shape (N,)", s)),
+        }
+    }
+
+    /// The input as the loop reads it.
+    pub(crate) fn view(&self) -> View<'_> {
+        View {
+            name: self.name,
+            width: self.width,
+            one: self.one,
+            // Contiguity was ensured on construction.
+            many: self.many.as_ref().map(|a| a.as_slice().unwrap_or(&[])),
+        }
+    }
+}
+
+/// An [`Input`] as the loop reads it: point `i` of a batch, or the single value.
+#[derive(Clone, Copy)]
+pub(crate) struct View<'a> {
+    name: &'static str,
+    width: usize,
+    one: [f64; 2],
+    many: Option<&'a [f64]>,
+}
+
+impl View<'_> {
+    /// Point `i` of a pair input (`i` below the common length, see [`run`]).
+    #[inline(always)]
+    pub(crate) fn pair(&self, i: usize) -> Vector2<f64> {
+        match self.many {
+            Some(s) => Vector2::new(s[2 * i], s[2 * i + 1]),
+            None => Vector2::new(self.one[0], self.one[1]),
+        }
+    }
+
+    /// Point `i` of a scalar input.
+    #[inline(always)]
+    pub(crate) fn scalar(&self, i: usize) -> f64 {
+        match self.many {
+            Some(s) => s[i],
+            None => self.one[0],
+        }
+    }
+
+    fn len(&self) -> Option<usize> {
+        self.many.map(|s| s.len() / self.width)
+    }
+
+    /// Whether the input is a batch (the outputs then have a leading N axis).
+    pub(crate) fn is_batch(&self) -> bool {
+        self.many.is_some()
+    }
+
+    fn text(&self, i: usize) -> String {
+        if self.width == 1 {
+            format!("{} = {}", self.name, self.scalar(i))
+        } else {
+            format!("{} = {}", self.name, fmt2(&self.pair(i)))
+        }
+    }
+}
+
+/// What an error message adds after the inputs of the failing point.
+#[derive(Clone, Copy)]
+pub(crate) enum Ctx {
+    /// Nothing.
+    None,
+    /// The assembly mode (-1 or +1).
+    Assembly(i8),
+    /// The working mode.
+    Mode(WorkingMode),
+}
+
+/// The common batch length of the inputs (None: all single), or a ValueError naming the
+/// two that disagree.
+fn common_len(inputs: &[View<'_>]) -> PyResult<Option<usize>> {
+    let mut found: Option<(&str, usize)> = None;
+    for v in inputs {
+        match (found, v.len()) {
+            (None, Some(n)) => found = Some((v.name, n)),
+            (Some((first, m)), Some(n)) if m != n => {
+                return Err(PyValueError::new_err(format!(
+                    "batch sizes differ: {first} has {m} points, {} has {n}",
+                    v.name
+                )));
+            }
+            _ => {}
+        }
+    }
+    Ok(found.map(|(_, n)| n))
+}
+
+/// Runs `f` on every point of the inputs (with the GIL released for batches) and builds the
+/// `P` output arrays: `f` returns `K` numbers per point, split into parts of the given
+/// shapes, each with a leading N axis for a batch. The first failing point stops the loop
+/// and becomes an exception naming its index and inputs.
+pub(crate) fn run<'py, const K: usize, const P: usize, F>(
+    py: Python<'py>,
+    func: &'static str,
+    inputs: &[View<'_>],
+    ctx: Ctx,
+    parts: [&[usize]; P],
+    f: F,
+) -> PyResult<[Bound<'py, PyAny>; P]>
+where
+    F: Fn(usize) -> Result<[f64; K], Error> + Sync,
+{
+    let fail = |index: Option<usize>, e: Error| {
+        let mut input: Vec<String> = inputs.iter().map(|v| v.text(index.unwrap_or(0))).collect();
+        match ctx {
+            Ctx::None => {}
+            Ctx::Assembly(a) => input.push(format!("assembly {a}")),
+            Ctx::Mode(m) => input.push(fmt_mode(m)),
+        }
+        let input = input.join(", ");
+        core_error(py, e, &Site { func, index, input })
+    };
+    let sizes = parts.map(|s| s.iter().product::<usize>());
+    debug_assert_eq!(sizes.iter().sum::<usize>(), K);
+    let Some(n) = common_len(inputs)? else {
+        // A single call: the outputs straight from the one row, with no intermediate copy.
+        let row = f(0).map_err(|e| fail(None, e))?;
+        let mut start = 0;
+        return Ok(std::array::from_fn(|k| {
+            let head = row.get(start..start + sizes[k]).unwrap_or(&[]);
+            start += sizes[k];
+            match parts[k] {
+                [_] => PyArray1::from_slice(py, head).into_any(),
+                shape => match ArrayViewD::from_shape(IxDyn(shape), head) {
+                    Ok(v) => PyArrayDyn::from_array(py, &v).into_any(),
+                    // Not reached: the part sizes add up to K.
+                    Err(_) => PyArray1::from_slice(py, head).into_any(),
+                },
+            }
+        }));
+    };
+    // A batch: each point's numbers go straight into one buffer per part, no GIL.
+    let bufs = py
+        .detach(|| {
+            let mut bufs = sizes.map(|s| Vec::with_capacity(n * s));
+            for i in 0..n {
+                let row = f(i).map_err(|e| (i, e))?;
+                let mut rest: &[f64] = &row;
+                for (buf, size) in bufs.iter_mut().zip(sizes) {
+                    let (head, tail) = rest.split_at(size.min(rest.len()));
+                    buf.extend_from_slice(head);
+                    rest = tail;
+                }
+            }
+            Ok(bufs)
+        })
+        .map_err(|(i, e)| fail(Some(i), e))?;
+    let mut out = Vec::with_capacity(P);
+    for (shape, data) in parts.iter().zip(bufs) {
+        let dims: Vec<usize> = std::iter::once(n).chain(shape.iter().copied()).collect();
+        let arr = ArrayD::from_shape_vec(IxDyn(&dims), data)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        out.push(arr.into_pyarray(py).into_any());
+    }
+    arrays(out)
+}
+
+fn arrays<const P: usize>(v: Vec<Bound<'_, PyAny>>) -> PyResult<[Bound<'_, PyAny>; P]> {
+    v.try_into()
+        .map_err(|_| PyValueError::new_err("internal: wrong number of outputs"))
+}
+
+/// A float array as int64 (a Python int for a single point): -1/+1 modes, counts.
+pub(crate) fn to_int<'py>(out: Bound<'py, PyAny>, single: bool) -> PyResult<Bound<'py, PyAny>> {
+    let ints = out.call_method1("astype", ("int64",))?;
+    item_if(ints, single)
+}
+
+/// `out.item()` for a single point (a Python scalar), else `out`.
+pub(crate) fn item_if(out: Bound<'_, PyAny>, single: bool) -> PyResult<Bound<'_, PyAny>> {
+    if single {
+        out.call_method0("item")
+    } else {
+        Ok(out)
     }
 }
 
@@ -166,10 +367,7 @@ pub(crate) fn rows2(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]
             .map(|r| [r[[0]], r[[1]]])
             .collect()),
         [0] => Ok(Vec::new()),
-        s => Err(PyValueError::new_err(format!(
-            "{name} must have shape (N, 2), got shape {}",
-            shape_text(s)
-        ))),
+        s => Err(shape_error(name, "have shape (N, 2)", s)),
     }
 }
 
@@ -178,10 +376,7 @@ pub(crate) fn column(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let arr = float_array(obj, name)?;
     match arr.shape() {
         [_] => Ok(arr.to_owned_array().iter().copied().collect()),
-        s => Err(PyValueError::new_err(format!(
-            "{name} must have shape (N,), got shape {}",
-            shape_text(s)
-        ))),
+        s => Err(shape_error(name, "have shape (N,)", s)),
     }
 }
 
@@ -206,8 +401,7 @@ pub(crate) fn gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Gain> {
     if let Some(x) = plain_number(obj) {
         return Ok(Gain::Diagonal(Vector2::repeat(x)));
     }
-    let arr = float_array(obj, name)?;
-    let v = arr.to_owned_array();
+    let v = float_array(obj, name)?.to_owned_array();
     match v.shape() {
         [2] => Ok(Gain::Diagonal(Vector2::new(v[[0]], v[[1]]))),
         [2, 2] => Ok(Gain::Matrix(Matrix2::new(
@@ -216,115 +410,12 @@ pub(crate) fn gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Gain> {
             v[[1, 0]],
             v[[1, 1]],
         ))),
-        s => Err(PyValueError::new_err(format!(
-            "{name} must be a number, a 2-vector or a (2, 2) matrix, got shape {}",
-            shape_text(s)
-        ))),
+        s => Err(shape_error(
+            name,
+            "be a number, a 2-vector or a (2, 2) matrix",
+            s,
+        )),
     }
-}
-
-/// A scalar-valued input: a number, or a 1-D array of them.
-pub(crate) fn scalars(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Batch<f64>> {
-    if let Some(x) = plain_number(obj) {
-        return Ok(Batch::One(x));
-    }
-    let arr = float_array(obj, name)?;
-    let view = arr.to_owned_array();
-    match view.shape() {
-        [] => Ok(Batch::One(view.iter().copied().next().unwrap_or(f64::NAN))),
-        [_] => Ok(Batch::Many(view.iter().copied().collect())),
-        s => Err(PyValueError::new_err(format!(
-            "{name} must be a number or have shape (N,), got shape {}",
-            shape_text(s)
-        ))),
-    }
-}
-
-/// The common batch length of the inputs (None: all single), or a ValueError naming the
-/// two that disagree.
-pub(crate) fn common_len(lens: &[(&str, Option<usize>)]) -> PyResult<Option<usize>> {
-    let mut found: Option<(&str, usize)> = None;
-    for &(name, len) in lens {
-        if let Some(n) = len {
-            match found {
-                None => found = Some((name, n)),
-                Some((first, m)) if m != n => {
-                    return Err(PyValueError::new_err(format!(
-                        "batch sizes differ: {first} has {m} points, {name} has {n}"
-                    )));
-                }
-                Some(_) => {}
-            }
-        }
-    }
-    Ok(found.map(|(_, n)| n))
-}
-
-/// A length helper for [`common_len`].
-pub(crate) fn len_of<T: Copy>(name: &'static str, b: &Batch<T>) -> (&'static str, Option<usize>) {
-    (name, b.len())
-}
-
-/// Runs `f` on every point (with the GIL released for batches) and builds the output
-/// arrays: `f` returns `K` numbers per point, split into parts of the given shapes, each
-/// with a leading N axis for a batch. The first failing point stops the loop and becomes
-/// an exception naming its index.
-pub(crate) fn run_batch<'py, const K: usize, F, D>(
-    py: Python<'py>,
-    n: Option<usize>,
-    parts: &[&[usize]],
-    f: F,
-    site: D,
-) -> PyResult<Vec<Bound<'py, PyAny>>>
-where
-    F: Fn(usize) -> Result<[f64; K], Error> + Sync,
-    D: FnOnce(Option<usize>) -> (&'static str, String),
-{
-    let sizes: Vec<usize> = parts.iter().map(|s| s.iter().product()).collect();
-    debug_assert_eq!(sizes.iter().sum::<usize>(), K);
-    // Each point's numbers go straight into the output buffers, one per part.
-    let run = |count: usize, batch: bool| -> Result<Vec<Vec<f64>>, (Option<usize>, Error)> {
-        let mut bufs: Vec<Vec<f64>> = sizes
-            .iter()
-            .map(|s| Vec::with_capacity(count * s))
-            .collect();
-        for i in 0..count {
-            let row = f(i).map_err(|e| (batch.then_some(i), e))?;
-            let mut rest: &[f64] = &row;
-            for (buf, &size) in bufs.iter_mut().zip(&sizes) {
-                let (head, tail) = rest.split_at(size.min(rest.len()));
-                buf.extend_from_slice(head);
-                rest = tail;
-            }
-        }
-        Ok(bufs)
-    };
-    let result = match n {
-        None => run(1, false),
-        Some(n) => py.detach(|| run(n, true)),
-    };
-    let bufs = result.map_err(|(index, e)| {
-        let (func, input) = site(index);
-        core_error(py, e, &Site { func, index, input })
-    })?;
-    let mut arrays = Vec::with_capacity(parts.len());
-    for (shape, data) in parts.iter().zip(bufs) {
-        let full: Vec<usize> = match n {
-            None => shape.to_vec(),
-            Some(n) => std::iter::once(n).chain(shape.iter().copied()).collect(),
-        };
-        let arr = ArrayD::from_shape_vec(IxDyn(&full), data)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        arrays.push(arr.into_pyarray(py).into_any());
-    }
-    Ok(arrays)
-}
-
-/// The first of [`run_batch`]'s outputs.
-pub(crate) fn first(v: Vec<Bound<'_, PyAny>>) -> PyResult<Bound<'_, PyAny>> {
-    v.into_iter()
-        .next()
-        .ok_or_else(|| PyValueError::new_err("internal: no output"))
 }
 
 /// `[x, y]` for messages.
@@ -348,7 +439,7 @@ pub(crate) fn integer<T: TryFrom<i64>>(
     obj.extract::<i64>()
         .ok()
         .and_then(|v| T::try_from(v).ok())
-        .ok_or_else(|| PyValueError::new_err(format!("{name} must be {range}, got {obj}")))
+        .ok_or_else(|| crate::errors::out_of_range(obj, name, range))
 }
 
 /// An assembly mode given as -1 or +1 (None: the usual -1), with its value for messages.
@@ -375,19 +466,17 @@ pub(crate) fn assembly(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Assembly, i8
 /// A fixed-length sequence of numbers (tuple, list or array), with ValueError for the wrong
 /// length and TypeError for non-numbers.
 pub(crate) fn numbers<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
-    if obj.is_instance_of::<pyo3::types::PyString>() {
-        return Err(PyTypeError::new_err(format!(
-            "{name} must be a sequence of {N} numbers, got a str"
-        )));
+    let not_seq = |what: String| {
+        PyTypeError::new_err(format!(
+            "{name} must be a sequence of {N} numbers, got {what}"
+        ))
+    };
+    if obj.is_instance_of::<PyString>() {
+        return Err(not_seq("a str".into()));
     }
     let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
         Ok(it) => it.collect::<PyResult<_>>()?,
-        Err(_) => {
-            return Err(PyTypeError::new_err(format!(
-                "{name} must be a sequence of {N} numbers, got {}",
-                obj.get_type().name()?
-            )));
-        }
+        Err(_) => return Err(not_seq(obj.get_type().name()?.to_string())),
     };
     if items.len() != N {
         return Err(PyValueError::new_err(format!(
@@ -397,20 +486,26 @@ pub(crate) fn numbers<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyR
     }
     let mut out = [0.0; N];
     for (o, item) in out.iter_mut().zip(&items) {
-        *o = if item.is_instance_of::<PyBool>() {
-            None
-        } else {
-            item.extract::<f64>().ok()
-        }
-        .ok_or_else(|| {
-            PyTypeError::new_err(format!(
-                "{name} must contain numbers, got {}",
-                item.get_type()
-                    .name()
-                    .map(|n| n.to_string())
-                    .unwrap_or_default()
-            ))
-        })?;
+        let number = plain_number(item).or_else(|| {
+            item.extract::<f64>()
+                .ok()
+                .filter(|_| !item.is_instance_of::<PyBool>())
+        });
+        *o = match number {
+            Some(x) => x,
+            // A nested sequence is an array of the wrong shape, not a wrong type.
+            None if item.try_iter().is_ok() && !item.is_instance_of::<PyString>() => {
+                return Err(PyValueError::new_err(format!(
+                    "{name} must be a flat sequence of {N} numbers, got a nested one"
+                )));
+            }
+            None => {
+                let t = item.get_type().name()?;
+                return Err(PyTypeError::new_err(format!(
+                    "{name} must contain numbers, got {t}"
+                )));
+            }
+        };
     }
     Ok(out)
 }
@@ -423,19 +518,20 @@ pub(crate) fn pair_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec
     numbers::<2>(obj, name).map(|[a, b]| Vector2::new(a, b))
 }
 
-/// A working mode given as the pair `(right, left)` of -1/+1.
-pub(crate) fn mode(obj: &Bound<'_, PyAny>) -> PyResult<WorkingMode> {
+/// A working mode given as the pair `(right, left)` of -1/+1 (None: elbows outward).
+pub(crate) fn mode(obj: Option<&Bound<'_, PyAny>>) -> PyResult<WorkingMode> {
+    let Some(obj) = obj else {
+        return Ok(WorkingMode::OUTWARD);
+    };
     let [r, l] = numbers::<2>(obj, "mode")?;
     let to = |x: f64, side: &str| {
-        if x == 1.0 {
-            Ok(Sign::Positive)
-        } else if x == -1.0 {
-            Ok(Sign::Negative)
-        } else {
-            Err(PyValueError::new_err(format!(
-                "mode must be a pair (right, left) of -1/+1, got {x} for the {side} elbow"
-            )))
-        }
+        Sign::from_i8(x as i8)
+            .filter(|_| x.abs() == 1.0)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "mode must be a pair (right, left) of -1/+1, got {x} for the {side} elbow"
+                ))
+            })
     };
     Ok(WorkingMode {
         right: to(r, "right")?,
@@ -455,23 +551,32 @@ pub(crate) fn fmt_mode(m: WorkingMode) -> String {
 
 /// A numpy array from a vector (for small single-call outputs).
 pub(crate) fn array2<'py>(py: Python<'py>, v: &Vector2<f64>) -> Bound<'py, PyAny> {
-    vec![v.x, v.y].into_pyarray(py).into_any()
+    PyArray1::from_slice(py, &[v.x, v.y]).into_any()
 }
 
-/// Refuses keys of `changes` that `kwargs` (a constructor's arguments) does not have: the
-/// check of every `replace(**changes)`.
-pub(crate) fn known_keys(
-    kwargs: &Bound<'_, PyDict>,
-    changes: &Bound<'_, PyDict>,
+/// A pair as a Python tuple.
+pub(crate) fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
+    (v.x, v.y)
+}
+
+/// Refuses keys of `changes` that `kwargs` (a constructor's arguments) does not have, then
+/// calls `cls(**kwargs, **changes)`: every `replace(**changes)`.
+pub(crate) fn replace<'py>(
+    cls: &Bound<'py, PyAny>,
+    kwargs: Bound<'py, PyDict>,
+    changes: Option<&Bound<'py, PyDict>>,
     func: &str,
     noun: &str,
-) -> PyResult<()> {
-    for key in changes.keys() {
-        if !kwargs.contains(&key)? {
-            return Err(PyTypeError::new_err(format!(
-                "{func}: unknown {noun} {key}"
-            )));
+) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(changes) = changes {
+        for key in changes.keys() {
+            if !kwargs.contains(&key)? {
+                return Err(PyTypeError::new_err(format!(
+                    "{func}: unknown {noun} {key}"
+                )));
+            }
         }
+        kwargs.update(changes.as_mapping())?;
     }
-    Ok(())
+    cls.call((), Some(&kwargs))
 }

@@ -224,6 +224,18 @@ pub(crate) fn invalid(
     )
 }
 
+/// An integer argument outside its range, raised like the core's invalid parameters (an
+/// InvalidParameterError with `name`, `expected` and `value`).
+pub(crate) fn out_of_range(obj: &Bound<'_, PyAny>, name: &str, range: &str) -> PyErr {
+    let py = obj.py();
+    let err = InvalidParameterError::new_err(format!("{name} must be {range}, got {obj}"));
+    set(&err, py, "index", None::<usize>);
+    set(&err, py, "name", name.to_string());
+    set(&err, py, "expected", range.to_string());
+    set(&err, py, "value", obj.clone().unbind());
+    err
+}
+
 /// The one conversion from a simulator error: core errors as above, bad settings as
 /// `InvalidParameterError`, the rest as `SimulationError`, each with its fields as attributes.
 pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {

@@ -5,9 +5,7 @@
 use std::path::PathBuf;
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{
-    ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS, WorkingMode,
-};
+use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS};
 use fivebar_sim::fivebar_fit::{
     Calibration, ExcitationOptions, FitSet, Identification, IdentifyOptions, PosePlan, Quantity,
     calibrate, design_excitation, identify, plan_poses,
@@ -19,11 +17,11 @@ use pyo3::types::PyDict;
 
 use crate::control::DEFAULT_LIMIT;
 use crate::convert::{
-    Batch, array2, assembly as parse_assembly, column, common_len, fmt_mode, integer, len_of, mode,
-    mode_tuple, rows2, run_batch, scalars,
+    Ctx, array2, assembly as parse_assembly, column, integer, mode as parse_mode, mode_tuple, rows2,
 };
 use crate::errors::{calibration_error, core_error_msg, excitation_error, identify_error};
 use crate::rig::PyFiveBar;
+use crate::traj::{Three, sample_at, sample_task};
 
 /// The result of [`identify`]: the base parameters, their spread and the identified rig.
 #[pyclass(module = "fivebar._native", name = "Identification", frozen)]
@@ -184,12 +182,6 @@ fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<Fit
         None => Ok(FitSet::default()),
         Some(names) => FitSet::from_names(&names).map_err(|e| calibration_error(py, e, func)),
     }
-}
-
-fn parse_mode(m: Option<&Bound<'_, PyAny>>) -> PyResult<WorkingMode> {
-    m.map(mode)
-        .transpose()
-        .map(|m| m.unwrap_or(WorkingMode::OUTWARD))
 }
 
 /// The result of [`calibrate`]: the fitted rig, encoder offsets and outside frame.
@@ -369,64 +361,20 @@ pub(crate) struct PyExcitation {
     inner: FourierTrajectory<f64>,
 }
 
-/// The three outputs of a sample.
-type Three<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
-
-fn three(v: Vec<Bound<'_, PyAny>>) -> PyResult<Three<'_>> {
-    let mut it = v.into_iter();
-    match (it.next(), it.next(), it.next()) {
-        (Some(a), Some(b), Some(c)) => Ok((a, b, c)),
-        _ => Err(pyo3::exceptions::PyValueError::new_err(
-            "internal: no output",
-        )),
-    }
-}
-
 #[pymethods]
 impl PyExcitation {
     /// Desired motor angles, rates and accelerations at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        let ts: Batch<f64> = scalars(t, "t")?;
-        let n = common_len(&[len_of("t", &ts)])?;
         let traj = &self.inner;
-        three(run_batch::<6, _, _>(
-            py,
-            n,
-            &[&[2], &[2], &[2]],
-            |i| {
-                let j = traj.sample(ts.at(i))?;
-                Ok([
-                    j.theta.x, j.theta.y, j.omega.x, j.omega.y, j.alpha.x, j.alpha.y,
-                ])
-            },
-            |i| {
-                (
-                    "Excitation.sample",
-                    format!("t = {}, {}", ts.at(i.unwrap_or(0)), fmt_mode(traj.mode())),
-                )
-            },
-        )?)
+        sample_at(py, "Excitation.sample", t, Ctx::Mode(traj.mode()), |t| {
+            let j = traj.sample(t)?;
+            Ok([j.theta, j.omega, j.alpha])
+        })
     }
 
     /// Position, velocity and acceleration of P at time(s) t.
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        let ts: Batch<f64> = scalars(t, "t")?;
-        let n = common_len(&[len_of("t", &ts)])?;
-        let traj = &self.inner;
-        three(run_batch::<6, _, _>(
-            py,
-            n,
-            &[&[2], &[2], &[2]],
-            |i| {
-                let x = ts.at(i);
-                if !x.is_finite() {
-                    return Err(fivebar_core::Error::NonFinite { what: "t" });
-                }
-                let p = traj.task(x);
-                Ok([p.p.x, p.p.y, p.v.x, p.v.y, p.a.x, p.a.y])
-            },
-            |i| ("Excitation.task", format!("t = {}", ts.at(i.unwrap_or(0)))),
-        )?)
+        sample_task(py, "Excitation.task", t, |t| self.inner.task(t))
     }
 
     /// Length, s (fades included).
@@ -569,7 +517,7 @@ pub(crate) fn _excitation_from_parts(
         torque_share,
         step,
     };
-    let mode = self::mode(&pyo3::types::PyTuple::new(py, [m.0, m.1])?.into_any())?;
+    let mode = parse_mode(Some(&pyo3::types::PyTuple::new(py, [m.0, m.1])?.into_any()))?;
     let (assembly, _) = parse_assembly(Some(&asm.into_pyobject(py)?.into_any()))?;
     let rig = rig.inner;
     py.detach(|| FourierTrajectory::new(rig, series, mode, assembly, check))

@@ -2,12 +2,11 @@
 
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{Homing, HomingConfig, HomingOutput, HomingPhase, Sign};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::control::{one_pair, tuple2};
 use crate::convert::{array2, integer, numbers};
-use crate::errors::simple;
+use crate::errors::{invalid, simple};
 
 /// Python name of a phase.
 fn phase_name(p: HomingPhase) -> &'static str {
@@ -67,16 +66,10 @@ pub(crate) struct PyHoming {
     config: HomingConfig<f64>,
 }
 
-fn sign(x: f64, name: &str) -> PyResult<Sign> {
-    if x == 1.0 {
-        Ok(Sign::Positive)
-    } else if x == -1.0 {
-        Ok(Sign::Negative)
-    } else {
-        Err(PyValueError::new_err(format!(
-            "direction must be a pair of -1/+1, got {x} for motor {name}"
-        )))
-    }
+fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
+    Sign::from_i8(x as i8)
+        .filter(|_| x.abs() == 1.0)
+        .ok_or_else(|| invalid(py, "Homing", "direction", "a pair of -1/+1", x))
 }
 
 #[pymethods]
@@ -104,7 +97,7 @@ impl PyHoming {
         // None keeps HomingConfig::new's typical value.
         let mut config = HomingConfig::new(
             Vector2::new(a, c),
-            [sign(da, "A")?, sign(dc, "C")?],
+            [sign(py, da)?, sign(py, dc)?],
             torque_bound,
         );
         for (slot, v) in [

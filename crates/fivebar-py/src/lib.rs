@@ -18,20 +18,12 @@ use pyo3::prelude::*;
 /// Wraps angles to (-pi, pi]; refuses angles too large to wrap meaningfully.
 #[pyfunction]
 fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    let a = convert::scalars(angle, "angle")?;
-    let n = convert::common_len(&[convert::len_of("angle", &a)])?;
-    let out = convert::first(convert::run_batch::<1, _, _>(
-        py,
-        n,
-        &[&[]],
-        |i| fivebar_core::try_wrap_angle(a.at(i)).map(|w| [w]),
-        |i| ("wrap_angle", format!("angle = {}", a.at(i.unwrap_or(0)))),
-    )?)?;
-    if n.is_none() {
-        out.call_method0("item")
-    } else {
-        Ok(out)
-    }
+    let a = convert::Input::scalars(angle, "angle")?;
+    let v = [a.view()];
+    let [out] = convert::run(py, "wrap_angle", &v, convert::Ctx::None, [&[]], |i| {
+        fivebar_core::try_wrap_angle(v[0].scalar(i)).map(|w| [w])
+    })?;
+    convert::item_if(out, !v[0].is_batch())
 }
 
 #[pymodule]

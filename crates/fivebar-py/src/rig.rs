@@ -1,17 +1,16 @@
 //! `fivebar.FiveBar`: the rig, its kinematics and dynamics, batchable over points.
 
-use std::collections::hash_map::DefaultHasher;
-use std::hash::{Hash, Hasher};
-
-use fivebar_core::nalgebra::{Matrix2, Matrix4x2, Vector2};
-use fivebar_core::{Error, FiveBar, Link, Params};
+use fivebar_core::nalgebra::{Matrix2, Vector2};
+use fivebar_core::{Configuration, Error, FiveBar, Link, Params, WorkingMode};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{
-    Batch, assembly, common_len, first, fmt_mode, fmt2, len_of, mode, numbers, pairs, run_batch,
+    Ctx, Input, assembly as parse_assembly, item_if, mode as parse_mode, numbers, run, to_int,
+    tuple2,
 };
 use crate::errors::simple;
+use crate::traj::hash_floats;
 
 /// The rig: geometry and dynamic parameters, validated on construction.
 #[pyclass(module = "fivebar._native", name = "FiveBar", frozen)]
@@ -26,15 +25,15 @@ fn rows2(m: &Matrix2<f64>) -> [f64; 4] {
     [m.m11, m.m12, m.m21, m.m22]
 }
 
-/// Row-major entries of a 4x2 matrix.
+/// `[x, y]` of a pair result.
 #[inline]
-fn rows42(m: &Matrix4x2<f64>) -> [f64; 8] {
-    [m.m11, m.m12, m.m21, m.m22, m.m31, m.m32, m.m41, m.m42]
+fn xy(v: Vector2<f64>) -> [f64; 2] {
+    [v.x, v.y]
 }
 
-fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
-    (v.x, v.y)
-}
+type Any<'py> = Bound<'py, PyAny>;
+type Arg<'a, 'py> = &'a Bound<'py, PyAny>;
+type Opt<'a, 'py> = Option<&'a Bound<'py, PyAny>>;
 
 impl PyFiveBar {
     fn params(&self) -> &Params<f64> {
@@ -50,11 +49,15 @@ impl PyFiveBar {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = self.params();
         let d = PyDict::new(py);
-        d.set_item("l1", p.l1)?;
-        d.set_item("l2", p.l2)?;
-        d.set_item("l3", p.l3)?;
-        d.set_item("l4", p.l4)?;
-        d.set_item("d", p.d)?;
+        for (k, v) in [
+            ("l1", p.l1),
+            ("l2", p.l2),
+            ("l3", p.l3),
+            ("l4", p.l4),
+            ("d", p.d),
+        ] {
+            d.set_item(k, v)?;
+        }
         d.set_item("m", self.link(|l| l.mass))?;
         d.set_item("c", self.link(|l| l.com))?;
         d.set_item("J", self.link(|l| l.inertia))?;
@@ -67,26 +70,70 @@ impl PyFiveBar {
         Ok(d)
     }
 
-    /// Every parameter as one flat list, in a fixed order (equality, hashing, repr).
-    fn flat(&self) -> Vec<f64> {
-        let p = self.params();
-        let mut v = vec![p.l1, p.l2, p.l3, p.l4, p.d];
-        for l in &p.links {
-            v.extend([l.mass, l.com, l.inertia]);
+    /// A function of the configuration at `theta_a` and `M` more pair inputs, over a point
+    /// or a batch: the shape of every FK-based method.
+    #[allow(clippy::too_many_arguments)]
+    fn at_q<'py, const M: usize, const K: usize, const P: usize, F>(
+        &self,
+        py: Python<'py>,
+        func: &'static str,
+        theta_a: Arg<'_, 'py>,
+        more: [(&'static str, Arg<'_, 'py>); M],
+        assembly: Opt<'_, 'py>,
+        parts: [&[usize]; P],
+        f: F,
+    ) -> PyResult<[Any<'py>; P]>
+    where
+        F: Fn(&FiveBar<f64>, &Configuration<f64>, [Vector2<f64>; M]) -> Result<[f64; K], Error>
+            + Sync,
+    {
+        let (asm, a) = parse_assembly(assembly)?;
+        let th = Input::pairs(theta_a, "theta_a")?;
+        // No Vec: a single call allocates nothing but its output array.
+        let mut error = None;
+        let inputs = more.map(|(name, obj)| {
+            Input::pairs(obj, name)
+                .map_err(|e| {
+                    error.get_or_insert(e);
+                })
+                .ok()
+        });
+        if let Some(e) = error {
+            return Err(e);
         }
-        v.extend([
-            p.rotor.x,
-            p.rotor.y,
-            p.payload,
-            p.gravity.x,
-            p.gravity.y,
-            p.viscous.x,
-            p.viscous.y,
-            p.coulomb.x,
-            p.coulomb.y,
-            p.margin,
-        ]);
-        v
+        let mut views = [th.view(); 4];
+        for (v, i) in views[1..].iter_mut().zip(inputs.iter().flatten()) {
+            *v = i.view();
+        }
+        let views = &views[..=M];
+        let rig = &self.inner;
+        run(py, func, views, Ctx::Assembly(a), parts, |i| {
+            let q = rig.forward_kinematics(views[0].pair(i), asm)?;
+            f(rig, &q, std::array::from_fn(|k| views[k + 1].pair(i)))
+        })
+    }
+
+    /// A function of the point `p` in a working mode, over a point or a batch.
+    fn at_p<'py, const K: usize, F>(
+        &self,
+        py: Python<'py>,
+        func: &'static str,
+        p: Arg<'_, 'py>,
+        mode: Opt<'_, 'py>,
+        shape: &[usize],
+        f: F,
+    ) -> PyResult<(Any<'py>, bool)>
+    where
+        F: Fn(&FiveBar<f64>, Vector2<f64>, WorkingMode) -> Result<[f64; K], Error> + Sync,
+    {
+        let wm = parse_mode(mode)?;
+        let pts = Input::pairs(p, "p")?;
+        let v = [pts.view()];
+        let rig = &self.inner;
+        let [out] = run(py, func, &v, Ctx::Mode(wm), [shape], |i| {
+            f(rig, v[0].pair(i), wm)
+        })?;
+        Ok((out, !v[0].is_batch()))
     }
 }
 
@@ -113,51 +160,31 @@ impl PyFiveBar {
         l3: f64,
         l4: f64,
         d: f64,
-        m: &Bound<'_, PyAny>,
-        c: Option<&Bound<'_, PyAny>>,
-        J: Option<&Bound<'_, PyAny>>,
-        rotor: Option<&Bound<'_, PyAny>>,
+        m: Arg<'_, '_>,
+        c: Opt<'_, '_>,
+        J: Opt<'_, '_>,
+        rotor: Opt<'_, '_>,
         payload: f64,
-        gravity: Option<&Bound<'_, PyAny>>,
-        viscous: Option<&Bound<'_, PyAny>>,
-        coulomb: Option<&Bound<'_, PyAny>>,
+        gravity: Opt<'_, '_>,
+        viscous: Opt<'_, '_>,
+        coulomb: Opt<'_, '_>,
         margin: f64,
     ) -> PyResult<Self> {
         let l = [l1, l2, l3, l4];
         let m = numbers::<4>(m, "m")?;
+        let four = |o: Opt<'_, '_>, name| o.map(|o| numbers::<4>(o, name)).transpose();
         // Defaults describe uniform slender bars: centre of mass mid-link, J = m l^2 / 12.
-        let c = match c {
-            Some(c) => numbers::<4>(c, "c")?,
-            None => l.map(|x| x / 2.0),
+        let c = four(c, "c")?.unwrap_or(l.map(|x| x / 2.0));
+        let j = four(J, "J")?.unwrap_or(std::array::from_fn(|i| m[i] * l[i] * l[i] / 12.0));
+        let pair = |o: Opt<'_, '_>, name| -> PyResult<Vector2<f64>> {
+            let v = o.map(|o| numbers::<2>(o, name)).transpose()?;
+            Ok(v.map_or(Vector2::zeros(), Vector2::from))
         };
-        let j = match J {
-            Some(j) => numbers::<4>(j, "J")?,
-            None => {
-                let mut j = [0.0; 4];
-                for ((j, m), l) in j.iter_mut().zip(m).zip(l) {
-                    *j = m * l * l / 12.0;
-                }
-                j
-            }
-        };
-        let pair = |o: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Vector2<f64>> {
-            match o {
-                Some(o) => numbers::<2>(o, name).map(|[a, b]| Vector2::new(a, b)),
-                None => Ok(Vector2::zeros()),
-            }
-        };
-        let mut links = [Link {
-            mass: 0.0,
-            com: 0.0,
-            inertia: 0.0,
-        }; 4];
-        for (i, link) in links.iter_mut().enumerate() {
-            *link = Link {
-                mass: m[i],
-                com: c[i],
-                inertia: j[i],
-            };
-        }
+        let links = std::array::from_fn(|i| Link {
+            mass: m[i],
+            com: c[i],
+            inertia: j[i],
+        });
         let params = Params {
             l1,
             l2,
@@ -191,14 +218,15 @@ impl PyFiveBar {
     fn replace<'py>(
         slf: &Bound<'py, Self>,
         changes: Option<&Bound<'py, PyDict>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let py = slf.py();
-        let kw = slf.get().kwargs(py)?;
-        if let Some(ch) = changes {
-            crate::convert::known_keys(&kw, ch, "FiveBar.replace", "parameter")?;
-            kw.update(ch.as_mapping())?;
-        }
-        slf.get_type().call(PyTuple::empty(py), Some(&kw))
+    ) -> PyResult<Any<'py>> {
+        let kw = slf.get().kwargs(slf.py())?;
+        crate::convert::replace(
+            slf.get_type().as_any(),
+            kw,
+            changes,
+            "FiveBar.replace",
+            "parameter",
+        )
     }
 
     /// The constructor's keyword arguments for this rig.
@@ -316,18 +344,18 @@ impl PyFiveBar {
     }
 
     fn __hash__(&self) -> u64 {
-        let mut h = DefaultHasher::new();
-        // + 0.0 maps -0.0 to 0.0, which compare equal and so must hash alike.
-        for x in self.flat() {
-            (x + 0.0).to_bits().hash(&mut h);
-        }
-        h.finish()
+        let p = self.params();
+        let mut v = vec![p.l1, p.l2, p.l3, p.l4, p.d, p.payload, p.margin];
+        v.extend(p.links.iter().flat_map(|l| [l.mass, l.com, l.inertia]));
+        v.extend(
+            [p.rotor, p.gravity, p.viscous, p.coulomb]
+                .iter()
+                .flat_map(|x| [x.x, x.y]),
+        );
+        hash_floats(&v)
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Any<'py>, (Bound<'py, PyDict>,))> {
         let rebuild = py
             .import("fivebar._native")?
             .getattr("_fivebar_from_kwargs")?;
@@ -339,39 +367,22 @@ impl PyFiveBar {
     fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let n = common_len(&[len_of("theta_a", &th)])?;
-        let rig = &self.inner;
-        let mut out = run_batch::<4, _, _>(
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<(Any<'py>, Any<'py>)> {
+        let [p, tp] = self.at_q(
             py,
-            n,
-            &[&[2], &[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
+            "FiveBar.forward_kinematics",
+            theta_a,
+            [],
+            assembly,
+            [&[2], &[2]],
+            |_, q, []| {
                 let tp = q.theta_p();
                 Ok([q.p.x, q.p.y, tp.x, tp.y])
             },
-            |i| {
-                (
-                    "FiveBar.forward_kinematics",
-                    format!(
-                        "theta_a = {}, assembly {assembly}",
-                        fmt2(&th.at(i.unwrap_or(0)))
-                    ),
-                )
-            },
-        )?
-        .into_iter();
-        match (out.next(), out.next()) {
-            (Some(p), Some(tp)) => Ok((p, tp)),
-            _ => Err(pyo3::exceptions::PyValueError::new_err(
-                "internal: no output",
-            )),
-        }
+        )?;
+        Ok((p, tp))
     }
 
     /// Active angles that put P at p in the working mode.
@@ -379,28 +390,13 @@ impl PyFiveBar {
     fn inverse_kinematics<'py>(
         &self,
         py: Python<'py>,
-        p: &Bound<'py, PyAny>,
-        mode: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let wm = parse_mode(mode)?;
-        let pts = pairs(p, "p")?;
-        let n = common_len(&[len_of("p", &pts)])?;
-        let rig = &self.inner;
-        first(run_batch::<2, _, _>(
-            py,
-            n,
-            &[&[2]],
-            |i| {
-                let t = rig.inverse_kinematics(pts.at(i), wm)?;
-                Ok([t.x, t.y])
-            },
-            |i| {
-                (
-                    "FiveBar.inverse_kinematics",
-                    format!("p = {}, {}", fmt2(&pts.at(i.unwrap_or(0))), fmt_mode(wm)),
-                )
-            },
-        )?)
+        p: Arg<'_, 'py>,
+        mode: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let f = |r: &FiveBar<f64>, p, m| r.inverse_kinematics(p, m).map(xy);
+        Ok(self
+            .at_p(py, "FiveBar.inverse_kinematics", p, mode, &[2], f)?
+            .0)
     }
 
     /// Whether each point is inside the workspace of the working mode (a mask; never raises
@@ -409,36 +405,17 @@ impl PyFiveBar {
     fn reachable<'py>(
         &self,
         py: Python<'py>,
-        p: &Bound<'py, PyAny>,
-        mode: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let wm = parse_mode(mode)?;
-        let pts = pairs(p, "p")?;
-        let n = common_len(&[len_of("p", &pts)])?;
-        let rig = &self.inner;
-        let out = first(run_batch::<1, _, _>(
-            py,
-            n,
-            &[&[]],
-            |i| match rig.inverse_kinematics(pts.at(i), wm) {
-                Ok(_) => Ok([1.0]),
-                Err(Error::Unreachable) => Ok([0.0]),
-                Err(e) => Err(e),
-            },
-            |i| {
-                (
-                    "FiveBar.reachable",
-                    format!("p = {}, {}", fmt2(&pts.at(i.unwrap_or(0))), fmt_mode(wm)),
-                )
-            },
-        )?)?;
-        out.call_method1("astype", ("bool",)).and_then(|a| {
-            if n.is_none() {
-                a.call_method0("item")
-            } else {
-                Ok(a)
-            }
-        })
+        p: Arg<'_, 'py>,
+        mode: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let (out, single) = self.at_p(py, "FiveBar.reachable", p, mode, &[], |r, p, m| match r
+            .inverse_kinematics(p, m)
+        {
+            Ok(_) => Ok([1.0]),
+            Err(Error::Unreachable) => Ok([0.0]),
+            Err(e) => Err(e),
+        })?;
+        item_if(out.call_method1("astype", ("bool",))?, single)
     }
 
     /// Jacobian J (2x2): pdot = J @ theta_a_dot.
@@ -446,12 +423,19 @@ impl PyFiveBar {
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.matrix2(py, theta_a, assembly, "FiveBar.jacobian", |rig, q| {
-            rig.jacobian(q)
-        })
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [j] = self.at_q(
+            py,
+            "FiveBar.jacobian",
+            theta_a,
+            [],
+            assembly,
+            [&[2, 2]],
+            |r, q, []| Ok(rows2(&r.jacobian(q)?)),
+        )?;
+        Ok(j)
     }
 
     /// Inverse Jacobian (2x2): theta_a_dot = inverse_jacobian @ pdot.
@@ -459,16 +443,19 @@ impl PyFiveBar {
     fn inverse_jacobian<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.matrix2(
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [j] = self.at_q(
             py,
-            theta_a,
-            assembly,
             "FiveBar.inverse_jacobian",
-            |rig, q| rig.inverse_jacobian(q),
-        )
+            theta_a,
+            [],
+            assembly,
+            [&[2, 2]],
+            |r, q, []| Ok(rows2(&r.inverse_jacobian(q)?)),
+        )?;
+        Ok(j)
     }
 
     /// Passive Jacobian G = d theta_p / d theta_a (2x2).
@@ -476,16 +463,19 @@ impl PyFiveBar {
     fn passive_jacobian<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.matrix2(
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [g] = self.at_q(
             py,
-            theta_a,
-            assembly,
             "FiveBar.passive_jacobian",
-            |rig, q| rig.passive_jacobian(q),
-        )
+            theta_a,
+            [],
+            assembly,
+            [&[2, 2]],
+            |r, q, []| Ok(rows2(&r.passive_jacobian(q)?)),
+        )?;
+        Ok(g)
     }
 
     /// W = [I; G] (4x2): theta_dot = W @ theta_a_dot.
@@ -493,23 +483,23 @@ impl PyFiveBar {
     fn w_matrix<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let n = common_len(&[len_of("theta_a", &th)])?;
-        let rig = &self.inner;
-        first(run_batch::<8, _, _>(
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [w] = self.at_q(
             py,
-            n,
-            &[&[4, 2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                Ok(rows42(&rig.w_matrix(&q)?))
+            "FiveBar.w_matrix",
+            theta_a,
+            [],
+            assembly,
+            [&[4, 2]],
+            |r, q, []| {
+                // Row-major: the transpose's column-major storage.
+                let w = r.w_matrix(q)?.transpose();
+                Ok::<[f64; 8], Error>(std::array::from_fn(|k| w[k]))
             },
-            |i| site_theta("FiveBar.w_matrix", &th, i, assembly),
-        )?)
+        )?;
+        Ok(w)
     }
 
     /// The bias term Wdot @ theta_a_dot (4,).
@@ -517,26 +507,20 @@ impl PyFiveBar {
     fn w_bias<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let n = common_len(&[len_of("theta_a", &th), len_of("dtheta_a", &w)])?;
-        let rig = &self.inner;
-        first(run_batch::<4, _, _>(
+        theta_a: Arg<'_, 'py>,
+        dtheta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [b] = self.at_q(
             py,
-            n,
-            &[&[4]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let b = rig.w_bias(&q, w.at(i))?;
-                Ok([b.x, b.y, b.z, b.w])
-            },
-            |i| site_rates("FiveBar.w_bias", &th, &w, "dtheta_a", i, assembly),
-        )?)
+            "FiveBar.w_bias",
+            theta_a,
+            [("dtheta_a", dtheta_a)],
+            assembly,
+            [&[4]],
+            |r, q, [w]| Ok(r.w_bias(q, w)?.into()),
+        )?;
+        Ok(b)
     }
 
     /// The bias term Jdot @ theta_a_dot (2,): the acceleration of P when ddtheta_a = 0.
@@ -544,26 +528,20 @@ impl PyFiveBar {
     fn jacobian_bias<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let n = common_len(&[len_of("theta_a", &th), len_of("dtheta_a", &w)])?;
-        let rig = &self.inner;
-        first(run_batch::<2, _, _>(
+        theta_a: Arg<'_, 'py>,
+        dtheta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [b] = self.at_q(
             py,
-            n,
-            &[&[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let b = rig.jacobian_bias(&q, w.at(i))?;
-                Ok([b.x, b.y])
-            },
-            |i| site_rates("FiveBar.jacobian_bias", &th, &w, "dtheta_a", i, assembly),
-        )?)
+            "FiveBar.jacobian_bias",
+            theta_a,
+            [("dtheta_a", dtheta_a)],
+            assembly,
+            [&[2]],
+            |r, q, [w]| r.jacobian_bias(q, w).map(xy),
+        )?;
+        Ok(b)
     }
 
     /// Motor torques for the given motion (closed-chain inverse dynamics).
@@ -571,20 +549,22 @@ impl PyFiveBar {
     fn inverse_dynamics<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        ddtheta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.dynamics(
+        theta_a: Arg<'_, 'py>,
+        dtheta_a: Arg<'_, 'py>,
+        ddtheta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let more = [("dtheta_a", dtheta_a), ("ddtheta_a", ddtheta_a)];
+        let [t] = self.at_q(
             py,
             "FiveBar.inverse_dynamics",
             theta_a,
-            dtheta_a,
-            ("ddtheta_a", ddtheta_a),
+            more,
             assembly,
-            |rig, q, w, a| rig.inverse_dynamics(q, w, a),
-        )
+            [&[2]],
+            |r, q, [w, a]| r.inverse_dynamics(q, w, a).map(xy),
+        )?;
+        Ok(t)
     }
 
     /// Active accelerations under the given motor torques (closed-chain forward dynamics).
@@ -592,69 +572,52 @@ impl PyFiveBar {
     fn forward_dynamics<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        tau_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.dynamics(
+        theta_a: Arg<'_, 'py>,
+        dtheta_a: Arg<'_, 'py>,
+        tau_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let more = [("dtheta_a", dtheta_a), ("tau_a", tau_a)];
+        let [a] = self.at_q(
             py,
             "FiveBar.forward_dynamics",
             theta_a,
-            dtheta_a,
-            ("tau_a", tau_a),
+            more,
             assembly,
-            |rig, q, w, t| rig.forward_dynamics(q, w, t),
-        )
+            [&[2]],
+            |r, q, [w, t]| r.forward_dynamics(q, w, t).map(xy),
+        )?;
+        Ok(a)
     }
 
     /// The external force on P (N, world frame) from the motor torques and the motion:
     /// J^-T (inverse_dynamics - tau_a).
     #[pyo3(signature = (theta_a, dtheta_a, ddtheta_a, tau_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, ddtheta_a, tau_a, assembly=-1)")]
+    #[allow(clippy::too_many_arguments)]
     fn estimate_force<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        ddtheta_a: &Bound<'py, PyAny>,
-        tau_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let a = pairs(ddtheta_a, "ddtheta_a")?;
-        let tau = pairs(tau_a, "tau_a")?;
-        let n = common_len(&[
-            len_of("theta_a", &th),
-            len_of("dtheta_a", &w),
-            len_of("ddtheta_a", &a),
-            len_of("tau_a", &tau),
-        ])?;
-        let rig = &self.inner;
-        first(run_batch::<2, _, _>(
+        theta_a: Arg<'_, 'py>,
+        dtheta_a: Arg<'_, 'py>,
+        ddtheta_a: Arg<'_, 'py>,
+        tau_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let more = [
+            ("dtheta_a", dtheta_a),
+            ("ddtheta_a", ddtheta_a),
+            ("tau_a", tau_a),
+        ];
+        let [f] = self.at_q(
             py,
-            n,
-            &[&[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let f = rig.estimate_force(&q, w.at(i), a.at(i), tau.at(i))?;
-                Ok([f.x, f.y])
-            },
-            |i| {
-                let k = i.unwrap_or(0);
-                (
-                    "FiveBar.estimate_force",
-                    format!(
-                        "theta_a = {}, dtheta_a = {}, ddtheta_a = {}, tau_a = {}, assembly {assembly}",
-                        fmt2(&th.at(k)),
-                        fmt2(&w.at(k)),
-                        fmt2(&a.at(k)),
-                        fmt2(&tau.at(k))
-                    ),
-                )
-            },
-        )?)
+            "FiveBar.estimate_force",
+            theta_a,
+            more,
+            assembly,
+            [&[2]],
+            |r, q, [w, a, t]| r.estimate_force(q, w, a, t).map(xy),
+        )?;
+        Ok(f)
     }
 
     /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
@@ -662,64 +625,39 @@ impl PyFiveBar {
     fn reduced_model<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let n = common_len(&[len_of("theta_a", &th), len_of("dtheta_a", &w)])?;
-        let rig = &self.inner;
-        let mut out = run_batch::<6, _, _>(
+        theta_a: Arg<'_, 'py>,
+        dtheta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<(Any<'py>, Any<'py>)> {
+        let [m, h] = self.at_q(
             py,
-            n,
-            &[&[2, 2], &[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let r = rig.reduced_model(&q, w.at(i))?;
-                let [a, b, c, d] = rows2(&r.ma);
-                Ok([a, b, c, d, r.ha.x, r.ha.y])
+            "FiveBar.reduced_model",
+            theta_a,
+            [("dtheta_a", dtheta_a)],
+            assembly,
+            [&[2, 2], &[2]],
+            |r, q, [w]| {
+                let m = r.reduced_model(q, w)?;
+                let [a, b, c, d] = rows2(&m.ma);
+                Ok([a, b, c, d, m.ha.x, m.ha.y])
             },
-            |i| site_rates("FiveBar.reduced_model", &th, &w, "dtheta_a", i, assembly),
-        )?
-        .into_iter();
-        match (out.next(), out.next()) {
-            (Some(m), Some(h)) => Ok((m, h)),
-            _ => Err(pyo3::exceptions::PyValueError::new_err(
-                "internal: no output",
-            )),
-        }
+        )?;
+        Ok((m, h))
     }
 
     /// Friction torque at the active joints, viscous * omega + coulomb * sign(omega).
-    fn friction<'py>(
-        &self,
-        py: Python<'py>,
-        dtheta_a: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let n = common_len(&[len_of("dtheta_a", &w)])?;
+    fn friction<'py>(&self, py: Python<'py>, dtheta_a: Arg<'_, 'py>) -> PyResult<Any<'py>> {
+        let w = Input::pairs(dtheta_a, "dtheta_a")?;
+        let v = [w.view()];
         let rig = &self.inner;
-        first(run_batch::<2, _, _>(
-            py,
-            n,
-            &[&[2]],
-            |i| {
-                let v = w.at(i);
-                if !(v.x.is_finite() && v.y.is_finite()) {
-                    return Err(Error::NonFinite { what: "dtheta_a" });
-                }
-                let f = rig.friction(&v);
-                Ok([f.x, f.y])
-            },
-            |i| {
-                (
-                    "FiveBar.friction",
-                    format!("dtheta_a = {}", fmt2(&w.at(i.unwrap_or(0)))),
-                )
-            },
-        )?)
+        let [f] = run(py, "FiveBar.friction", &v, Ctx::None, [&[2]], |i| {
+            let w = v[0].pair(i);
+            if !(w.x.is_finite() && w.y.is_finite()) {
+                return Err(Error::NonFinite { what: "dtheta_a" });
+            }
+            Ok(xy(rig.friction(&w)))
+        })?;
+        Ok(f)
     }
 
     /// Singularity measures [type1_right |sin theta2|, type1_left |sin theta4|,
@@ -728,23 +666,22 @@ impl PyFiveBar {
     fn singularity<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let n = common_len(&[len_of("theta_a", &th)])?;
-        let rig = &self.inner;
-        first(run_batch::<3, _, _>(
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [s] = self.at_q(
             py,
-            n,
-            &[&[3]],
-            |i| {
-                let s = rig.forward_kinematics(th.at(i), asm)?.singularity();
+            "FiveBar.singularity",
+            theta_a,
+            [],
+            assembly,
+            [&[3]],
+            |_, q, []| {
+                let s = q.singularity();
                 Ok([s.type1_right, s.type1_left, s.type2])
             },
-            |i| site_theta("FiveBar.singularity", &th, i, assembly),
-        )?)
+        )?;
+        Ok(s)
     }
 
     /// Singularity measures (as `singularity`) of the configuration that puts P at p in
@@ -753,28 +690,14 @@ impl PyFiveBar {
     fn singularity_at<'py>(
         &self,
         py: Python<'py>,
-        p: &Bound<'py, PyAny>,
-        mode: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let wm = parse_mode(mode)?;
-        let pts = pairs(p, "p")?;
-        let n = common_len(&[len_of("p", &pts)])?;
-        let rig = &self.inner;
-        first(run_batch::<3, _, _>(
-            py,
-            n,
-            &[&[3]],
-            |i| {
-                let s = rig.ik_configuration(pts.at(i), wm)?.singularity();
-                Ok([s.type1_right, s.type1_left, s.type2])
-            },
-            |i| {
-                (
-                    "FiveBar.singularity_at",
-                    format!("p = {}, {}", fmt2(&pts.at(i.unwrap_or(0))), fmt_mode(wm)),
-                )
-            },
-        )?)
+        p: Arg<'_, 'py>,
+        mode: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let f = |r: &FiveBar<f64>, p, m| {
+            let s = r.ik_configuration(p, m)?.singularity();
+            Ok([s.type1_right, s.type1_left, s.type2])
+        };
+        Ok(self.at_p(py, "FiveBar.singularity_at", p, mode, &[3], f)?.0)
     }
 
     /// Assembly mode (-1 or +1) of the configuration that puts P at p in the working mode.
@@ -782,29 +705,16 @@ impl PyFiveBar {
     fn assembly_at<'py>(
         &self,
         py: Python<'py>,
-        p: &Bound<'py, PyAny>,
-        mode: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let wm = parse_mode(mode)?;
-        let pts = pairs(p, "p")?;
-        let n = common_len(&[len_of("p", &pts)])?;
-        let rig = &self.inner;
-        let out = first(run_batch::<1, _, _>(
-            py,
-            n,
-            &[&[]],
-            |i| {
-                let a = rig.ik_configuration(pts.at(i), wm)?.assembly();
-                Ok([f64::from(a.sign().as_i8())])
-            },
-            |i| {
-                (
-                    "FiveBar.assembly_at",
-                    format!("p = {}, {}", fmt2(&pts.at(i.unwrap_or(0))), fmt_mode(wm)),
-                )
-            },
-        )?)?;
-        to_int(out, n.is_none())
+        p: Arg<'_, 'py>,
+        mode: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let f = |r: &FiveBar<f64>, p, m| {
+            Ok([f64::from(
+                r.ik_configuration(p, m)?.assembly().sign().as_i8(),
+            )])
+        };
+        let (out, single) = self.at_p(py, "FiveBar.assembly_at", p, mode, &[], f)?;
+        to_int(out, single)
     }
 
     /// Working mode (right, left) of the configuration at theta_a.
@@ -812,167 +722,26 @@ impl PyFiveBar {
     fn working_mode<'py>(
         &self,
         py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let n = common_len(&[len_of("theta_a", &th)])?;
-        let rig = &self.inner;
-        let out = first(run_batch::<2, _, _>(
+        theta_a: Arg<'_, 'py>,
+        assembly: Opt<'_, 'py>,
+    ) -> PyResult<Any<'py>> {
+        let [m] = self.at_q(
             py,
-            n,
-            &[&[2]],
-            |i| {
-                let m = rig.forward_kinematics(th.at(i), asm)?.working_mode();
+            "FiveBar.working_mode",
+            theta_a,
+            [],
+            assembly,
+            [&[2]],
+            |_, q, []| {
+                let m = q.working_mode();
                 Ok([f64::from(m.right.as_i8()), f64::from(m.left.as_i8())])
             },
-            |i| site_theta("FiveBar.working_mode", &th, i, assembly),
-        )?)?;
-        let ints = out.call_method1("astype", ("int64",))?;
-        if n.is_none() {
+        )?;
+        let ints = m.call_method1("astype", ("int64",))?;
+        if ints.getattr("ndim")?.extract::<usize>()? == 1 {
             let v: Vec<i64> = ints.extract()?;
-            Ok(PyTuple::new(py, v)?.into_any())
-        } else {
-            Ok(ints)
+            return Ok(PyTuple::new(py, v)?.into_any());
         }
-    }
-}
-
-/// A float array of -1/+1 as int64 (a Python int for a single point).
-fn to_int(out: Bound<'_, PyAny>, single: bool) -> PyResult<Bound<'_, PyAny>> {
-    let ints = out.call_method1("astype", ("int64",))?;
-    if single {
-        ints.call_method0("item")
-    } else {
         Ok(ints)
-    }
-}
-
-fn parse_mode(mode: Option<&Bound<'_, PyAny>>) -> PyResult<fivebar_core::WorkingMode> {
-    match mode {
-        Some(m) => self::mode(m),
-        None => Ok(fivebar_core::WorkingMode::OUTWARD),
-    }
-}
-
-fn site_theta(
-    func: &'static str,
-    th: &Batch<Vector2<f64>>,
-    i: Option<usize>,
-    assembly: i8,
-) -> (&'static str, String) {
-    (
-        func,
-        format!(
-            "theta_a = {}, assembly {assembly}",
-            fmt2(&th.at(i.unwrap_or(0)))
-        ),
-    )
-}
-
-fn site_rates(
-    func: &'static str,
-    th: &Batch<Vector2<f64>>,
-    w: &Batch<Vector2<f64>>,
-    name: &str,
-    i: Option<usize>,
-    assembly: i8,
-) -> (&'static str, String) {
-    let k = i.unwrap_or(0);
-    (
-        func,
-        format!(
-            "theta_a = {}, {name} = {}, assembly {assembly}",
-            fmt2(&th.at(k)),
-            fmt2(&w.at(k))
-        ),
-    )
-}
-
-impl PyFiveBar {
-    /// A dynamics function of (theta_a, dtheta_a, a third pair) returning a pair, over a
-    /// point or a batch.
-    #[allow(clippy::too_many_arguments)]
-    fn dynamics<'py, F>(
-        &self,
-        py: Python<'py>,
-        func: &'static str,
-        theta_a: &Bound<'py, PyAny>,
-        dtheta_a: &Bound<'py, PyAny>,
-        (name, third): (&'static str, &Bound<'py, PyAny>),
-        assembly: Option<&Bound<'py, PyAny>>,
-        f: F,
-    ) -> PyResult<Bound<'py, PyAny>>
-    where
-        F: Fn(
-                &FiveBar<f64>,
-                &fivebar_core::Configuration<f64>,
-                Vector2<f64>,
-                Vector2<f64>,
-            ) -> Result<Vector2<f64>, fivebar_core::Error>
-            + Sync,
-    {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let w = pairs(dtheta_a, "dtheta_a")?;
-        let x = pairs(third, name)?;
-        let n = common_len(&[
-            len_of("theta_a", &th),
-            len_of("dtheta_a", &w),
-            len_of(name, &x),
-        ])?;
-        let rig = &self.inner;
-        first(run_batch::<2, _, _>(
-            py,
-            n,
-            &[&[2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                let v = f(rig, &q, w.at(i), x.at(i))?;
-                Ok([v.x, v.y])
-            },
-            |i| {
-                let k = i.unwrap_or(0);
-                (
-                    func,
-                    format!(
-                        "theta_a = {}, dtheta_a = {}, {name} = {}, assembly {assembly}",
-                        fmt2(&th.at(k)),
-                        fmt2(&w.at(k)),
-                        fmt2(&x.at(k))
-                    ),
-                )
-            },
-        )?)
-    }
-
-    /// A 2x2 matrix-valued function of the configuration at theta_a.
-    fn matrix2<'py, F>(
-        &self,
-        py: Python<'py>,
-        theta_a: &Bound<'py, PyAny>,
-        assembly: Option<&Bound<'py, PyAny>>,
-        func: &'static str,
-        f: F,
-    ) -> PyResult<Bound<'py, PyAny>>
-    where
-        F: Fn(&FiveBar<f64>, &fivebar_core::Configuration<f64>) -> Result<Matrix2<f64>, Error>
-            + Sync,
-    {
-        let (asm, assembly) = self::assembly(assembly)?;
-        let th = pairs(theta_a, "theta_a")?;
-        let n = common_len(&[len_of("theta_a", &th)])?;
-        let rig = &self.inner;
-        first(run_batch::<4, _, _>(
-            py,
-            n,
-            &[&[2, 2]],
-            |i| {
-                let q = rig.forward_kinematics(th.at(i), asm)?;
-                Ok(rows2(&f(rig, &q)?))
-            },
-            |i| site_theta(func, &th, i, assembly),
-        )?)
     }
 }

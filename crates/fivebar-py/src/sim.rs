@@ -5,7 +5,6 @@ use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 use fivebar_core::FiveBar;
-use fivebar_core::nalgebra::Vector2;
 use fivebar_sim::log::read_log;
 use fivebar_sim::record::{COLUMNS, Kind, Values};
 use fivebar_sim::{
@@ -179,6 +178,16 @@ impl PyCtGains {
                     v,
                 ));
             }
+        }
+        // The gains the law runs on, Kp = wn^2 and Kd = 2 damping wn, must be finite too.
+        if !(g.kp().is_finite() && g.kd().is_finite()) {
+            return Err(invalid(
+                py,
+                "ComputedTorqueGains",
+                "natural_frequency",
+                "a value with finite kp = natural_frequency^2 and kd = 2 damping natural_frequency",
+                g.natural_frequency,
+            ));
         }
         Ok(g)
     }
@@ -380,8 +389,8 @@ impl PyScenario {
             let [start, end] = numbers::<2>(w, "score")?;
             s.score = ScoreWindow { start, end };
         }
-        if let Some(m) = mode {
-            s.mode = parse_mode(m)?;
+        if mode.is_some() {
+            s.mode = parse_mode(mode)?;
         }
         let count = |v: &Bound<'_, PyAny>, name: &'static str| -> PyResult<u32> {
             let v: i64 = integer(v, name, "an integer in [0, 2^32)")?;
@@ -474,12 +483,17 @@ impl PyScenario {
         hold: f64,
         controller: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let [sx, sy] = numbers::<2>(start, "start")?;
-        let [ex, ey] = numbers::<2>(end, "end")?;
+        let f = "Scenario.point_to_point";
+        // Checked as its own arguments: a PointToPoint's duration is this move_time.
+        crate::traj::positive(py, f, "move_time", move_time)?;
+        let p = crate::traj::point_to_point(py, f, start, end, move_time)?;
+        if !(hold.is_finite() && hold >= 0.0) {
+            return Err(invalid(py, f, "hold", "a finite value >= 0", hold));
+        }
         let s = Scenario::point_to_point(
             controller_spec(controller)?,
-            Vector2::new(sx, sy),
-            Vector2::new(ex, ey),
+            p.start,
+            p.end,
             move_time,
             hold,
         );
@@ -495,20 +509,23 @@ impl PyScenario {
         slf: &Bound<'py, Self>,
         changes: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let py = slf.py();
-        let kw = slf.get().kwargs(py)?;
-        if let Some(ch) = changes {
-            crate::convert::known_keys(&kw, ch, "Scenario.replace", "setting")?;
-            if ch.contains("trajectory")? {
-                for k in ["duration", "score"] {
-                    if !ch.contains(k)? {
-                        kw.del_item(k)?;
-                    }
+        let kw = slf.get().kwargs(slf.py())?;
+        if let Some(ch) = changes
+            && ch.contains("trajectory")?
+        {
+            for k in ["duration", "score"] {
+                if !ch.contains(k)? {
+                    kw.del_item(k)?;
                 }
             }
-            kw.update(ch.as_mapping())?;
         }
-        slf.get_type().call(PyTuple::empty(py), Some(&kw))
+        crate::convert::replace(
+            slf.get_type().as_any(),
+            kw,
+            changes,
+            "Scenario.replace",
+            "setting",
+        )
     }
 
     /// The constructor's keyword arguments for this scenario.

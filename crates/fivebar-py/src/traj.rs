@@ -1,14 +1,11 @@
 //! Trajectories: the paper's circle, point-to-point moves, and their checked joint-space form.
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskTrajectory, WorkingMode};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
-use crate::convert::{
-    Batch, common_len, fmt_mode, len_of, mode as parse_mode, mode_tuple, numbers, run_batch,
-    scalars,
-};
+use crate::convert::{Ctx, Input, mode as parse_mode, mode_tuple, numbers, run};
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 
@@ -60,7 +57,7 @@ fn finite_pair(
     }
 }
 
-fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
+pub(crate) fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
@@ -68,40 +65,46 @@ fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<
     }
 }
 
-/// Samples a task path at one time or many, as (p, v, a).
-fn sample_task<'py>(
+/// Three outputs: (p, v, a) or (theta, omega, alpha).
+pub(crate) type Three<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
+
+/// Samples `f` (three pairs at a time) at one time or many.
+pub(crate) fn sample_at<'py, F>(
     py: Python<'py>,
-    path: &Path,
-    t: &Bound<'py, PyAny>,
     func: &'static str,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    let ts = scalars(t, "t")?;
-    let n = common_len(&[len_of("t", &ts)])?;
-    let out = run_batch::<6, _, _>(
-        py,
-        n,
-        &[&[2], &[2], &[2]],
-        |i| {
-            let t = ts.at(i);
-            if !t.is_finite() {
-                return Err(fivebar_core::Error::NonFinite { what: "t" });
-            }
-            let x = path.sample(t);
-            Ok([x.p.x, x.p.y, x.v.x, x.v.y, x.a.x, x.a.y])
-        },
-        |i| (func, format!("t = {}", ts.at(i.unwrap_or(0)))),
-    )?;
-    three(out)
+    t: &Bound<'py, PyAny>,
+    ctx: Ctx,
+    f: F,
+) -> PyResult<Three<'py>>
+where
+    F: Fn(f64) -> Result<[Vector2<f64>; 3], fivebar_core::Error> + Sync,
+{
+    let ts = Input::scalars(t, "t")?;
+    let v = [ts.view()];
+    let [a, b, c] = run(py, func, &v, ctx, [&[2], &[2], &[2]], |i| {
+        let [a, b, c] = f(v[0].scalar(i))?;
+        Ok([a.x, a.y, b.x, b.y, c.x, c.y])
+    })?;
+    Ok((a, b, c))
 }
 
-fn three(
-    v: Vec<Bound<'_, PyAny>>,
-) -> PyResult<(Bound<'_, PyAny>, Bound<'_, PyAny>, Bound<'_, PyAny>)> {
-    let mut it = v.into_iter();
-    match (it.next(), it.next(), it.next()) {
-        (Some(a), Some(b), Some(c)) => Ok((a, b, c)),
-        _ => Err(PyValueError::new_err("internal: no output")),
-    }
+/// Samples a task path at one time or many, as (p, v, a).
+pub(crate) fn sample_task<'py, F>(
+    py: Python<'py>,
+    func: &'static str,
+    t: &Bound<'py, PyAny>,
+    f: F,
+) -> PyResult<Three<'py>>
+where
+    F: Fn(f64) -> TaskPoint<f64> + Sync,
+{
+    sample_at(py, func, t, Ctx::None, |t| {
+        if !t.is_finite() {
+            return Err(fivebar_core::Error::NonFinite { what: "t" });
+        }
+        let x = f(t);
+        Ok([x.p, x.v, x.a])
+    })
 }
 
 /// The paper's circle: centre, diameter and speed, ramped in and out of rest.
@@ -132,8 +135,15 @@ impl PyCircle {
         if !speed.is_finite() {
             return Err(invalid(py, f, "speed", "a finite value", speed));
         }
-        if !start_phase.is_finite() {
-            return Err(invalid(py, f, "start_phase", "a finite value", start_phase));
+        // An angle: beyond the wrap limit its sine and cosine are rounding.
+        if start_phase.is_nan() || start_phase.abs() > fivebar_core::wrap_limit::<f64>() {
+            return Err(invalid(
+                py,
+                f,
+                "start_phase",
+                "|angle| <= 4.4e12 rad",
+                start_phase,
+            ));
         }
         if !(ramp.is_finite() && ramp >= 0.0) {
             return Err(invalid(py, f, "ramp", "a finite value >= 0", ramp));
@@ -196,12 +206,8 @@ impl PyCircle {
     }
 
     /// Position, velocity and acceleration of P at time(s) t.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        sample_task(py, &Path::Circle(self.inner), t, "Circle.sample")
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        sample_task(py, "Circle.sample", t, |t| self.inner.sample(t))
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
@@ -258,6 +264,21 @@ pub(crate) fn hash_floats(v: &[f64]) -> u64 {
     h.finish()
 }
 
+/// A checked straight move from `start` to `end` in `duration` s.
+pub(crate) fn point_to_point(
+    py: Python<'_>,
+    func: &str,
+    start: &Bound<'_, PyAny>,
+    end: &Bound<'_, PyAny>,
+    duration: f64,
+) -> PyResult<PointToPoint<f64>> {
+    Ok(PointToPoint {
+        start: finite_pair(py, func, "start", numbers::<2>(start, "start")?)?,
+        end: finite_pair(py, func, "end", numbers::<2>(end, "end")?)?,
+        duration: positive(py, func, "duration", duration)?,
+    })
+}
+
 /// A straight move with quintic time scaling (at rest at both ends).
 #[pyclass(module = "fivebar._native", name = "PointToPoint", frozen)]
 pub(crate) struct PyPointToPoint {
@@ -273,17 +294,7 @@ impl PyPointToPoint {
         end: &Bound<'_, PyAny>,
         duration: f64,
     ) -> PyResult<Self> {
-        let f = "PointToPoint";
-        let start = finite_pair(py, f, "start", numbers::<2>(start, "start")?)?;
-        let end = finite_pair(py, f, "end", numbers::<2>(end, "end")?)?;
-        positive(py, f, "duration", duration)?;
-        Ok(Self {
-            inner: PointToPoint {
-                start,
-                end,
-                duration,
-            },
-        })
+        point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
     }
 
     /// Start point, m.
@@ -303,17 +314,8 @@ impl PyPointToPoint {
     }
 
     /// Position, velocity and acceleration of P at time(s) t.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        sample_task(
-            py,
-            &Path::PointToPoint(self.inner),
-            t,
-            "PointToPoint.sample",
-        )
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        sample_task(py, "PointToPoint.sample", t, |t| self.inner.sample(t))
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
@@ -365,10 +367,7 @@ impl PyJointTrajectory {
         margin: f64,
         step: f64,
     ) -> PyResult<Self> {
-        let wm = match mode {
-            Some(m) => parse_mode(m)?,
-            None => WorkingMode::OUTWARD,
-        };
+        let wm = parse_mode(mode)?;
         let f = "JointTrajectory";
         if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
             return Err(invalid(py, f, "margin", "a value in [0, 1)", margin));
@@ -387,41 +386,25 @@ impl PyJointTrajectory {
     }
 
     /// Desired active angles, rates and accelerations at time(s) t.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let ts: Batch<f64> = scalars(t, "t")?;
-        let n = common_len(&[len_of("t", &ts)])?;
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
-        let out = run_batch::<6, _, _>(
+        sample_at(
             py,
-            n,
-            &[&[2], &[2], &[2]],
-            |i| {
-                let j = traj.sample(ts.at(i))?;
-                Ok([
-                    j.theta.x, j.theta.y, j.omega.x, j.omega.y, j.alpha.x, j.alpha.y,
-                ])
+            "JointTrajectory.sample",
+            t,
+            Ctx::Mode(traj.mode()),
+            |t| {
+                let j = traj.sample(t)?;
+                Ok([j.theta, j.omega, j.alpha])
             },
-            |i| {
-                (
-                    "JointTrajectory.sample",
-                    format!("t = {}, {}", ts.at(i.unwrap_or(0)), fmt_mode(traj.mode())),
-                )
-            },
-        )?;
-        three(out)
+        )
     }
 
     /// Position, velocity and acceleration of P at time(s) t.
-    fn task<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        sample_task(py, self.inner.path(), t, "JointTrajectory.task")
+    fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        sample_task(py, "JointTrajectory.task", t, |t| {
+            self.inner.path().sample(t)
+        })
     }
 
     /// The path's duration, s.

@@ -516,6 +516,10 @@ impl Scenario {
         (self.duration * self.control_rate + 1e-9).floor() as usize + 1
     }
 
+    /// The most control ticks a run may have (about 3 days at 400 Hz; each tick is a row
+    /// of every series).
+    pub const MAX_STEPS: f64 = 1e8;
+
     /// Checks the settings that need no model (the rigs and the path are checked by
     /// [`crate::run`] through the core).
     pub fn validate(&self) -> Result<(), SimError> {
@@ -548,6 +552,15 @@ impl Scenario {
         }
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return bad("duration", pos, self.duration);
+        }
+        // steps() sizes every series: a run of more ticks than memory can hold is refused
+        // here, not by an allocation failure.
+        if self.duration * self.control_rate > Self::MAX_STEPS {
+            return bad(
+                "duration",
+                "at most 1e8 control ticks (duration * control_rate <= 1e8)",
+                self.duration,
+            );
         }
         if !(self.feedforward_lead.is_finite() && (0.0..=1.0).contains(&self.feedforward_lead)) {
             return bad(

@@ -113,6 +113,21 @@ fn bad_settings_are_refused() {
             },
         ),
         (
+            // More ticks than any series could hold: refused before a step is run.
+            "duration",
+            Scenario {
+                duration: 1e300,
+                ..base
+            },
+        ),
+        (
+            "duration",
+            Scenario {
+                control_rate: 1e300,
+                ..base
+            },
+        ),
+        (
             "feedforward_lead",
             Scenario {
                 feedforward_lead: 2.0,

@@ -55,8 +55,13 @@ pub(crate) struct PyControlOutput {
     pub(crate) inner: ControlOutput<f64>,
 }
 
-#[pymethods]
-impl PyControlOutput {
+crate::pymethods_with_getters! {
+PyControlOutput {
+    /// Whether each motor hit its limit.
+    saturated -> (bool, bool) = |s| (s.inner.saturated[0], s.inner.saturated[1]);
+    /// The law fell back to its degraded form near a singularity.
+    degraded -> bool = |s| s.inner.degraded;
+}
     /// Torques to apply at A and C, N m, within the limits.
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
@@ -66,16 +71,6 @@ impl PyControlOutput {
     #[getter]
     fn demanded<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         array2(py, &self.inner.demanded)
-    }
-    /// Whether each motor hit its limit.
-    #[getter]
-    fn saturated(&self) -> (bool, bool) {
-        (self.inner.saturated[0], self.inner.saturated[1])
-    }
-    /// The law fell back to its degraded form near a singularity.
-    #[getter]
-    fn degraded(&self) -> bool {
-        self.inner.degraded
     }
 
     fn __repr__(&self) -> String {
@@ -129,8 +124,19 @@ pub(crate) struct PyPd {
     pub(crate) inner: Pd<f64>,
 }
 
-#[pymethods]
-impl PyPd {
+crate::pymethods_with_getters! {
+PyPd {
+    /// Stiffness per joint, N m/rad.
+    kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
+    /// Damping per joint, N m s/rad.
+    kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
+    /// Integral gain per joint, N m/(rad s).
+    ki -> (f64, f64) = |s| tuple2(&s.inner.ki);
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
+    /// Control period, s.
+    dt -> f64 = |s| s.inner.dt;
+}
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = 0.0025))]
     fn new(
@@ -156,31 +162,6 @@ impl PyPd {
         .map_err(|e| simple(py, e, "Pd"))
     }
 
-    /// Stiffness per joint, N m/rad.
-    #[getter]
-    fn kp(&self) -> (f64, f64) {
-        tuple2(&self.inner.kp)
-    }
-    /// Damping per joint, N m s/rad.
-    #[getter]
-    fn kd(&self) -> (f64, f64) {
-        tuple2(&self.inner.kd)
-    }
-    /// Integral gain per joint, N m/(rad s).
-    #[getter]
-    fn ki(&self) -> (f64, f64) {
-        tuple2(&self.inner.ki)
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(&self.inner.limit)
-    }
-    /// Control period, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.inner.dt
-    }
 
     /// One control step from the measured state to saturated torques.
     #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
@@ -259,8 +240,19 @@ fn check_guard(py: Python<'_>, func: &str, guard: f64) -> PyResult<f64> {
     }
 }
 
-#[pymethods]
-impl PyComputedTorque {
+crate::pymethods_with_getters! {
+PyComputedTorque {
+    /// Outer-loop stiffness per joint, 1/s^2.
+    kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
+    /// Outer-loop damping per joint, 1/s.
+    kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
+    /// Assembly mode the rig runs in.
+    assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
+    /// Singularity measure below which the law degrades.
+    guard -> f64 = |s| s.inner.guard;
+}
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = 0.02), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
     fn new(
@@ -335,31 +327,6 @@ impl PyComputedTorque {
             inner: self.inner.model,
         }
     }
-    /// Outer-loop stiffness per joint, 1/s^2.
-    #[getter]
-    fn kp(&self) -> (f64, f64) {
-        tuple2(&self.inner.kp)
-    }
-    /// Outer-loop damping per joint, 1/s.
-    #[getter]
-    fn kd(&self) -> (f64, f64) {
-        tuple2(&self.inner.kd)
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(&self.inner.limit)
-    }
-    /// Assembly mode the rig runs in.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly.sign().as_i8()
-    }
-    /// Singularity measure below which the law degrades.
-    #[getter]
-    fn guard(&self) -> f64 {
-        self.inner.guard
-    }
 
     /// One control step from the measured state to saturated torques.
     #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
@@ -433,8 +400,13 @@ pub(crate) struct PyEncoder {
     pub(crate) inner: Encoder,
 }
 
-#[pymethods]
-impl PyEncoder {
+crate::pymethods_with_getters! {
+PyEncoder {
+    /// Counts per revolution.
+    counts_per_rev -> u32 = |s| s.inner.counts_per_rev;
+    /// One count in radians.
+    resolution -> f64 = |s| s.inner.resolution();
+}
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -450,16 +422,6 @@ impl PyEncoder {
             .map_err(|e| simple(py, e, f))
     }
 
-    /// Counts per revolution.
-    #[getter]
-    fn counts_per_rev(&self) -> u32 {
-        self.inner.counts_per_rev
-    }
-    /// One count in radians.
-    #[getter]
-    fn resolution(&self) -> f64 {
-        self.inner.resolution()
-    }
 
     /// The count(s) an angle (or array of angles) reads as.
     fn counts<'py>(
@@ -585,8 +547,23 @@ fn base_array<'py>(
         .into_any()
 }
 
-#[pymethods]
-impl PyAdaptiveComputedTorque {
+crate::pymethods_with_getters! {
+PyAdaptiveComputedTorque {
+    /// Names of the K base parameters.
+    base_names -> Vec<&'static str> = |s| s.inner.set.names().to_vec();
+    /// Whether friction is estimated.
+    friction -> bool = |s| s.inner.set.friction();
+    /// Outer-loop stiffness per joint, 1/s^2.
+    kp -> (f64, f64) = |s| tuple2(&s.inner.ct.kp);
+    /// Outer-loop damping per joint, 1/s.
+    kd -> (f64, f64) = |s| tuple2(&s.inner.ct.kd);
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(&s.inner.ct.limit);
+    /// Assembly mode the rig runs in.
+    assembly -> i8 = |s| s.inner.ct.assembly.sign().as_i8();
+    /// Control period, s.
+    dt -> f64 = |s| s.inner.dt;
+}
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),
         text_signature = "(model, kp=2500.0, kd=100.0, limit=1.0, assembly=-1, dt=0.0025, friction=False)")]
@@ -660,47 +637,12 @@ impl PyAdaptiveComputedTorque {
     fn prior_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         base_array(py, &self.inner.prior_parameters(), self.inner.set.k())
     }
-    /// Names of the K base parameters.
-    #[getter]
-    fn base_names(&self) -> Vec<&'static str> {
-        self.inner.set.names().to_vec()
-    }
-    /// Whether friction is estimated.
-    #[getter]
-    fn friction(&self) -> bool {
-        self.inner.set.friction()
-    }
     /// The prior rig.
     #[getter]
     fn model(&self) -> PyFiveBar {
         PyFiveBar {
             inner: self.inner.ct.model,
         }
-    }
-    /// Outer-loop stiffness per joint, 1/s^2.
-    #[getter]
-    fn kp(&self) -> (f64, f64) {
-        tuple2(&self.inner.ct.kp)
-    }
-    /// Outer-loop damping per joint, 1/s.
-    #[getter]
-    fn kd(&self) -> (f64, f64) {
-        tuple2(&self.inner.ct.kd)
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(&self.inner.ct.limit)
-    }
-    /// Assembly mode the rig runs in.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.ct.assembly.sign().as_i8()
-    }
-    /// Control period, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.inner.dt
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -29,8 +29,19 @@ pub(crate) struct PyIdentification {
     inner: Identification,
 }
 
-#[pymethods]
-impl PyIdentification {
+crate::pymethods_with_getters! {
+PyIdentification {
+    /// Names of the K base parameters.
+    base_names -> Vec<&'static str> = |s| s.inner.base_names.clone();
+    /// ||tau - Y phi|| / ||tau|| over the rows used.
+    relative_residual -> f64 = |s| s.inner.relative_residual;
+    /// Condition number of the column-scaled regressor.
+    condition -> f64 = |s| s.inner.condition;
+    /// Sample instants that gave equations.
+    samples_used -> usize = |s| s.inner.samples_used;
+    /// Whether the friction terms were identified.
+    friction -> bool = |s| s.inner.base_set.friction();
+}
     /// The identified rig; raises the core's error when no physically consistent rig has
     /// these base parameters.
     #[getter]
@@ -47,11 +58,6 @@ impl PyIdentification {
                 )
             })
     }
-    /// Names of the K base parameters.
-    #[getter]
-    fn base_names(&self) -> Vec<&'static str> {
-        self.inner.base_names.clone()
-    }
     /// The K base parameters, SI units.
     #[getter]
     fn base_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
@@ -66,31 +72,11 @@ impl PyIdentification {
     fn std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         self.inner.std.clone().into_pyarray(py).into_any()
     }
-    /// ||tau - Y phi|| / ||tau|| over the rows used.
-    #[getter]
-    fn relative_residual(&self) -> f64 {
-        self.inner.relative_residual
-    }
     /// Residual standard deviation per motor (A, C), N m.
     #[getter]
     fn residual_std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         let [a, c] = self.inner.residual_std;
         vec![a, c].into_pyarray(py).into_any()
-    }
-    /// Condition number of the column-scaled regressor.
-    #[getter]
-    fn condition(&self) -> f64 {
-        self.inner.condition
-    }
-    /// Sample instants that gave equations.
-    #[getter]
-    fn samples_used(&self) -> usize {
-        self.inner.samples_used
-    }
-    /// Whether the friction terms were identified.
-    #[getter]
-    fn friction(&self) -> bool {
-        self.inner.base_set.friction()
     }
 
     fn __repr__(&self) -> String {
@@ -190,8 +176,17 @@ pub(crate) struct PyCalibration {
     inner: Calibration,
 }
 
-#[pymethods]
-impl PyCalibration {
+crate::pymethods_with_getters! {
+PyCalibration {
+    /// Residual RMS per coordinate after the fit, m.
+    residual_rms -> f64 = |s| s.inner.rms;
+    /// Names of the fitted quantities, in the model's order.
+    fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
+    /// Condition number of the column-scaled Jacobian at the solution.
+    condition -> f64 = |s| s.inner.condition;
+    /// Levenberg-Marquardt iterations used.
+    iterations -> usize = |s| s.inner.iterations;
+}
     /// The fitted rig (inertial terms the nominal's).
     #[getter]
     fn model(&self) -> PyFiveBar {
@@ -210,30 +205,10 @@ impl PyCalibration {
         let f = self.inner.frame;
         (f.x0, f.y0, f.phi)
     }
-    /// Residual RMS per coordinate after the fit, m.
-    #[getter]
-    fn residual_rms(&self) -> f64 {
-        self.inner.rms
-    }
     /// Standard deviation of each fitted quantity by name, m or rad.
     #[getter]
     fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         by_name(py, &self.inner.fitted, &self.inner.std)
-    }
-    /// Names of the fitted quantities, in the model's order.
-    #[getter]
-    fn fitted(&self) -> Vec<&'static str> {
-        self.inner.fitted.iter().map(|q| q.name()).collect()
-    }
-    /// Condition number of the column-scaled Jacobian at the solution.
-    #[getter]
-    fn condition(&self) -> f64 {
-        self.inner.condition
-    }
-    /// Levenberg-Marquardt iterations used.
-    #[getter]
-    fn iterations(&self) -> usize {
-        self.inner.iterations
     }
 
     fn __repr__(&self) -> String {
@@ -283,8 +258,13 @@ pub(crate) struct PyPosePlan {
     inner: PosePlan,
 }
 
-#[pymethods]
-impl PyPosePlan {
+crate::pymethods_with_getters! {
+PyPosePlan {
+    /// Names of the quantities the plan was made for.
+    fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
+    /// Condition number of the column-scaled Jacobian of the plan.
+    condition -> f64 = |s| s.inner.condition;
+}
     /// Motor angles of each pose on the nominal rig (N, 2), rad.
     #[getter]
     fn theta_a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -299,16 +279,6 @@ impl PyPosePlan {
     #[getter]
     fn expected_std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         by_name(py, &self.inner.fitted, &self.inner.expected_std)
-    }
-    /// Names of the quantities the plan was made for.
-    #[getter]
-    fn fitted(&self) -> Vec<&'static str> {
-        self.inner.fitted.iter().map(|q| q.name()).collect()
-    }
-    /// Condition number of the column-scaled Jacobian of the plan.
-    #[getter]
-    fn condition(&self) -> f64 {
-        self.inner.condition
     }
 
     fn __len__(&self) -> usize {
@@ -361,8 +331,19 @@ pub(crate) struct PyExcitation {
     inner: FourierTrajectory<f64>,
 }
 
-#[pymethods]
-impl PyExcitation {
+crate::pymethods_with_getters! {
+PyExcitation {
+    /// Length, s (fades included).
+    duration -> f64 = |s| s.inner.duration();
+    /// Fundamental angular frequency of the series, rad/s.
+    base_frequency -> f64 = |s| s.inner.series().base_frequency;
+    /// Fade in and out, s.
+    fade -> f64 = |s| s.inner.series().fade;
+    /// The working mode the path keeps.
+    mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
+    /// The assembly mode the path keeps.
+    assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
+}
     /// Desired motor angles, rates and accelerations at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
@@ -377,16 +358,6 @@ impl PyExcitation {
         sample_task(py, "Excitation.task", t, |t| self.inner.task(t))
     }
 
-    /// Length, s (fades included).
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration()
-    }
-    /// Fundamental angular frequency of the series, rad/s.
-    #[getter]
-    fn base_frequency(&self) -> f64 {
-        self.inner.series().base_frequency
-    }
     /// The rest angles (start and end), rad.
     #[getter]
     fn offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
@@ -403,21 +374,6 @@ impl PyExcitation {
     fn cos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let rows: Vec<[f64; 2]> = self.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
         table(py, &rows)
-    }
-    /// Fade in and out, s.
-    #[getter]
-    fn fade(&self) -> f64 {
-        self.inner.series().fade
-    }
-    /// The working mode the path keeps.
-    #[getter]
-    fn mode(&self) -> (i8, i8) {
-        mode_tuple(self.inner.mode())
-    }
-    /// The assembly mode the path keeps.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly().sign().as_i8()
     }
     /// The rig it was checked on.
     #[getter]

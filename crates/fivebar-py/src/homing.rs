@@ -26,17 +26,15 @@ pub(crate) struct PyHomingOutput {
     inner: HomingOutput<f64>,
 }
 
-#[pymethods]
-impl PyHomingOutput {
+crate::pymethods_with_getters! {
+PyHomingOutput {
+    /// The phase after this step.
+    phase -> &'static str = |s| phase_name(s.inner.phase);
+}
     /// Torques to apply at A and C, N m, within the torque bound.
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         array2(py, &self.inner.torque)
-    }
-    /// The phase after this step.
-    #[getter]
-    fn phase(&self) -> &'static str {
-        phase_name(self.inner.phase)
     }
     /// The offsets (A, C), rad (true angle = reading + offset), once both are found.
     #[getter]
@@ -72,8 +70,21 @@ fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
         .ok_or_else(|| invalid(py, "Homing", "direction", "a pair of -1/+1", x))
 }
 
-#[pymethods]
-impl PyHoming {
+crate::pymethods_with_getters! {
+PyHoming {
+    /// The phase the run is in.
+    phase -> &'static str = |s| phase_name(s.inner.phase());
+    /// True angles of the stops (A, C), rad.
+    stop_angle -> (f64, f64) = |s| tuple2(&s.config.stop_angle);
+    /// Torque bound while homing, N m.
+    torque_bound -> f64 = |s| s.config.torque_bound;
+    /// Approach and back-off speed, rad/s.
+    speed -> f64 = |s| s.config.speed;
+    /// Ticks of stillness at the bound that make a stall.
+    stall_ticks -> u32 = |s| s.config.stall_ticks;
+    /// Longest approach of one motor, s.
+    timeout -> f64 = |s| s.config.timeout;
+}
     #[new]
     #[pyo3(signature = (stop_angle, direction, torque_bound, *, speed = None, kp = None, kd = None,
         stall_ticks = None, still_tolerance = None, backoff = None, timeout = None, compliance = None))]
@@ -134,20 +145,10 @@ impl PyHoming {
             .map_err(|e| simple(py, e, "Homing.step"))
     }
 
-    /// The phase the run is in.
-    #[getter]
-    fn phase(&self) -> &'static str {
-        phase_name(self.inner.phase())
-    }
     /// The offsets (A, C), rad, once both are found (else None).
     #[getter]
     fn offsets<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
         self.inner.offsets().map(|o| array2(py, &o))
-    }
-    /// True angles of the stops (A, C), rad.
-    #[getter]
-    fn stop_angle(&self) -> (f64, f64) {
-        tuple2(&self.config.stop_angle)
     }
     /// Direction of approach of each motor (-1 or +1).
     #[getter]
@@ -156,25 +157,5 @@ impl PyHoming {
             self.config.direction[0].as_i8(),
             self.config.direction[1].as_i8(),
         )
-    }
-    /// Torque bound while homing, N m.
-    #[getter]
-    fn torque_bound(&self) -> f64 {
-        self.config.torque_bound
-    }
-    /// Approach and back-off speed, rad/s.
-    #[getter]
-    fn speed(&self) -> f64 {
-        self.config.speed
-    }
-    /// Ticks of stillness at the bound that make a stall.
-    #[getter]
-    fn stall_ticks(&self) -> u32 {
-        self.config.stall_ticks
-    }
-    /// Longest approach of one motor, s.
-    #[getter]
-    fn timeout(&self) -> f64 {
-        self.config.timeout
     }
 }

@@ -3,6 +3,28 @@
 //! A thin layer: numpy arrays in, numpy arrays out, every batch looped in Rust with the GIL
 //! released, and the core's errors turned into exceptions in one place (`errors`).
 
+/// A `#[pymethods]` block whose plain getters are one line each: `name -> Type = |s| expr;`
+/// (with their doc comments), followed by the block's other items as written.
+#[macro_export]
+macro_rules! pymethods_with_getters {
+    ($ty:ident {
+        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident| $e:expr;)*
+    } $($rest:tt)*) => {
+        #[pyo3::pymethods]
+        impl $ty {
+            $(
+                $(#[doc = $doc])*
+                #[getter]
+                fn $name(&self) -> $ret {
+                    let $s = self;
+                    $e
+                }
+            )*
+            $($rest)*
+        }
+    };
+}
+
 mod control;
 mod convert;
 mod errors;

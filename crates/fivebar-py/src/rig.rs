@@ -147,8 +147,37 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
         .call(PyTuple::empty(py), Some(kwargs))
 }
 
-#[pymethods]
-impl PyFiveBar {
+crate::pymethods_with_getters! {
+PyFiveBar {
+    /// Length of link 1 (A to B), m.
+    l1 -> f64 = |s| s.params().l1;
+    /// Length of link 2 (B to P), m.
+    l2 -> f64 = |s| s.params().l2;
+    /// Length of link 3 (C to D), m.
+    l3 -> f64 = |s| s.params().l3;
+    /// Length of link 4 (D to P), m.
+    l4 -> f64 = |s| s.params().l4;
+    /// Distance between the motor axes A and C, m.
+    d -> f64 = |s| s.params().d;
+    /// Link masses, kg.
+    m -> (f64, f64, f64, f64) = |s| s.link(|l| l.mass);
+    /// Centre-of-mass distances from the proximal joints, m.
+    c -> (f64, f64, f64, f64) = |s| s.link(|l| l.com);
+    /// Rotor inertias at A and C, kg m^2.
+    rotor -> (f64, f64) = |s| tuple2(&s.params().rotor);
+    /// Point mass at P, kg.
+    payload -> f64 = |s| s.params().payload;
+    /// In-plane gravity acceleration, m/s^2.
+    gravity -> (f64, f64) = |s| tuple2(&s.params().gravity);
+    /// Viscous friction at A and C, N m s/rad.
+    viscous -> (f64, f64) = |s| tuple2(&s.params().viscous);
+    /// Coulomb friction at A and C, N m.
+    coulomb -> (f64, f64) = |s| tuple2(&s.params().coulomb);
+    /// Singularity margin (dimensionless).
+    margin -> f64 = |s| s.params().margin;
+    /// Motor axis A = (d/2, 0).
+    a -> (f64, f64) = |s| tuple2(&s.inner.a());
+}
     #[new]
     #[pyo3(signature = (l1, l2, l3, l4, d, *, m, c = None, J = None, rotor = None,
         payload = 0.0, gravity = None, viscous = None, coulomb = None, margin = 1e-6))]
@@ -234,80 +263,10 @@ impl PyFiveBar {
         self.kwargs(py)
     }
 
-    /// Length of link 1 (A to B), m.
-    #[getter]
-    fn l1(&self) -> f64 {
-        self.params().l1
-    }
-    /// Length of link 2 (B to P), m.
-    #[getter]
-    fn l2(&self) -> f64 {
-        self.params().l2
-    }
-    /// Length of link 3 (C to D), m.
-    #[getter]
-    fn l3(&self) -> f64 {
-        self.params().l3
-    }
-    /// Length of link 4 (D to P), m.
-    #[getter]
-    fn l4(&self) -> f64 {
-        self.params().l4
-    }
-    /// Distance between the motor axes A and C, m.
-    #[getter]
-    fn d(&self) -> f64 {
-        self.params().d
-    }
-    /// Link masses, kg.
-    #[getter]
-    fn m(&self) -> (f64, f64, f64, f64) {
-        self.link(|l| l.mass)
-    }
-    /// Centre-of-mass distances from the proximal joints, m.
-    #[getter]
-    fn c(&self) -> (f64, f64, f64, f64) {
-        self.link(|l| l.com)
-    }
     /// Link inertias about their centres of mass, kg m^2.
     #[getter(J)]
     fn inertia(&self) -> (f64, f64, f64, f64) {
         self.link(|l| l.inertia)
-    }
-    /// Rotor inertias at A and C, kg m^2.
-    #[getter]
-    fn rotor(&self) -> (f64, f64) {
-        tuple2(&self.params().rotor)
-    }
-    /// Point mass at P, kg.
-    #[getter]
-    fn payload(&self) -> f64 {
-        self.params().payload
-    }
-    /// In-plane gravity acceleration, m/s^2.
-    #[getter]
-    fn gravity(&self) -> (f64, f64) {
-        tuple2(&self.params().gravity)
-    }
-    /// Viscous friction at A and C, N m s/rad.
-    #[getter]
-    fn viscous(&self) -> (f64, f64) {
-        tuple2(&self.params().viscous)
-    }
-    /// Coulomb friction at A and C, N m.
-    #[getter]
-    fn coulomb(&self) -> (f64, f64) {
-        tuple2(&self.params().coulomb)
-    }
-    /// Singularity margin (dimensionless).
-    #[getter]
-    fn margin(&self) -> f64 {
-        self.params().margin
-    }
-    /// Motor axis A = (d/2, 0).
-    #[getter]
-    fn a(&self) -> (f64, f64) {
-        tuple2(&self.inner.a())
     }
     /// Motor axis C = (-d/2, 0).
     #[getter(C)]

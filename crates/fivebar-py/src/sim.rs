@@ -41,8 +41,15 @@ fn ct_default() -> (f64, f64) {
     (CtGains::TUNED.natural_frequency, CtGains::TUNED.damping)
 }
 
-#[pymethods]
-impl PyPdGains {
+crate::pymethods_with_getters! {
+PyPdGains {
+    /// Stiffness, N m/rad.
+    kp -> f64 = |s| s.kp;
+    /// Damping, N m s/rad.
+    kd -> f64 = |s| s.kd;
+    /// Integral gain, N m/(rad s).
+    ki -> f64 = |s| s.ki;
+}
     #[new]
     #[pyo3(signature = (kp = None, kd = None, ki = None))]
     fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
@@ -58,21 +65,6 @@ impl PyPdGains {
             }
         }
         Ok(g)
-    }
-    /// Stiffness, N m/rad.
-    #[getter]
-    fn kp(&self) -> f64 {
-        self.kp
-    }
-    /// Damping, N m s/rad.
-    #[getter]
-    fn kd(&self) -> f64 {
-        self.kd
-    }
-    /// Integral gain, N m/(rad s).
-    #[getter]
-    fn ki(&self) -> f64 {
-        self.ki
     }
     /// "PD", or "PID" with an integral gain.
     #[getter]
@@ -149,8 +141,23 @@ impl CtLaw {
     }
 }
 
-#[pymethods]
-impl PyCtGains {
+crate::pymethods_with_getters! {
+PyCtGains {
+    /// Outer-loop natural frequency, rad/s.
+    natural_frequency -> f64 = |s| s.natural_frequency;
+    /// Damping ratio (1 = critical).
+    damping -> f64 = |s| s.damping;
+    /// Outer-loop stiffness wn^2, 1/s^2.
+    kp -> f64 = |s| s.natural_frequency * s.natural_frequency;
+    /// Outer-loop damping 2 damping wn, 1/s.
+    kd -> f64 = |s| 2.0 * s.damping * s.natural_frequency;
+    /// The law: "computed_torque", "integral" (outer-loop integral action, a triple pole at
+    /// the natural frequency; the damping is not used) or "adaptive" (base parameters
+    /// estimated online, the scenario's model as the prior).
+    law -> &'static str = |s| s.law.key();
+    /// "CT", "CT+I" or "Adaptive CT".
+    name -> &'static str = |s| s.spec().name();
+}
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
     fn new(
@@ -190,38 +197,6 @@ impl PyCtGains {
             ));
         }
         Ok(g)
-    }
-    /// Outer-loop natural frequency, rad/s.
-    #[getter]
-    fn natural_frequency(&self) -> f64 {
-        self.natural_frequency
-    }
-    /// Damping ratio (1 = critical).
-    #[getter]
-    fn damping(&self) -> f64 {
-        self.damping
-    }
-    /// Outer-loop stiffness wn^2, 1/s^2.
-    #[getter]
-    fn kp(&self) -> f64 {
-        self.natural_frequency * self.natural_frequency
-    }
-    /// Outer-loop damping 2 damping wn, 1/s.
-    #[getter]
-    fn kd(&self) -> f64 {
-        2.0 * self.damping * self.natural_frequency
-    }
-    /// The law: "computed_torque", "integral" (outer-loop integral action, a triple pole at
-    /// the natural frequency; the damping is not used) or "adaptive" (base parameters
-    /// estimated online, the scenario's model as the prior).
-    #[getter]
-    fn law(&self) -> &'static str {
-        self.law.key()
-    }
-    /// "CT", "CT+I" or "Adaptive CT".
-    #[getter]
-    fn name(&self) -> &'static str {
-        self.spec().name()
     }
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
         self.spec() == other.spec()
@@ -339,8 +314,37 @@ pub(crate) struct PyScenario {
     pub(crate) inner: Scenario,
 }
 
-#[pymethods]
-impl PyScenario {
+crate::pymethods_with_getters! {
+PyScenario {
+    /// Working mode (right, left).
+    mode -> (i8, i8) = |s| mode_tuple(s.inner.mode);
+    /// Smallest singularity measure the path may reach.
+    path_margin -> f64 = |s| s.inner.path_margin;
+    /// Motor torque limit, N m.
+    torque_limit -> f64 = |s| s.inner.torque_limit;
+    /// Control rate, Hz.
+    control_rate -> f64 = |s| s.inner.control_rate;
+    /// Physics steps per control tick.
+    substeps -> u32 = |s| s.inner.substeps;
+    /// rapier solver iterations per physics step.
+    solver_iterations -> usize = |s| s.inner.solver_iterations;
+    /// Encoder counts per revolution (0: exact angles).
+    encoder_counts -> u32 = |s| s.inner.encoder_counts;
+    /// Fraction of a control period the feed-forward is taken ahead.
+    feedforward_lead -> f64 = |s| s.inner.feedforward_lead;
+    /// Rate of the log's scene channel, Hz (0: no scene).
+    scene_rate -> f64 = |s| s.inner.scene_rate;
+    /// Simulated time, s.
+    duration -> f64 = |s| s.inner.duration;
+    /// Scoring window (start, end), s.
+    score -> (f64, f64) = |s| (s.inner.score.start, s.inner.score.end);
+    /// Control period, s.
+    control_period -> f64 = |s| s.inner.control_period();
+    /// Physics step, s.
+    physics_step -> f64 = |s| s.inner.physics_step();
+    /// Number of control ticks (samples of every series).
+    steps -> usize = |s| s.inner.steps();
+}
     #[new]
     #[pyo3(signature = (*, plant = None, model = None, trajectory = None, mode = None,
         path_margin = None, controller = None, torque_limit = None, control_rate = None,
@@ -548,45 +552,10 @@ impl PyScenario {
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         path_to_py(self.inner.trajectory, py)
     }
-    /// Working mode (right, left).
-    #[getter]
-    fn mode(&self) -> (i8, i8) {
-        mode_tuple(self.inner.mode)
-    }
-    /// Smallest singularity measure the path may reach.
-    #[getter]
-    fn path_margin(&self) -> f64 {
-        self.inner.path_margin
-    }
     /// The control law and its gains.
     #[getter]
     fn controller<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         controller_py(py, self.inner.controller)
-    }
-    /// Motor torque limit, N m.
-    #[getter]
-    fn torque_limit(&self) -> f64 {
-        self.inner.torque_limit
-    }
-    /// Control rate, Hz.
-    #[getter]
-    fn control_rate(&self) -> f64 {
-        self.inner.control_rate
-    }
-    /// Physics steps per control tick.
-    #[getter]
-    fn substeps(&self) -> u32 {
-        self.inner.substeps
-    }
-    /// rapier solver iterations per physics step.
-    #[getter]
-    fn solver_iterations(&self) -> usize {
-        self.inner.solver_iterations
-    }
-    /// Encoder counts per revolution (0: exact angles).
-    #[getter]
-    fn encoder_counts(&self) -> u32 {
-        self.inner.encoder_counts
     }
     /// How the controller gets the joint rates: "observer", "difference" or "exact".
     #[getter]
@@ -604,41 +573,6 @@ impl PyScenario {
             VelocityEstimate::Observer { bandwidth_hz } => Some(bandwidth_hz),
             _ => None,
         }
-    }
-    /// Fraction of a control period the feed-forward is taken ahead.
-    #[getter]
-    fn feedforward_lead(&self) -> f64 {
-        self.inner.feedforward_lead
-    }
-    /// Rate of the log's scene channel, Hz (0: no scene).
-    #[getter]
-    fn scene_rate(&self) -> f64 {
-        self.inner.scene_rate
-    }
-    /// Simulated time, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration
-    }
-    /// Scoring window (start, end), s.
-    #[getter]
-    fn score(&self) -> (f64, f64) {
-        (self.inner.score.start, self.inner.score.end)
-    }
-    /// Control period, s.
-    #[getter]
-    fn control_period(&self) -> f64 {
-        self.inner.control_period()
-    }
-    /// Physics step, s.
-    #[getter]
-    fn physics_step(&self) -> f64 {
-        self.inner.physics_step()
-    }
-    /// Number of control ticks (samples of every series).
-    #[getter]
-    fn steps(&self) -> usize {
-        self.inner.steps()
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -70,8 +70,17 @@ pub(crate) struct PyImpedance {
     inner: Impedance<f64>,
 }
 
-#[pymethods]
-impl PyImpedance {
+crate::pymethods_with_getters! {
+PyImpedance {
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(s.inner.limit());
+    /// Assembly mode the rig runs in.
+    assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
+    /// What of the rig's dynamics is compensated: "none", "gravity_friction", "dynamics".
+    compensation -> &'static str = |s| compensation_name(s.inner.compensation);
+    /// The singularity guard.
+    guard -> f64 = |s| s.inner.guard();
+}
     #[new]
     #[pyo3(signature = (model, stiffness, damping, limit = None, assembly = None, compensate = None, guard = None),
         text_signature = "(model, stiffness, damping, limit=1.0, assembly=-1, compensate=True, guard=None)")]
@@ -159,26 +168,6 @@ impl PyImpedance {
     #[getter]
     fn damping<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix_array(py, self.inner.damping())
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(self.inner.limit())
-    }
-    /// Assembly mode the rig runs in.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly.sign().as_i8()
-    }
-    /// What of the rig's dynamics is compensated: "none", "gravity_friction", "dynamics".
-    #[getter]
-    fn compensation(&self) -> &'static str {
-        compensation_name(self.inner.compensation)
-    }
-    /// The singularity guard.
-    #[getter]
-    fn guard(&self) -> f64 {
-        self.inner.guard()
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -113,8 +113,23 @@ pub(crate) struct PyCircle {
     pub(crate) inner: Circle<f64>,
 }
 
-#[pymethods]
-impl PyCircle {
+crate::pymethods_with_getters! {
+PyCircle {
+    /// Centre, m.
+    center -> (f64, f64) = |s| (s.inner.center.x, s.inner.center.y);
+    /// Diameter, m.
+    diameter -> f64 = |s| s.inner.diameter;
+    /// Tangential speed once ramped up, m/s.
+    speed -> f64 = |s| s.inner.speed;
+    /// Duration, ramps included, s.
+    duration -> f64 = |s| s.inner.duration;
+    /// Phase of the start point from +x, rad.
+    start_phase -> f64 = |s| s.inner.start_phase;
+    /// Ramp time, s.
+    ramp -> f64 = |s| s.inner.ramp;
+    /// Angular rate of the phase once ramped up, rad/s.
+    rate -> f64 = |s| s.inner.rate();
+}
     #[new]
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = 0.5))]
     fn new(
@@ -169,41 +184,6 @@ impl PyCircle {
         })
     }
 
-    /// Centre, m.
-    #[getter]
-    fn center(&self) -> (f64, f64) {
-        (self.inner.center.x, self.inner.center.y)
-    }
-    /// Diameter, m.
-    #[getter]
-    fn diameter(&self) -> f64 {
-        self.inner.diameter
-    }
-    /// Tangential speed once ramped up, m/s.
-    #[getter]
-    fn speed(&self) -> f64 {
-        self.inner.speed
-    }
-    /// Duration, ramps included, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration
-    }
-    /// Phase of the start point from +x, rad.
-    #[getter]
-    fn start_phase(&self) -> f64 {
-        self.inner.start_phase
-    }
-    /// Ramp time, s.
-    #[getter]
-    fn ramp(&self) -> f64 {
-        self.inner.ramp
-    }
-    /// Angular rate of the phase once ramped up, rad/s.
-    #[getter]
-    fn rate(&self) -> f64 {
-        self.inner.rate()
-    }
 
     /// Position, velocity and acceleration of P at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
@@ -285,8 +265,15 @@ pub(crate) struct PyPointToPoint {
     pub(crate) inner: PointToPoint<f64>,
 }
 
-#[pymethods]
-impl PyPointToPoint {
+crate::pymethods_with_getters! {
+PyPointToPoint {
+    /// Start point, m.
+    start -> (f64, f64) = |s| (s.inner.start.x, s.inner.start.y);
+    /// End point, m.
+    end -> (f64, f64) = |s| (s.inner.end.x, s.inner.end.y);
+    /// Duration, ramps included, s.
+    duration -> f64 = |s| s.inner.duration;
+}
     #[new]
     fn new(
         py: Python<'_>,
@@ -297,21 +284,6 @@ impl PyPointToPoint {
         point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
     }
 
-    /// Start point, m.
-    #[getter]
-    fn start(&self) -> (f64, f64) {
-        (self.inner.start.x, self.inner.start.y)
-    }
-    /// End point, m.
-    #[getter]
-    fn end(&self) -> (f64, f64) {
-        (self.inner.end.x, self.inner.end.y)
-    }
-    /// Duration, ramps included, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration
-    }
 
     /// Position, velocity and acceleration of P at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
@@ -355,8 +327,19 @@ pub(crate) struct PyJointTrajectory {
     pub(crate) step: f64,
 }
 
-#[pymethods]
-impl PyJointTrajectory {
+crate::pymethods_with_getters! {
+PyJointTrajectory {
+    /// The path's duration, s.
+    duration -> f64 = |s| s.inner.duration();
+    /// The working mode the path keeps (right, left).
+    mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
+    /// The assembly mode the path keeps (that of its start).
+    assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
+    /// The singularity margin the path was checked against.
+    margin -> f64 = |s| s.margin;
+    /// The check's time step, s.
+    step -> f64 = |s| s.step;
+}
     #[new]
     #[pyo3(signature = (rig, path, mode = None, margin = 0.05, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
@@ -407,21 +390,6 @@ impl PyJointTrajectory {
         })
     }
 
-    /// The path's duration, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration()
-    }
-    /// The working mode the path keeps (right, left).
-    #[getter]
-    fn mode(&self) -> (i8, i8) {
-        mode_tuple(self.inner.mode())
-    }
-    /// The assembly mode the path keeps (that of its start).
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly().sign().as_i8()
-    }
     /// The rig the path was checked on.
     #[getter]
     fn rig(&self) -> PyFiveBar {
@@ -433,16 +401,6 @@ impl PyJointTrajectory {
     #[getter]
     fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         path_to_py(*self.inner.path(), py)
-    }
-    /// The singularity margin the path was checked against.
-    #[getter]
-    fn margin(&self) -> f64 {
-        self.margin
-    }
-    /// The check's time step, s.
-    #[getter]
-    fn step(&self) -> f64 {
-        self.step
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -9,8 +9,13 @@ one entry of a pair or a table, in one point of a batch) and arrays of the wrong
 must raise a ``ValueError`` (for a value, one of the module's ``FiveBarError`` classes) whose
 message names the argument: never a crash, a NaN or infinity in a result, an
 ``OverflowError``, a ``TypeError`` for a float, or a huge value wrapped to the wrong sign.
-The few arguments for which a huge finite value is a meaningful input say so in ``ACCEPTED``
-with the reason, and the result is then checked against its own reference.
+Huge finite values have two documented exceptions, each with its reason: ``ACCEPTED`` lists
+the arguments for which 1e300 is a meaningful input (a gain with no upper bound, a time past
+the end of a path, a rate the laws saturate), whose result must then be finite everywhere and
+whose constructor must keep the value exactly, sign included; ``UNNAMED`` lists those whose
+error is about what the value causes (links that can never close, a fit swamped by an
+outlier), which must still be a ``FiveBarError``. NaN, infinities and wrong shapes have no
+exception.
 """
 
 import inspect

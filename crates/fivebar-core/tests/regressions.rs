@@ -123,7 +123,8 @@ fn encoder_refuses_angles_whose_count_is_not_exact() {
 }
 
 /// An update with a finite but absurd angle (f64::MAX / 4 rad after 0.1) overflowed the rate and
-/// acceleration to infinity (then NaN): it is an error now, and the observer keeps its state.
+/// acceleration to infinity (then NaN): it is an error now (an angle past the wrap limit), and
+/// the observer keeps its state.
 #[test]
 fn observer_refuses_an_update_that_would_overflow() {
     let mut obs = TrackingObserver::new(1.0 / 400.0, 100.0).unwrap();
@@ -135,7 +136,10 @@ fn observer_refuses_an_update_that_would_overflow() {
         Vector2::new(0.1, -f64::MAX),
     ] {
         let r = obs.update(bad);
-        assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+        assert!(
+            matches!(r, Err(Error::InvalidParameter { name: "theta", .. })),
+            "{r:?}"
+        );
         assert_eq!(obs, before, "the observer changed on a refused update");
     }
     // And it carries on from where it was.

@@ -90,6 +90,13 @@ pub(crate) fn kind_name(kind: SingularityKind) -> &'static str {
     }
 }
 
+/// Sets attributes named as the variables that hold them.
+macro_rules! attrs {
+    ($err:expr, $py:expr; $($name:ident),+) => {
+        $(set(&$err, $py, stringify!($name), $name);)+
+    };
+}
+
 fn set(err: &PyErr, py: Python<'_>, name: &str, value: impl for<'py> IntoPyObject<'py>) {
     // Attributes are a convenience on top of the message: failing to set one must not hide
     // the error itself.
@@ -127,8 +134,7 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
     match e {
         Error::NonFinite { what } => set(&err, py, "what", what),
         Error::Infeasible { name, value } => {
-            set(&err, py, "name", name);
-            set(&err, py, "value", value);
+            attrs!(err, py; name, value);
         }
         Error::HomingTimeout { motor, elapsed } => {
             set(&err, py, "motor", if motor == 0 { "A" } else { "C" });
@@ -139,9 +145,7 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
             expected,
             value,
         } => {
-            set(&err, py, "name", name);
-            set(&err, py, "expected", expected);
-            set(&err, py, "value", value);
+            attrs!(err, py; name, expected, value);
         }
         Error::Singular {
             kind,
@@ -149,8 +153,7 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
             margin,
         } => {
             set(&err, py, "kind", kind_name(kind));
-            set(&err, py, "measure", measure);
-            set(&err, py, "margin", margin);
+            attrs!(err, py; measure, margin);
         }
         Error::PathRefused { time, cause } => {
             set(&err, py, "time", time);
@@ -174,17 +177,13 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
                     torque,
                     allowed,
                 } => {
-                    set(&err, py, "motor", motor);
-                    set(&err, py, "torque", torque);
-                    set(&err, py, "allowed", allowed);
+                    attrs!(err, py; motor, torque, allowed);
                     ("torque_limit", None, None, None)
                 }
                 _ => ("other", None, None, None),
             };
             set(&err, py, "cause", name);
-            set(&err, py, "kind", kind);
-            set(&err, py, "measure", measure);
-            set(&err, py, "margin", margin);
+            attrs!(err, py; kind, measure, margin);
         }
         _ => {}
     }
@@ -248,9 +247,7 @@ pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
             value,
         } => {
             let err = InvalidParameterError::new_err(format!("{func}: {e}"));
-            set(&err, py, "name", name);
-            set(&err, py, "expected", expected);
-            set(&err, py, "value", value);
+            attrs!(err, py; name, expected, value);
             err
         }
         SimError::Log { ref path, .. } => {
@@ -260,8 +257,7 @@ pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
         }
         SimError::PlantDiverged { time, gap } => {
             let err = SimulationError::new_err(format!("{func}: {e}"));
-            set(&err, py, "time", time);
-            set(&err, py, "gap", gap);
+            attrs!(err, py; time, gap);
             err
         }
         _ => SimulationError::new_err(format!("{func}: {e}")),
@@ -286,25 +282,20 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
         _ => ("other", None),
     };
     let err = IdentificationError::new_err(msg);
-    set(&err, py, "cause", cause);
-    set(&err, py, "index", index);
+    attrs!(err, py; cause, index);
     match e {
         IdentifyError::TooFewSamples { got, need } => {
-            set(&err, py, "got", got);
-            set(&err, py, "need", need);
+            attrs!(err, py; got, need);
         }
         IdentifyError::LengthMismatch {
             what,
             len,
             expected,
         } => {
-            set(&err, py, "what", what);
-            set(&err, py, "len", len);
-            set(&err, py, "expected", expected);
+            attrs!(err, py; what, len, expected);
         }
         IdentifyError::NonUniformTime { step, expected, .. } => {
-            set(&err, py, "step", step);
-            set(&err, py, "expected", expected);
+            attrs!(err, py; step, expected);
         }
         IdentifyError::NonFinite { what, .. } => set(&err, py, "what", what),
         IdentifyError::InvalidOption { name, .. } => set(&err, py, "name", name),
@@ -312,8 +303,7 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
             name,
             relative_singular_value,
         } => {
-            set(&err, py, "name", name);
-            set(&err, py, "relative_singular_value", relative_singular_value);
+            attrs!(err, py; name, relative_singular_value);
         }
         _ => {}
     }
@@ -337,9 +327,7 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
         } => {
             let err = InvalidParameterError::new_err(msg);
             set(&err, py, "index", None::<usize>);
-            set(&err, py, "name", name);
-            set(&err, py, "expected", expected);
-            set(&err, py, "value", value);
+            attrs!(err, py; name, expected, value);
             return err;
         }
         CalError::TooFewPoints { .. } => ("too_few_points", None),
@@ -354,21 +342,17 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
         _ => ("other", None),
     };
     let err = CalibrationError::new_err(msg);
-    set(&err, py, "cause", cause);
-    set(&err, py, "index", index);
+    attrs!(err, py; cause, index);
     match e {
         CalError::TooFewPoints {
             given,
             needed,
             fitted,
         } => {
-            set(&err, py, "given", given);
-            set(&err, py, "needed", needed);
-            set(&err, py, "fitted", fitted);
+            attrs!(err, py; given, needed, fitted);
         }
         CalError::LengthMismatch { theta_a, p } => {
-            set(&err, py, "theta_a", theta_a);
-            set(&err, py, "p", p);
+            attrs!(err, py; theta_a, p);
         }
         CalError::NonFinite { what, .. } => set(&err, py, "what", what),
         CalError::UnknownQuantity { name } => set(&err, py, "name", name),
@@ -377,15 +361,13 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
             set(&err, py, "rcond", rcond);
         }
         CalError::NotConverged { iterations, rms } => {
-            set(&err, py, "iterations", iterations);
-            set(&err, py, "rms", rms);
+            attrs!(err, py; iterations, rms);
         }
         CalError::NotEnoughPoses {
             requested,
             available,
         } => {
-            set(&err, py, "requested", requested);
-            set(&err, py, "available", available);
+            attrs!(err, py; requested, available);
         }
         _ => {}
     }
@@ -405,9 +387,7 @@ pub(crate) fn excitation_error(py: Python<'_>, e: ExcitationError, func: &str) -
         } => {
             let err = InvalidParameterError::new_err(msg);
             set(&err, py, "index", None::<usize>);
-            set(&err, py, "name", name);
-            set(&err, py, "expected", expected);
-            set(&err, py, "value", value);
+            attrs!(err, py; name, expected, value);
             err
         }
         ExcitationError::NoRestPoint(source) => core_error_msg(py, source, msg, None),

@@ -9,7 +9,10 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::convert::{Batch, assembly as parse_assembly, pair_or_scalar, pairs, run_batch};
+pub(crate) use crate::convert::tuple2;
+use crate::convert::{
+    Ctx, Input, array2, assembly as parse_assembly, item_if, pair_or_scalar, run, to_int,
+};
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 use crate::traj::hash_floats;
@@ -25,21 +28,25 @@ pub(crate) const DEFAULT_KD: f64 = 100.0;
 /// See [`DEFAULT_LIMIT`].
 pub(crate) const DEFAULT_DT: f64 = 0.0025;
 
+/// 2^63: the counts an i64 holds are those in [-2^63, 2^63).
+const I64_BOUND: f64 = 9_223_372_036_854_775_808.0;
+
 /// One state pair (shape (2,)); batches make no sense for a stateful step.
-pub(crate) fn one_pair(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector2<f64>> {
+pub(crate) fn one_pair(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &'static str,
+) -> PyResult<Vector2<f64>> {
     let Some(obj) = obj else {
         return Ok(Vector2::zeros());
     };
-    match pairs(obj, name)? {
-        Batch::One(v) => Ok(v),
-        Batch::Many(_) => Err(PyValueError::new_err(format!(
+    let v = Input::pairs(obj, name)?;
+    let v = v.view();
+    if v.is_batch() {
+        return Err(PyValueError::new_err(format!(
             "{name} must have shape (2,): a control step takes one state"
-        ))),
+        )));
     }
-}
-
-pub(crate) fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
-    (v.x, v.y)
+    Ok(v.pair(0))
 }
 
 /// What a control step returns: saturated torques and the step's status.
@@ -48,27 +55,22 @@ pub(crate) struct PyControlOutput {
     pub(crate) inner: ControlOutput<f64>,
 }
 
-#[pymethods]
-impl PyControlOutput {
+crate::pymethods_with_getters! {
+PyControlOutput {
+    /// Whether each motor hit its limit.
+    saturated -> (bool, bool) = |s| (s.inner.saturated[0], s.inner.saturated[1]);
+    /// The law fell back to its degraded form near a singularity.
+    degraded -> bool = |s| s.inner.degraded;
+}
     /// Torques to apply at A and C, N m, within the limits.
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        crate::convert::array2(py, &self.inner.torque)
+        array2(py, &self.inner.torque)
     }
     /// The law's torques before saturation, N m.
     #[getter]
     fn demanded<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        crate::convert::array2(py, &self.inner.demanded)
-    }
-    /// Whether each motor hit its limit.
-    #[getter]
-    fn saturated(&self) -> (bool, bool) {
-        (self.inner.saturated[0], self.inner.saturated[1])
-    }
-    /// The law fell back to its degraded form near a singularity.
-    #[getter]
-    fn degraded(&self) -> bool {
-        self.inner.degraded
+        array2(py, &self.inner.demanded)
     }
 
     fn __repr__(&self) -> String {
@@ -122,8 +124,19 @@ pub(crate) struct PyPd {
     pub(crate) inner: Pd<f64>,
 }
 
-#[pymethods]
-impl PyPd {
+crate::pymethods_with_getters! {
+PyPd {
+    /// Stiffness per joint, N m/rad.
+    kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
+    /// Damping per joint, N m s/rad.
+    kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
+    /// Integral gain per joint, N m/(rad s).
+    ki -> (f64, f64) = |s| tuple2(&s.inner.ki);
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
+    /// Control period, s.
+    dt -> f64 = |s| s.inner.dt;
+}
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = 0.0025))]
     fn new(
@@ -149,31 +162,6 @@ impl PyPd {
         .map_err(|e| simple(py, e, "Pd"))
     }
 
-    /// Stiffness per joint, N m/rad.
-    #[getter]
-    fn kp(&self) -> (f64, f64) {
-        tuple2(&self.inner.kp)
-    }
-    /// Damping per joint, N m s/rad.
-    #[getter]
-    fn kd(&self) -> (f64, f64) {
-        tuple2(&self.inner.kd)
-    }
-    /// Integral gain per joint, N m/(rad s).
-    #[getter]
-    fn ki(&self) -> (f64, f64) {
-        tuple2(&self.inner.ki)
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(&self.inner.limit)
-    }
-    /// Control period, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.inner.dt
-    }
 
     /// One control step from the measured state to saturated torques.
     #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
@@ -252,8 +240,19 @@ fn check_guard(py: Python<'_>, func: &str, guard: f64) -> PyResult<f64> {
     }
 }
 
-#[pymethods]
-impl PyComputedTorque {
+crate::pymethods_with_getters! {
+PyComputedTorque {
+    /// Outer-loop stiffness per joint, 1/s^2.
+    kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
+    /// Outer-loop damping per joint, 1/s.
+    kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
+    /// Assembly mode the rig runs in.
+    assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
+    /// Singularity measure below which the law degrades.
+    guard -> f64 = |s| s.inner.guard;
+}
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = 0.02), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
     fn new(
@@ -328,31 +327,6 @@ impl PyComputedTorque {
             inner: self.inner.model,
         }
     }
-    /// Outer-loop stiffness per joint, 1/s^2.
-    #[getter]
-    fn kp(&self) -> (f64, f64) {
-        tuple2(&self.inner.kp)
-    }
-    /// Outer-loop damping per joint, 1/s.
-    #[getter]
-    fn kd(&self) -> (f64, f64) {
-        tuple2(&self.inner.kd)
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(&self.inner.limit)
-    }
-    /// Assembly mode the rig runs in.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly.sign().as_i8()
-    }
-    /// Singularity measure below which the law degrades.
-    #[getter]
-    fn guard(&self) -> f64 {
-        self.inner.guard
-    }
 
     /// One control step from the measured state to saturated torques.
     #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
@@ -426,8 +400,13 @@ pub(crate) struct PyEncoder {
     pub(crate) inner: Encoder,
 }
 
-#[pymethods]
-impl PyEncoder {
+crate::pymethods_with_getters! {
+PyEncoder {
+    /// Counts per revolution.
+    counts_per_rev -> u32 = |s| s.inner.counts_per_rev;
+    /// One count in radians.
+    resolution -> f64 = |s| s.inner.resolution();
+}
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -443,16 +422,6 @@ impl PyEncoder {
             .map_err(|e| simple(py, e, f))
     }
 
-    /// Counts per revolution.
-    #[getter]
-    fn counts_per_rev(&self) -> u32 {
-        self.inner.counts_per_rev
-    }
-    /// One count in radians.
-    #[getter]
-    fn resolution(&self) -> f64 {
-        self.inner.resolution()
-    }
 
     /// The count(s) an angle (or array of angles) reads as.
     fn counts<'py>(
@@ -460,27 +429,13 @@ impl PyEncoder {
         py: Python<'py>,
         angle: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let a = crate::convert::scalars(angle, "angle")?;
-        let n = crate::convert::common_len(&[crate::convert::len_of("angle", &a)])?;
+        let a = Input::scalars(angle, "angle")?;
+        let v = [a.view()];
         let enc = self.inner;
-        let out = crate::convert::first(run_batch::<1, _, _>(
-            py,
-            n,
-            &[&[]],
-            |i| enc.counts(a.at(i)).map(|c| [c as f64]),
-            |i| {
-                (
-                    "Encoder.counts",
-                    format!("angle = {}", a.at(i.unwrap_or(0))),
-                )
-            },
-        )?)?;
-        let ints = out.call_method1("astype", ("int64",))?;
-        if n.is_none() {
-            ints.call_method0("item")
-        } else {
-            Ok(ints)
-        }
+        let [out] = run(py, "Encoder.counts", &v, Ctx::None, [&[]], |i| {
+            enc.counts(v[0].scalar(i)).map(|c| [c as f64])
+        })?;
+        to_int(out, !v[0].is_batch())
     }
 
     /// The angle(s) in radians that count(s) stand for.
@@ -489,37 +444,23 @@ impl PyEncoder {
         py: Python<'py>,
         counts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let c = crate::convert::scalars(counts, "counts")?;
-        let n = crate::convert::common_len(&[crate::convert::len_of("counts", &c)])?;
+        let c = Input::scalars(counts, "counts")?;
+        let v = [c.view()];
         let enc = self.inner;
-        let out = crate::convert::first(run_batch::<1, _, _>(
-            py,
-            n,
-            &[&[]],
-            |i| {
-                let k = c.at(i);
-                if k.is_finite() && k.fract() == 0.0 {
-                    Ok([enc.angle::<f64>(k as i64)])
-                } else {
-                    Err(fivebar_core::Error::InvalidParameter {
-                        name: "counts",
-                        expected: "whole numbers",
-                        value: k,
-                    })
-                }
-            },
-            |i| {
-                (
-                    "Encoder.angle",
-                    format!("counts = {}", c.at(i.unwrap_or(0))),
-                )
-            },
-        )?)?;
-        if n.is_none() {
-            out.call_method0("item")
-        } else {
-            Ok(out)
-        }
+        let [out] = run(py, "Encoder.angle", &v, Ctx::None, [&[]], |i| {
+            let k = v[0].scalar(i);
+            // Whole numbers that an i64 holds (`as` would saturate 1e300 to i64::MAX).
+            if k.fract() == 0.0 && (-I64_BOUND..I64_BOUND).contains(&k) {
+                Ok([enc.angle::<f64>(k as i64)])
+            } else {
+                Err(fivebar_core::Error::InvalidParameter {
+                    name: "counts",
+                    expected: "whole numbers within the range of a 64-bit integer",
+                    value: k,
+                })
+            }
+        })?;
+        item_if(out, !v[0].is_batch())
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
@@ -563,10 +504,7 @@ impl PyTrackingObserver {
             .inner
             .update(th)
             .map_err(|e| simple(py, e, "TrackingObserver.update"))?;
-        Ok((
-            crate::convert::array2(py, &s.theta),
-            crate::convert::array2(py, &s.omega),
-        ))
+        Ok((array2(py, &s.theta), array2(py, &s.omega)))
     }
 
     /// Starts the observer at a known state.
@@ -586,7 +524,7 @@ impl PyTrackingObserver {
     /// The current acceleration estimate, rad/s^2.
     #[getter]
     fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        crate::convert::array2(py, &self.inner.acceleration())
+        array2(py, &self.inner.acceleration())
     }
 }
 
@@ -609,8 +547,23 @@ fn base_array<'py>(
         .into_any()
 }
 
-#[pymethods]
-impl PyAdaptiveComputedTorque {
+crate::pymethods_with_getters! {
+PyAdaptiveComputedTorque {
+    /// Names of the K base parameters.
+    base_names -> Vec<&'static str> = |s| s.inner.set.names().to_vec();
+    /// Whether friction is estimated.
+    friction -> bool = |s| s.inner.set.friction();
+    /// Outer-loop stiffness per joint, 1/s^2.
+    kp -> (f64, f64) = |s| tuple2(&s.inner.ct.kp);
+    /// Outer-loop damping per joint, 1/s.
+    kd -> (f64, f64) = |s| tuple2(&s.inner.ct.kd);
+    /// Torque limit per motor, N m.
+    limit -> (f64, f64) = |s| tuple2(&s.inner.ct.limit);
+    /// Assembly mode the rig runs in.
+    assembly -> i8 = |s| s.inner.ct.assembly.sign().as_i8();
+    /// Control period, s.
+    dt -> f64 = |s| s.inner.dt;
+}
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),
         text_signature = "(model, kp=2500.0, kd=100.0, limit=1.0, assembly=-1, dt=0.0025, friction=False)")]
@@ -684,47 +637,12 @@ impl PyAdaptiveComputedTorque {
     fn prior_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         base_array(py, &self.inner.prior_parameters(), self.inner.set.k())
     }
-    /// Names of the K base parameters.
-    #[getter]
-    fn base_names(&self) -> Vec<&'static str> {
-        self.inner.set.names().to_vec()
-    }
-    /// Whether friction is estimated.
-    #[getter]
-    fn friction(&self) -> bool {
-        self.inner.set.friction()
-    }
     /// The prior rig.
     #[getter]
     fn model(&self) -> PyFiveBar {
         PyFiveBar {
             inner: self.inner.ct.model,
         }
-    }
-    /// Outer-loop stiffness per joint, 1/s^2.
-    #[getter]
-    fn kp(&self) -> (f64, f64) {
-        tuple2(&self.inner.ct.kp)
-    }
-    /// Outer-loop damping per joint, 1/s.
-    #[getter]
-    fn kd(&self) -> (f64, f64) {
-        tuple2(&self.inner.ct.kd)
-    }
-    /// Torque limit per motor, N m.
-    #[getter]
-    fn limit(&self) -> (f64, f64) {
-        tuple2(&self.inner.ct.limit)
-    }
-    /// Assembly mode the rig runs in.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.ct.assembly.sign().as_i8()
-    }
-    /// Control period, s.
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.inner.dt
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -5,9 +5,7 @@
 use std::path::PathBuf;
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{
-    ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS, WorkingMode,
-};
+use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS};
 use fivebar_sim::fivebar_fit::{
     Calibration, ExcitationOptions, FitSet, Identification, IdentifyOptions, PosePlan, Quantity,
     calibrate, design_excitation, identify, plan_poses,
@@ -19,11 +17,11 @@ use pyo3::types::PyDict;
 
 use crate::control::DEFAULT_LIMIT;
 use crate::convert::{
-    Batch, array2, assembly as parse_assembly, column, common_len, fmt_mode, integer, len_of, mode,
-    mode_tuple, rows2, run_batch, scalars,
+    Ctx, array2, assembly as parse_assembly, column, integer, mode as parse_mode, mode_tuple, rows2,
 };
 use crate::errors::{calibration_error, core_error_msg, excitation_error, identify_error};
 use crate::rig::PyFiveBar;
+use crate::traj::{Three, sample_at, sample_task};
 
 /// The result of [`identify`]: the base parameters, their spread and the identified rig.
 #[pyclass(module = "fivebar._native", name = "Identification", frozen)]
@@ -31,8 +29,19 @@ pub(crate) struct PyIdentification {
     inner: Identification,
 }
 
-#[pymethods]
-impl PyIdentification {
+crate::pymethods_with_getters! {
+PyIdentification {
+    /// Names of the K base parameters.
+    base_names -> Vec<&'static str> = |s| s.inner.base_names.clone();
+    /// ||tau - Y phi|| / ||tau|| over the rows used.
+    relative_residual -> f64 = |s| s.inner.relative_residual;
+    /// Condition number of the column-scaled regressor.
+    condition -> f64 = |s| s.inner.condition;
+    /// Sample instants that gave equations.
+    samples_used -> usize = |s| s.inner.samples_used;
+    /// Whether the friction terms were identified.
+    friction -> bool = |s| s.inner.base_set.friction();
+}
     /// The identified rig; raises the core's error when no physically consistent rig has
     /// these base parameters.
     #[getter]
@@ -49,11 +58,6 @@ impl PyIdentification {
                 )
             })
     }
-    /// Names of the K base parameters.
-    #[getter]
-    fn base_names(&self) -> Vec<&'static str> {
-        self.inner.base_names.clone()
-    }
     /// The K base parameters, SI units.
     #[getter]
     fn base_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
@@ -68,31 +72,11 @@ impl PyIdentification {
     fn std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         self.inner.std.clone().into_pyarray(py).into_any()
     }
-    /// ||tau - Y phi|| / ||tau|| over the rows used.
-    #[getter]
-    fn relative_residual(&self) -> f64 {
-        self.inner.relative_residual
-    }
     /// Residual standard deviation per motor (A, C), N m.
     #[getter]
     fn residual_std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         let [a, c] = self.inner.residual_std;
         vec![a, c].into_pyarray(py).into_any()
-    }
-    /// Condition number of the column-scaled regressor.
-    #[getter]
-    fn condition(&self) -> f64 {
-        self.inner.condition
-    }
-    /// Sample instants that gave equations.
-    #[getter]
-    fn samples_used(&self) -> usize {
-        self.inner.samples_used
-    }
-    /// Whether the friction terms were identified.
-    #[getter]
-    fn friction(&self) -> bool {
-        self.inner.base_set.friction()
     }
 
     fn __repr__(&self) -> String {
@@ -186,20 +170,23 @@ fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<Fit
     }
 }
 
-fn parse_mode(m: Option<&Bound<'_, PyAny>>) -> PyResult<WorkingMode> {
-    m.map(mode)
-        .transpose()
-        .map(|m| m.unwrap_or(WorkingMode::OUTWARD))
-}
-
 /// The result of [`calibrate`]: the fitted rig, encoder offsets and outside frame.
 #[pyclass(module = "fivebar._native", name = "Calibration", frozen)]
 pub(crate) struct PyCalibration {
     inner: Calibration,
 }
 
-#[pymethods]
-impl PyCalibration {
+crate::pymethods_with_getters! {
+PyCalibration {
+    /// Residual RMS per coordinate after the fit, m.
+    residual_rms -> f64 = |s| s.inner.rms;
+    /// Names of the fitted quantities, in the model's order.
+    fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
+    /// Condition number of the column-scaled Jacobian at the solution.
+    condition -> f64 = |s| s.inner.condition;
+    /// Levenberg-Marquardt iterations used.
+    iterations -> usize = |s| s.inner.iterations;
+}
     /// The fitted rig (inertial terms the nominal's).
     #[getter]
     fn model(&self) -> PyFiveBar {
@@ -218,30 +205,10 @@ impl PyCalibration {
         let f = self.inner.frame;
         (f.x0, f.y0, f.phi)
     }
-    /// Residual RMS per coordinate after the fit, m.
-    #[getter]
-    fn residual_rms(&self) -> f64 {
-        self.inner.rms
-    }
     /// Standard deviation of each fitted quantity by name, m or rad.
     #[getter]
     fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         by_name(py, &self.inner.fitted, &self.inner.std)
-    }
-    /// Names of the fitted quantities, in the model's order.
-    #[getter]
-    fn fitted(&self) -> Vec<&'static str> {
-        self.inner.fitted.iter().map(|q| q.name()).collect()
-    }
-    /// Condition number of the column-scaled Jacobian at the solution.
-    #[getter]
-    fn condition(&self) -> f64 {
-        self.inner.condition
-    }
-    /// Levenberg-Marquardt iterations used.
-    #[getter]
-    fn iterations(&self) -> usize {
-        self.inner.iterations
     }
 
     fn __repr__(&self) -> String {
@@ -291,8 +258,13 @@ pub(crate) struct PyPosePlan {
     inner: PosePlan,
 }
 
-#[pymethods]
-impl PyPosePlan {
+crate::pymethods_with_getters! {
+PyPosePlan {
+    /// Names of the quantities the plan was made for.
+    fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
+    /// Condition number of the column-scaled Jacobian of the plan.
+    condition -> f64 = |s| s.inner.condition;
+}
     /// Motor angles of each pose on the nominal rig (N, 2), rad.
     #[getter]
     fn theta_a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -307,16 +279,6 @@ impl PyPosePlan {
     #[getter]
     fn expected_std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         by_name(py, &self.inner.fitted, &self.inner.expected_std)
-    }
-    /// Names of the quantities the plan was made for.
-    #[getter]
-    fn fitted(&self) -> Vec<&'static str> {
-        self.inner.fitted.iter().map(|q| q.name()).collect()
-    }
-    /// Condition number of the column-scaled Jacobian of the plan.
-    #[getter]
-    fn condition(&self) -> f64 {
-        self.inner.condition
     }
 
     fn __len__(&self) -> usize {
@@ -369,76 +331,33 @@ pub(crate) struct PyExcitation {
     inner: FourierTrajectory<f64>,
 }
 
-/// The three outputs of a sample.
-type Three<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
-
-fn three(v: Vec<Bound<'_, PyAny>>) -> PyResult<Three<'_>> {
-    let mut it = v.into_iter();
-    match (it.next(), it.next(), it.next()) {
-        (Some(a), Some(b), Some(c)) => Ok((a, b, c)),
-        _ => Err(pyo3::exceptions::PyValueError::new_err(
-            "internal: no output",
-        )),
-    }
+crate::pymethods_with_getters! {
+PyExcitation {
+    /// Length, s (fades included).
+    duration -> f64 = |s| s.inner.duration();
+    /// Fundamental angular frequency of the series, rad/s.
+    base_frequency -> f64 = |s| s.inner.series().base_frequency;
+    /// Fade in and out, s.
+    fade -> f64 = |s| s.inner.series().fade;
+    /// The working mode the path keeps.
+    mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
+    /// The assembly mode the path keeps.
+    assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
 }
-
-#[pymethods]
-impl PyExcitation {
     /// Desired motor angles, rates and accelerations at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        let ts: Batch<f64> = scalars(t, "t")?;
-        let n = common_len(&[len_of("t", &ts)])?;
         let traj = &self.inner;
-        three(run_batch::<6, _, _>(
-            py,
-            n,
-            &[&[2], &[2], &[2]],
-            |i| {
-                let j = traj.sample(ts.at(i))?;
-                Ok([
-                    j.theta.x, j.theta.y, j.omega.x, j.omega.y, j.alpha.x, j.alpha.y,
-                ])
-            },
-            |i| {
-                (
-                    "Excitation.sample",
-                    format!("t = {}, {}", ts.at(i.unwrap_or(0)), fmt_mode(traj.mode())),
-                )
-            },
-        )?)
+        sample_at(py, "Excitation.sample", t, Ctx::Mode(traj.mode()), |t| {
+            let j = traj.sample(t)?;
+            Ok([j.theta, j.omega, j.alpha])
+        })
     }
 
     /// Position, velocity and acceleration of P at time(s) t.
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        let ts: Batch<f64> = scalars(t, "t")?;
-        let n = common_len(&[len_of("t", &ts)])?;
-        let traj = &self.inner;
-        three(run_batch::<6, _, _>(
-            py,
-            n,
-            &[&[2], &[2], &[2]],
-            |i| {
-                let x = ts.at(i);
-                if !x.is_finite() {
-                    return Err(fivebar_core::Error::NonFinite { what: "t" });
-                }
-                let p = traj.task(x);
-                Ok([p.p.x, p.p.y, p.v.x, p.v.y, p.a.x, p.a.y])
-            },
-            |i| ("Excitation.task", format!("t = {}", ts.at(i.unwrap_or(0)))),
-        )?)
+        sample_task(py, "Excitation.task", t, |t| self.inner.task(t))
     }
 
-    /// Length, s (fades included).
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration()
-    }
-    /// Fundamental angular frequency of the series, rad/s.
-    #[getter]
-    fn base_frequency(&self) -> f64 {
-        self.inner.series().base_frequency
-    }
     /// The rest angles (start and end), rad.
     #[getter]
     fn offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
@@ -455,21 +374,6 @@ impl PyExcitation {
     fn cos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let rows: Vec<[f64; 2]> = self.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
         table(py, &rows)
-    }
-    /// Fade in and out, s.
-    #[getter]
-    fn fade(&self) -> f64 {
-        self.inner.series().fade
-    }
-    /// The working mode the path keeps.
-    #[getter]
-    fn mode(&self) -> (i8, i8) {
-        mode_tuple(self.inner.mode())
-    }
-    /// The assembly mode the path keeps.
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly().sign().as_i8()
     }
     /// The rig it was checked on.
     #[getter]
@@ -569,7 +473,7 @@ pub(crate) fn _excitation_from_parts(
         torque_share,
         step,
     };
-    let mode = self::mode(&pyo3::types::PyTuple::new(py, [m.0, m.1])?.into_any())?;
+    let mode = parse_mode(Some(&pyo3::types::PyTuple::new(py, [m.0, m.1])?.into_any()))?;
     let (assembly, _) = parse_assembly(Some(&asm.into_pyobject(py)?.into_any()))?;
     let rig = rig.inner;
     py.detach(|| FourierTrajectory::new(rig, series, mode, assembly, check))

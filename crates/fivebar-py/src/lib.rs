@@ -3,6 +3,28 @@
 //! A thin layer: numpy arrays in, numpy arrays out, every batch looped in Rust with the GIL
 //! released, and the core's errors turned into exceptions in one place (`errors`).
 
+/// A `#[pymethods]` block whose plain getters are one line each: `name -> Type = |s| expr;`
+/// (with their doc comments), followed by the block's other items as written.
+#[macro_export]
+macro_rules! pymethods_with_getters {
+    ($ty:ident {
+        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident| $e:expr;)*
+    } $($rest:tt)*) => {
+        #[pyo3::pymethods]
+        impl $ty {
+            $(
+                $(#[doc = $doc])*
+                #[getter]
+                fn $name(&self) -> $ret {
+                    let $s = self;
+                    $e
+                }
+            )*
+            $($rest)*
+        }
+    };
+}
+
 mod control;
 mod convert;
 mod errors;
@@ -18,20 +40,12 @@ use pyo3::prelude::*;
 /// Wraps angles to (-pi, pi]; refuses angles too large to wrap meaningfully.
 #[pyfunction]
 fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    let a = convert::scalars(angle, "angle")?;
-    let n = convert::common_len(&[convert::len_of("angle", &a)])?;
-    let out = convert::first(convert::run_batch::<1, _, _>(
-        py,
-        n,
-        &[&[]],
-        |i| fivebar_core::try_wrap_angle(a.at(i)).map(|w| [w]),
-        |i| ("wrap_angle", format!("angle = {}", a.at(i.unwrap_or(0)))),
-    )?)?;
-    if n.is_none() {
-        out.call_method0("item")
-    } else {
-        Ok(out)
-    }
+    let a = convert::Input::scalars(angle, "angle")?;
+    let v = [a.view()];
+    let [out] = convert::run(py, "wrap_angle", &v, convert::Ctx::None, [&[]], |i| {
+        fivebar_core::try_wrap_angle(v[0].scalar(i)).map(|w| [w])
+    })?;
+    convert::item_if(out, !v[0].is_batch())
 }
 
 #[pymodule]

@@ -1,14 +1,11 @@
 //! Trajectories: the paper's circle, point-to-point moves, and their checked joint-space form.
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskTrajectory, WorkingMode};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
-use crate::convert::{
-    Batch, common_len, fmt_mode, len_of, mode as parse_mode, mode_tuple, numbers, run_batch,
-    scalars,
-};
+use crate::convert::{Ctx, Input, mode as parse_mode, mode_tuple, numbers, run};
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 
@@ -60,7 +57,7 @@ fn finite_pair(
     }
 }
 
-fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
+pub(crate) fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
@@ -68,40 +65,46 @@ fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<
     }
 }
 
-/// Samples a task path at one time or many, as (p, v, a).
-fn sample_task<'py>(
+/// Three outputs: (p, v, a) or (theta, omega, alpha).
+pub(crate) type Three<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
+
+/// Samples `f` (three pairs at a time) at one time or many.
+pub(crate) fn sample_at<'py, F>(
     py: Python<'py>,
-    path: &Path,
-    t: &Bound<'py, PyAny>,
     func: &'static str,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    let ts = scalars(t, "t")?;
-    let n = common_len(&[len_of("t", &ts)])?;
-    let out = run_batch::<6, _, _>(
-        py,
-        n,
-        &[&[2], &[2], &[2]],
-        |i| {
-            let t = ts.at(i);
-            if !t.is_finite() {
-                return Err(fivebar_core::Error::NonFinite { what: "t" });
-            }
-            let x = path.sample(t);
-            Ok([x.p.x, x.p.y, x.v.x, x.v.y, x.a.x, x.a.y])
-        },
-        |i| (func, format!("t = {}", ts.at(i.unwrap_or(0)))),
-    )?;
-    three(out)
+    t: &Bound<'py, PyAny>,
+    ctx: Ctx,
+    f: F,
+) -> PyResult<Three<'py>>
+where
+    F: Fn(f64) -> Result<[Vector2<f64>; 3], fivebar_core::Error> + Sync,
+{
+    let ts = Input::scalars(t, "t")?;
+    let v = [ts.view()];
+    let [a, b, c] = run(py, func, &v, ctx, [&[2], &[2], &[2]], |i| {
+        let [a, b, c] = f(v[0].scalar(i))?;
+        Ok([a.x, a.y, b.x, b.y, c.x, c.y])
+    })?;
+    Ok((a, b, c))
 }
 
-fn three(
-    v: Vec<Bound<'_, PyAny>>,
-) -> PyResult<(Bound<'_, PyAny>, Bound<'_, PyAny>, Bound<'_, PyAny>)> {
-    let mut it = v.into_iter();
-    match (it.next(), it.next(), it.next()) {
-        (Some(a), Some(b), Some(c)) => Ok((a, b, c)),
-        _ => Err(PyValueError::new_err("internal: no output")),
-    }
+/// Samples a task path at one time or many, as (p, v, a).
+pub(crate) fn sample_task<'py, F>(
+    py: Python<'py>,
+    func: &'static str,
+    t: &Bound<'py, PyAny>,
+    f: F,
+) -> PyResult<Three<'py>>
+where
+    F: Fn(f64) -> TaskPoint<f64> + Sync,
+{
+    sample_at(py, func, t, Ctx::None, |t| {
+        if !t.is_finite() {
+            return Err(fivebar_core::Error::NonFinite { what: "t" });
+        }
+        let x = f(t);
+        Ok([x.p, x.v, x.a])
+    })
 }
 
 /// The paper's circle: centre, diameter and speed, ramped in and out of rest.
@@ -110,8 +113,23 @@ pub(crate) struct PyCircle {
     pub(crate) inner: Circle<f64>,
 }
 
-#[pymethods]
-impl PyCircle {
+crate::pymethods_with_getters! {
+PyCircle {
+    /// Centre, m.
+    center -> (f64, f64) = |s| (s.inner.center.x, s.inner.center.y);
+    /// Diameter, m.
+    diameter -> f64 = |s| s.inner.diameter;
+    /// Tangential speed once ramped up, m/s.
+    speed -> f64 = |s| s.inner.speed;
+    /// Duration, ramps included, s.
+    duration -> f64 = |s| s.inner.duration;
+    /// Phase of the start point from +x, rad.
+    start_phase -> f64 = |s| s.inner.start_phase;
+    /// Ramp time, s.
+    ramp -> f64 = |s| s.inner.ramp;
+    /// Angular rate of the phase once ramped up, rad/s.
+    rate -> f64 = |s| s.inner.rate();
+}
     #[new]
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = 0.5))]
     fn new(
@@ -132,8 +150,15 @@ impl PyCircle {
         if !speed.is_finite() {
             return Err(invalid(py, f, "speed", "a finite value", speed));
         }
-        if !start_phase.is_finite() {
-            return Err(invalid(py, f, "start_phase", "a finite value", start_phase));
+        // An angle: beyond the wrap limit its sine and cosine are rounding.
+        if start_phase.is_nan() || start_phase.abs() > fivebar_core::wrap_limit::<f64>() {
+            return Err(invalid(
+                py,
+                f,
+                "start_phase",
+                "|angle| <= 4.4e12 rad",
+                start_phase,
+            ));
         }
         if !(ramp.is_finite() && ramp >= 0.0) {
             return Err(invalid(py, f, "ramp", "a finite value >= 0", ramp));
@@ -159,49 +184,10 @@ impl PyCircle {
         })
     }
 
-    /// Centre, m.
-    #[getter]
-    fn center(&self) -> (f64, f64) {
-        (self.inner.center.x, self.inner.center.y)
-    }
-    /// Diameter, m.
-    #[getter]
-    fn diameter(&self) -> f64 {
-        self.inner.diameter
-    }
-    /// Tangential speed once ramped up, m/s.
-    #[getter]
-    fn speed(&self) -> f64 {
-        self.inner.speed
-    }
-    /// Duration, ramps included, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration
-    }
-    /// Phase of the start point from +x, rad.
-    #[getter]
-    fn start_phase(&self) -> f64 {
-        self.inner.start_phase
-    }
-    /// Ramp time, s.
-    #[getter]
-    fn ramp(&self) -> f64 {
-        self.inner.ramp
-    }
-    /// Angular rate of the phase once ramped up, rad/s.
-    #[getter]
-    fn rate(&self) -> f64 {
-        self.inner.rate()
-    }
 
     /// Position, velocity and acceleration of P at time(s) t.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        sample_task(py, &Path::Circle(self.inner), t, "Circle.sample")
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        sample_task(py, "Circle.sample", t, |t| self.inner.sample(t))
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
@@ -258,14 +244,36 @@ pub(crate) fn hash_floats(v: &[f64]) -> u64 {
     h.finish()
 }
 
+/// A checked straight move from `start` to `end` in `duration` s.
+pub(crate) fn point_to_point(
+    py: Python<'_>,
+    func: &str,
+    start: &Bound<'_, PyAny>,
+    end: &Bound<'_, PyAny>,
+    duration: f64,
+) -> PyResult<PointToPoint<f64>> {
+    Ok(PointToPoint {
+        start: finite_pair(py, func, "start", numbers::<2>(start, "start")?)?,
+        end: finite_pair(py, func, "end", numbers::<2>(end, "end")?)?,
+        duration: positive(py, func, "duration", duration)?,
+    })
+}
+
 /// A straight move with quintic time scaling (at rest at both ends).
 #[pyclass(module = "fivebar._native", name = "PointToPoint", frozen)]
 pub(crate) struct PyPointToPoint {
     pub(crate) inner: PointToPoint<f64>,
 }
 
-#[pymethods]
-impl PyPointToPoint {
+crate::pymethods_with_getters! {
+PyPointToPoint {
+    /// Start point, m.
+    start -> (f64, f64) = |s| (s.inner.start.x, s.inner.start.y);
+    /// End point, m.
+    end -> (f64, f64) = |s| (s.inner.end.x, s.inner.end.y);
+    /// Duration, ramps included, s.
+    duration -> f64 = |s| s.inner.duration;
+}
     #[new]
     fn new(
         py: Python<'_>,
@@ -273,47 +281,13 @@ impl PyPointToPoint {
         end: &Bound<'_, PyAny>,
         duration: f64,
     ) -> PyResult<Self> {
-        let f = "PointToPoint";
-        let start = finite_pair(py, f, "start", numbers::<2>(start, "start")?)?;
-        let end = finite_pair(py, f, "end", numbers::<2>(end, "end")?)?;
-        positive(py, f, "duration", duration)?;
-        Ok(Self {
-            inner: PointToPoint {
-                start,
-                end,
-                duration,
-            },
-        })
+        point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
     }
 
-    /// Start point, m.
-    #[getter]
-    fn start(&self) -> (f64, f64) {
-        (self.inner.start.x, self.inner.start.y)
-    }
-    /// End point, m.
-    #[getter]
-    fn end(&self) -> (f64, f64) {
-        (self.inner.end.x, self.inner.end.y)
-    }
-    /// Duration, ramps included, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration
-    }
 
     /// Position, velocity and acceleration of P at time(s) t.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        sample_task(
-            py,
-            &Path::PointToPoint(self.inner),
-            t,
-            "PointToPoint.sample",
-        )
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        sample_task(py, "PointToPoint.sample", t, |t| self.inner.sample(t))
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
@@ -353,8 +327,19 @@ pub(crate) struct PyJointTrajectory {
     pub(crate) step: f64,
 }
 
-#[pymethods]
-impl PyJointTrajectory {
+crate::pymethods_with_getters! {
+PyJointTrajectory {
+    /// The path's duration, s.
+    duration -> f64 = |s| s.inner.duration();
+    /// The working mode the path keeps (right, left).
+    mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
+    /// The assembly mode the path keeps (that of its start).
+    assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
+    /// The singularity margin the path was checked against.
+    margin -> f64 = |s| s.margin;
+    /// The check's time step, s.
+    step -> f64 = |s| s.step;
+}
     #[new]
     #[pyo3(signature = (rig, path, mode = None, margin = 0.05, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
@@ -365,10 +350,7 @@ impl PyJointTrajectory {
         margin: f64,
         step: f64,
     ) -> PyResult<Self> {
-        let wm = match mode {
-            Some(m) => parse_mode(m)?,
-            None => WorkingMode::OUTWARD,
-        };
+        let wm = parse_mode(mode)?;
         let f = "JointTrajectory";
         if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
             return Err(invalid(py, f, "margin", "a value in [0, 1)", margin));
@@ -387,58 +369,27 @@ impl PyJointTrajectory {
     }
 
     /// Desired active angles, rates and accelerations at time(s) t.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let ts: Batch<f64> = scalars(t, "t")?;
-        let n = common_len(&[len_of("t", &ts)])?;
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
-        let out = run_batch::<6, _, _>(
+        sample_at(
             py,
-            n,
-            &[&[2], &[2], &[2]],
-            |i| {
-                let j = traj.sample(ts.at(i))?;
-                Ok([
-                    j.theta.x, j.theta.y, j.omega.x, j.omega.y, j.alpha.x, j.alpha.y,
-                ])
+            "JointTrajectory.sample",
+            t,
+            Ctx::Mode(traj.mode()),
+            |t| {
+                let j = traj.sample(t)?;
+                Ok([j.theta, j.omega, j.alpha])
             },
-            |i| {
-                (
-                    "JointTrajectory.sample",
-                    format!("t = {}, {}", ts.at(i.unwrap_or(0)), fmt_mode(traj.mode())),
-                )
-            },
-        )?;
-        three(out)
+        )
     }
 
     /// Position, velocity and acceleration of P at time(s) t.
-    fn task<'py>(
-        &self,
-        py: Python<'py>,
-        t: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        sample_task(py, self.inner.path(), t, "JointTrajectory.task")
+    fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
+        sample_task(py, "JointTrajectory.task", t, |t| {
+            self.inner.path().sample(t)
+        })
     }
 
-    /// The path's duration, s.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration()
-    }
-    /// The working mode the path keeps (right, left).
-    #[getter]
-    fn mode(&self) -> (i8, i8) {
-        mode_tuple(self.inner.mode())
-    }
-    /// The assembly mode the path keeps (that of its start).
-    #[getter]
-    fn assembly(&self) -> i8 {
-        self.inner.assembly().sign().as_i8()
-    }
     /// The rig the path was checked on.
     #[getter]
     fn rig(&self) -> PyFiveBar {
@@ -450,16 +401,6 @@ impl PyJointTrajectory {
     #[getter]
     fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         path_to_py(*self.inner.path(), py)
-    }
-    /// The singularity margin the path was checked against.
-    #[getter]
-    fn margin(&self) -> f64 {
-        self.margin
-    }
-    /// The check's time step, s.
-    #[getter]
-    fn step(&self) -> f64 {
-        self.step
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

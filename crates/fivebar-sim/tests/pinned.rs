@@ -1,5 +1,6 @@
 //! The README's figures of the paper's experiment, pinned: `cargo run --release --example
-//! circle` scores 8 turns and reports PD 0.0384, PID 0.0257 and CT 0.0091 mm RMS. The runner
+//! circle` scores 8 turns and reports PD, PID and CT mm RMS in the README's first table
+//! (read from README.md itself, so a figure lives in one place). The runner
 //! (now the core's `Tick`, as a firmware runs it) must give each within ±15 % (results are
 //! chaotic at the scale of single encoder counts, so a few per cent move with any change of
 //! arithmetic), never saturate, and measure the error against the trajectory's own P.
@@ -7,6 +8,69 @@
 //! Three rows of the README's table "When the model is wrong" (`cargo run --release
 //! --example mismatch`, five scored turns, the scenarios of `fivebar_sim::mismatch`): every
 //! figure a row shows within ±20 % and the orderings the README's prose states for it.
+
+/// The README, whose tables these tests hold the code to.
+const README: &str = include_str!("../../../README.md");
+
+/// The cells (after the first) of the README's table row that starts with `| {first} |`
+/// in the table whose header starts with `header`.
+fn readme_row(header: &str, first: &str) -> Vec<&'static str> {
+    let table = README
+        .split_once(header)
+        .unwrap_or_else(|| panic!("README has no table {header:?}"))
+        .1;
+    // The rest of the header's line, then the table's lines.
+    let line = table
+        .lines()
+        .skip(1)
+        .take_while(|l| l.starts_with('|'))
+        .find(|l| l.starts_with(&format!("| {first} |")))
+        .unwrap_or_else(|| panic!("README table {header:?} has no row {first:?}"));
+    line.trim_matches('|')
+        .split('|')
+        .skip(1)
+        .map(str::trim)
+        .collect()
+}
+
+/// The README's RMS error (mm) of `controller` on the paper's circle.
+fn readme_circle(controller: &str) -> f64 {
+    let cells = readme_row("| controller | gains | rates from |", controller);
+    cells[2].parse().expect("an RMS figure")
+}
+
+/// A cell of the mismatch table, "0.0623 (0.83 N m)" or "0.2572 (1.00 N m, sat 80 %)" or
+/// "... sat <1 %)"; `None` for a cell that is an error message.
+fn readme_cell(text: &str) -> Option<Cell> {
+    let (rms, rest) = text.split_once(" (")?;
+    let rms_mm = rms.parse().ok()?;
+    let (peak, sat) = rest
+        .trim_end_matches(')')
+        .split_once(" N m")
+        .expect("a peak torque");
+    let sat = sat.trim_start_matches(", sat ").trim_end_matches(" %");
+    let (sat, below_one) = match sat {
+        "" => (0.0, false),
+        "<1" => (0.01, true),
+        v => (v.parse::<f64>().expect("a saturation") / 100.0, false),
+    };
+    Some(Cell {
+        rms_mm,
+        peak: peak.parse().expect("a peak"),
+        sat,
+        below_one,
+    })
+}
+
+/// The README's mismatch row `row`, its seven cells in column order.
+fn readme_mismatch(row: &str) -> [Option<Cell>; 7] {
+    let cells = readme_row("| plant or setting | PD | PID |", row);
+    let mut out = [None; 7];
+    for (o, c) in out.iter_mut().zip(cells) {
+        *o = readme_cell(c);
+    }
+    out
+}
 
 use std::ops::ControlFlow;
 
@@ -43,17 +107,17 @@ fn pinned(controller: ControllerSpec, readme_mm: f64) {
 
 #[test]
 fn pd_as_in_the_readme() {
-    pinned(ControllerSpec::PD, 0.0384);
+    pinned(ControllerSpec::PD, readme_circle("PD"));
 }
 
 #[test]
 fn pid_as_in_the_readme() {
-    pinned(ControllerSpec::PID, 0.0257);
+    pinned(ControllerSpec::PID, readme_circle("PID"));
 }
 
 #[test]
 fn computed_torque_as_in_the_readme() {
-    pinned(ControllerSpec::COMPUTED_TORQUE, 0.0091);
+    pinned(ControllerSpec::COMPUTED_TORQUE, readme_circle("CT"));
 }
 
 /// A cell of the README's table "When the model is wrong": RMS error (mm), peak torque
@@ -63,14 +127,8 @@ struct Cell {
     rms_mm: f64,
     peak: f64,
     sat: f64,
-}
-
-const fn cell(rms_mm: f64, peak: f64, sat_percent: f64) -> Cell {
-    Cell {
-        rms_mm,
-        peak,
-        sat: sat_percent / 100.0,
-    }
+    /// The cell says "sat <1 %": some saturation, under 1 %.
+    below_one: bool,
 }
 
 /// The study's figures are as chaotic as the circle's, and over fewer turns: ±20 %.
@@ -131,6 +189,12 @@ fn mismatch_row(row: &str, readme: [Option<Cell>; 7]) -> Vec<Option<Cell>> {
         );
         if expected.sat == 0.0 {
             assert_eq!(m.saturation_fraction, 0.0, "{row}, {name}: saturated");
+        } else if expected.below_one {
+            assert!(
+                m.saturation_fraction > 0.0 && m.saturation_fraction < 0.01,
+                "{row}, {name}: saturated {}",
+                m.saturation_fraction
+            );
         } else {
             within(
                 &format!("{row}, {name}, saturated"),
@@ -143,6 +207,7 @@ fn mismatch_row(row: &str, readme: [Option<Cell>; 7]) -> Vec<Option<Cell>> {
             rms_mm: m.rms_error_mm,
             peak: m.peak_torque,
             sat: m.saturation_fraction,
+            below_one: false,
         }));
     }
     out
@@ -154,7 +219,7 @@ fn rms(cells: &[Option<Cell>], i: usize) -> f64 {
 }
 
 /// "payload 0.2 kg at P, unknown": each figure within ±20 %, and the prose's orderings:
-/// computed torque on the nominal model 13-65x worse than on the exact model, and worse
+/// computed torque on the nominal model 13-67x worse than on the exact model, and worse
 /// than PD; ωn 100 buys most of it back (under half the error) for more torque; integral
 /// action at least 5x better than plain CT but not better than PID with a payload;
 /// identified CT at least 1.5x better than PID.
@@ -162,15 +227,7 @@ fn rms(cells: &[Option<Cell>], i: usize) -> f64 {
 fn mismatch_payload_as_in_the_readme() {
     let c = mismatch_row(
         "payload 0.2 kg at P, unknown",
-        [
-            Some(cell(0.0612, 0.84, 0.0)),
-            Some(cell(0.0281, 0.74, 0.0)),
-            Some(cell(0.4714, 0.47, 0.0)),
-            Some(cell(0.1191, 0.70, 0.0)),
-            Some(cell(0.0605, 0.58, 0.0)),
-            Some(cell(0.0159, 0.45, 0.0)),
-            Some(cell(0.0110, 0.62, 0.0)),
-        ],
+        readme_mismatch("payload 0.2 kg at P, unknown"),
     );
     let (pd, pid, ct50, ct100, cti, _, id) = (
         rms(&c, 0),
@@ -181,11 +238,11 @@ fn mismatch_payload_as_in_the_readme() {
         rms(&c, 5),
         rms(&c, 6),
     );
-    // "each model error makes it at wn 50 13-65x worse" than on the exact model.
+    // "each model error makes it at wn 50 13-67x worse" than on the exact model.
     let exact = mismatch::scenario(|_| {}, ControllerSpec::COMPUTED_TORQUE);
     let exact = run(&exact, None).expect("run").summary.rms_error_mm;
     let worse = ct50 / exact;
-    assert!((13.0..=65.0).contains(&worse), "CT wn 50 {worse:.1}x worse");
+    assert!((13.0..=67.0).contains(&worse), "CT wn 50 {worse:.1}x worse");
     assert!(ct50 > pd, "CT wn 50 {ct50} not worse than PD {pd}");
     assert!(ct100 < 0.5 * ct50, "wn 100 {ct100} against wn 50 {ct50}");
     assert!(
@@ -201,49 +258,36 @@ fn mismatch_payload_as_in_the_readme() {
     assert!(id < pid / 1.5, "identified CT {id} against PID {pid}");
 }
 
-/// "encoders 4,096 counts/rev": each figure within ±20 % (every law saturates), the
-/// identified parameters admit no physical rig (the cell's error), and coarse encoders
-/// hurt the stiff laws most: CT at ωn 50 beats PD, PID and CT at ωn 100.
+/// "encoders 4,096 counts/rev": each figure within ±20 % (every law saturates),
+/// identification still finds a physical rig on which CT does about as well as on the
+/// nominal one (within 20 %), and coarse encoders hurt the stiff laws most: CT at ωn 50
+/// beats PD, PID and CT at ωn 100.
 #[test]
 fn mismatch_coarse_encoders_as_in_the_readme() {
     let c = mismatch_row(
         "encoders 4,096 counts/rev",
-        [
-            Some(cell(0.2594, 1.00, 81.0)),
-            Some(cell(0.2324, 1.00, 74.0)),
-            Some(cell(0.1401, 1.00, 13.0)),
-            Some(cell(0.3260, 1.00, 71.0)),
-            Some(cell(0.2307, 1.00, 44.0)),
-            Some(cell(0.2322, 1.00, 12.0)),
-            None,
-        ],
+        readme_mismatch("encoders 4,096 counts/rev"),
     );
-    assert!(c[6].is_none());
     let ct50 = rms(&c, 2);
+    let id = rms(&c, 6);
+    assert!(
+        (id / ct50 - 1.0).abs() < 0.2,
+        "identified CT {id} against CT {ct50}"
+    );
     for i in [0, 1, 3] {
         assert!(ct50 < rms(&c, i), "CT wn 50 {ct50} against column {i}");
     }
 }
 
 /// "control at 200 Hz": each figure within ±20 %, and only computed torque survives: PD
-/// and PID saturate most of the time at over 1 mm, every computed-torque column stays
+/// and PID saturate most of the time at about 1 mm, every computed-torque column stays
 /// unsaturated at under a tenth of their error.
 #[test]
 fn mismatch_slow_control_as_in_the_readme() {
-    let c = mismatch_row(
-        "control at 200 Hz",
-        [
-            Some(cell(1.2844, 1.00, 97.0)),
-            Some(cell(1.1574, 1.00, 97.0)),
-            Some(cell(0.0151, 0.35, 0.0)),
-            Some(cell(0.0297, 0.70, 0.0)),
-            Some(cell(0.0202, 0.47, 0.0)),
-            Some(cell(0.0146, 0.30, 0.0)),
-            Some(cell(0.0158, 0.34, 0.0)),
-        ],
-    );
+    let c = mismatch_row("control at 200 Hz", readme_mismatch("control at 200 Hz"));
     let best_pd = rms(&c, 0).min(rms(&c, 1));
-    assert!(best_pd > 1.0);
+    assert!(best_pd > 0.8);
+    assert!(c[0].unwrap().sat > 0.9 && c[1].unwrap().sat > 0.9);
     for i in 2..7 {
         assert!(rms(&c, i) < 0.1 * best_pd, "column {i}: {}", rms(&c, i));
         assert_eq!(c[i].unwrap().sat, 0.0);

@@ -56,6 +56,7 @@
 //!
 //! | Topic | Items |
 //! |---|---|
+//! | the regressor's derivation, the base set's regrouping formulas ([`regressor`]); the impedance law's ([`impedance`]); homing's state machine ([`homing`]); one control tick's order of events ([`tick`]) | module pages |
 //! | regressor form and base parameters (identification) | [`FiveBar::regressor`], [`FiveBar::parameters`], [`FiveBar::base_set`], [`FiveBar::base_parameters`], [`FiveBar::base_regressor`], [`FiveBar::from_base_parameters`], [`BaseSet`] |
 //! | exciting trajectories | [`FourierSeries`], [`FourierTrajectory`], [`ExcitationCheck`] |
 //! | computed torque with integral action | [`ComputedTorqueIntegral`] |
@@ -81,22 +82,24 @@
     )
 )]
 
+// Modules whose own documentation carries derivations or tables are public (their items
+// are re-exported at the root as well); the rest are private, their items re-exported.
 mod control;
 mod differential;
 mod dynamics;
 mod error;
 mod excitation;
 mod force;
-mod homing;
-mod impedance;
+pub mod homing;
+pub mod impedance;
 mod kinematics;
 mod maths;
 mod params;
-mod regressor;
+pub mod regressor;
 mod robust;
 mod sensor;
 mod supervisor;
-mod tick;
+pub mod tick;
 mod trajectory;
 mod util;
 
@@ -109,16 +112,20 @@ pub use control::{ComputedTorque, ControlOutput, Controller, JointState, Pd};
 pub use dynamics::{ReducedModel, SerialDynamics};
 pub use error::{Error, PathCause, SingularityKind};
 pub use excitation::{ExcitationCheck, FourierSeries, FourierTrajectory, MAX_HARMONICS};
+#[doc(inline)]
 pub use homing::{Homing, HomingConfig, HomingOutput, HomingPhase};
+#[doc(inline)]
 pub use impedance::{Compensation, Impedance, TaskController};
 pub use kinematics::{Assembly, Configuration, Sign, Singularity, WorkingMode};
 pub use params::{Chain, FiveBar, Link, Params};
+#[doc(inline)]
 pub use regressor::{
     BaseRegressor, BaseSet, BaseVector, FULL_NAMES, FULL_PARAMETERS, FullRegressor, MAX_BASE,
 };
 pub use robust::{AdaptiveComputedTorque, ComputedTorqueIntegral};
 pub use sensor::{Encoder, TrackingObserver};
 pub use supervisor::{Fault, Supervisor, SupervisorConfig, SupervisorMode, SupervisorStatus};
+#[doc(inline)]
 pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,

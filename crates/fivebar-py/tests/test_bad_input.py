@@ -369,6 +369,8 @@ EXCUSED = {
     "Series": "a container of the simulator's own columns, not a computation on them",
     "Series.names": NO_NUMBERS,
     "Series.columns": NO_NUMBERS,
+    "Series.logged_dtypes": NO_NUMBERS,
+    "Series.as_logged": NO_NUMBERS,
     "Series.as_dict": NO_NUMBERS,
     "Series.equals": NO_NUMBERS + " (another Series)",
     "Summary": "a record of a run's figures made by simulate, not a computation",

@@ -130,9 +130,9 @@ fn main() -> ExitCode {
     println!(
         "  PD: the error falls as 1/Kp until encoder chatter through Kd meets the 1 N m limit \
          (Kp >= 1100 saturates\n      at every Kd); Kp 900 / Kd 3.5 is the best that never \
-         saturates, within 2 % of the best with saturation\n      allowed. It differences the \
+         saturates, within 5 % of the best with saturation\n      allowed. It differences the \
          counts: with a 50 Hz observer PD this stiff goes unstable, and the best\n      \
-         150 Hz point is 5 % worse."
+         150 Hz point is 2 % worse."
     );
     println!(
         "  PID: Ki 20,000 (integral corner 25 rad/s) was the best of 0-60,000; it cuts PD's \
@@ -144,7 +144,7 @@ fn main() -> ExitCode {
          matters against model errors, without\n      wn 100's torque chatter (zeta 0.7 gains \
          about 10 %; zeta 1 keeps the error dynamics free of overshoot).\n      Rates from a \
          100 Hz tracking observer on the counts (differencing costs 10x); the feed-forward\n      \
-         half a sample ahead (neutral with this observer, 12 % better with exact rates)."
+         half a sample ahead (neutral with this observer, 13 % better with exact rates)."
     );
     println!("\nLogs (open in Foxglove; /scene draws the linkage):");
     for (c, s, _, wall, log) in &rows {

@@ -23,7 +23,8 @@ pub fn bench(c: &mut Criterion) {
     run(&s, Some(&path)).expect("the logged run completes");
     let mut g = c.benchmark_group("log");
     g.sample_size(10);
-    g.throughput(Throughput::Elements(1));
+    // Elements are simulated seconds, so the real-time factor reads as for `simulation`.
+    g.throughput(Throughput::Elements(SIMULATED as u64));
     g.bench_function("ten_seconds_ct_unlogged", |b| b.iter(|| run(&s, None)));
     g.bench_function("ten_seconds_ct_logged", |b| b.iter(|| run(&s, Some(&path))));
     g.finish();

@@ -14,11 +14,15 @@ use crate::record::{COLUMNS, Stored};
 const SCENE_SCHEMA: &str = include_str!("../../schemas/foxglove.SceneUpdate.json");
 
 /// [`SCENE_SCHEMA`] without its indentation: the same schema in 22 of its 50 kB (the
-/// summary repeats it uncompressed in every file).
-pub(super) fn scene_schema() -> Vec<u8> {
-    serde_json::from_str::<serde_json::Value>(SCENE_SCHEMA)
-        .map(|v| v.to_string().into_bytes())
-        .unwrap_or_else(|_| SCENE_SCHEMA.as_bytes().to_vec())
+/// summary repeats it uncompressed in every file). Made once per process: parsing it costs
+/// as much as a second of logging.
+pub(super) fn scene_schema() -> &'static [u8] {
+    static COMPACT: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    COMPACT.get_or_init(|| {
+        serde_json::from_str::<serde_json::Value>(SCENE_SCHEMA)
+            .map(|v| v.to_string().into_bytes())
+            .unwrap_or_else(|_| SCENE_SCHEMA.as_bytes().to_vec())
+    })
 }
 
 /// Full name of the record's protobuf message (and its MCAP schema's name).

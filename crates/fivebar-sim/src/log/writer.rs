@@ -55,6 +55,9 @@ impl RunLog {
             // a chunk holds one simulated second and its chunk index gives its time span, so
             // readers seek by chunk and decode it whole.
             .emit_message_indexes(false)
+            // zstd's fastest level: on these float-heavy records its chunks are 2-3 % larger
+            // than at the default level 3, and a logged run is a sixth faster.
+            .compression_level(1)
             .library(concat!("fivebar-sim ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(err)?;
@@ -66,7 +69,7 @@ impl RunLog {
             .map_err(err)?;
         let scene = if s.scene_rate > 0.0 {
             let id = writer
-                .add_schema("foxglove.SceneUpdate", "jsonschema", &scene_schema())
+                .add_schema("foxglove.SceneUpdate", "jsonschema", scene_schema())
                 .map_err(err)?;
             let channel = writer
                 .add_channel(id, SCENE, "json", &BTreeMap::new())

@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, finite2, to_f64};
+use crate::util::{c, check_samples, finite2, to_f64};
 use crate::{
     Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, SingularityKind,
     TaskPoint, WorkingMode,
@@ -209,7 +209,8 @@ impl<T: RealField + Copy> FourierTrajectory<T> {
     /// singularity measure at or above the margin, and the inverse-dynamics torque of each
     /// motor must stay within `torque_share · torque_limit`.
     ///
-    /// Errors: [`Error::InvalidParameter`] or [`Error::NonFinite`] for bad numbers;
+    /// Errors: [`Error::InvalidParameter`] or [`Error::NonFinite`] for bad numbers (a check
+    /// step is refused when it would take more than 2^20 samples);
     /// [`Error::PathRefused`] with the first offending time and its cause
     /// ([`PathCause::Unreachable`], [`PathCause::Singular`], [`PathCause::ModeChange`],
     /// [`PathCause::AssemblyChange`], [`PathCause::TorqueLimit`], [`PathCause::NonFinite`]).
@@ -222,6 +223,7 @@ impl<T: RealField + Copy> FourierTrajectory<T> {
     ) -> Result<Self, Error> {
         series.validate()?;
         check.validate()?;
+        check_samples(series.duration, check.step)?;
         let margin = check.margin.max(rig.p.margin);
         let dur = series.duration;
         let mut t = T::zero();

@@ -330,6 +330,9 @@ impl<T: RealField + Copy> FiveBar<T> {
         let along = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) * half * inv_s2;
         let across = crate::maths::sqrt(h2s2) * half * inv_s2 * assembly.sign().value::<T>();
         let p = b + u * along + Vector2::new(-u.y, u.x) * across;
+        // Lengths near the float range overflow the squares above (inf - inf is NaN, which
+        // the reach test lets through).
+        finite2(&p, "result (inputs too large)")?;
         Ok(Configuration::from_points(
             self, theta_a.x, theta_a.y, e1, e3, p,
         ))
@@ -412,5 +415,7 @@ fn chain_ik<T: RealField + Copy>(
     let (k1, k2) = (la + lb * cos2, lb * sin2);
     let inv = T::one() / rho2;
     let e1 = Vector2::new((k1 * r.x + k2 * r.y) * inv, (k1 * r.y - k2 * r.x) * inv);
+    // As in forward kinematics: squares that overflow, or a product la lb that underflows.
+    finite2(&e1, "result (inputs too large)")?;
     Ok((wrap_angle(crate::maths::atan2(e1.y, e1.x)), e1))
 }

@@ -163,6 +163,13 @@ impl<T: RealField + Copy> ChainMass<T> {
             inv_lb: T::one() / lb,
         }
     }
+
+    /// Whether every derived entry is finite (the lengths are checked on their own).
+    fn finite(&self) -> bool {
+        [self.ia, self.sa, self.mb, self.sb, self.ib]
+            .iter()
+            .all(|x| x.is_finite())
+    }
 }
 
 /// A validated rig: the immutable description every computation takes.
@@ -199,16 +206,21 @@ impl<T: RealField + Copy> FiveBar<T> {
     /// Validates `params` (docs/conventions.md, "Valid values") and builds the rig.
     ///
     /// Errors: [`Error::InvalidParameter`] naming the first bad parameter;
-    /// [`Error::ImpossibleGeometry`] when no motor angles let the chains meet.
+    /// [`Error::ImpossibleGeometry`] when no motor angles let the chains meet;
+    /// [`Error::NonFinite`] when finite but absurd masses or lengths overflow the chains'
+    /// inertias.
     pub fn new(params: Params<T>) -> Result<Self, Error> {
         let z = T::zero();
         let p = &params;
         let positive = "a finite value > 0";
         let nonneg = "a finite value >= 0";
-        check("l1", p.l1, p.l1 > z, positive)?;
-        check("l2", p.l2, p.l2 > z, positive)?;
-        check("l3", p.l3, p.l3 > z, positive)?;
-        check("l4", p.l4, p.l4 > z, positive)?;
+        // The kinematics divide by the lengths: a subnormal one has an infinite reciprocal.
+        let length = "a finite value > 0 with a finite reciprocal";
+        let len = |l: T| l > z && (T::one() / l).is_finite();
+        check("l1", p.l1, len(p.l1), length)?;
+        check("l2", p.l2, len(p.l2), length)?;
+        check("l3", p.l3, len(p.l3), length)?;
+        check("l4", p.l4, len(p.l4), length)?;
         check("d", p.d, p.d >= z, nonneg)?;
         const MASS: [&str; 4] = ["m1", "m2", "m3", "m4"];
         const COM: [&str; 4] = ["c1", "c2", "c3", "c4"];
@@ -250,7 +262,14 @@ impl<T: RealField + Copy> FiveBar<T> {
             return Err(Error::ImpossibleGeometry);
         }
 
-        Ok(Self::build(params))
+        let rig = Self::build(params);
+        // Finite but absurd masses or lengths (1e200) overflow the chains' inertias.
+        if !(rig.right.finite() && rig.left.finite()) {
+            return Err(Error::NonFinite {
+                what: "mass properties (parameters too large)",
+            });
+        }
+        Ok(rig)
     }
 
     /// Builds without validation: only for parameters known to be valid.

@@ -330,12 +330,26 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
             }
         }
         let half = scale * c::<T>(Self::DEFAULT_BOX);
+        let gamma = scale.component_mul(&scale) * c::<T>(Self::DEFAULT_ADAPTATION);
+        let (lower, upper) = (phi0 - half, phi0 + half);
+        // Finite but absurd gains (kd² overflows) or a prior whose base parameters overflow
+        // (masses of 1e300) leave nothing to adapt with.
+        let finite = |v: &[T]| v.iter().all(|x| x.is_finite());
+        let usable = finite(&[l1, l2])
+            && finite(gamma.as_slice())
+            && finite(lower.as_slice())
+            && finite(upper.as_slice());
+        if !usable {
+            return Err(Error::NonFinite {
+                what: "adaptive law's rates or parameter scales (gains or prior too large)",
+            });
+        }
         Ok(Self {
             ct,
             set,
-            gamma: scale.component_mul(&scale) * c::<T>(Self::DEFAULT_ADAPTATION),
-            lower: phi0 - half,
-            upper: phi0 + half,
+            gamma,
+            lower,
+            upper,
             dead_zone: c(Self::DEFAULT_DEAD_ZONE),
             motion_gate: c(Self::DEFAULT_MOTION_GATE),
             bandwidth: c(Self::DEFAULT_BANDWIDTH),

@@ -3,7 +3,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, finite2, perp, to_f64, unit};
+use crate::util::{c, check_samples, finite_result, finite2, perp, to_f64, unit};
 use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
 
 /// A point of a task-space trajectory: position, velocity and acceleration of P.
@@ -212,6 +212,9 @@ impl<T: RealField + Copy> FiveBar<T> {
             chain(pr.l1, pr.l2, &e1, &e2, omega.x),
             chain(pr.l3, pr.l4, &e3, &e4, omega.y),
         );
+        // Finite but absurd velocities (1e300 m/s) overflow the squared rates.
+        let omega = finite_result(omega)?;
+        let alpha = finite_result(alpha)?;
         Ok((
             JointPoint {
                 theta: q.theta_a(),
@@ -243,7 +246,8 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
     /// (dimensionless; e.g. 0.05 keeps a useful distance, the rig's own margin is the floor).
     ///
     /// Errors: [`Error::PathRefused`] with the first bad time and its cause;
-    /// [`Error::InvalidParameter`] for a non-positive step or duration.
+    /// [`Error::InvalidParameter`] for a non-positive step or duration, or a step so small
+    /// that the check would take more than 2^20 samples.
     pub fn new(
         rig: FiveBar<T>,
         path: Tr,
@@ -266,6 +270,7 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
                 value: to_f64(step),
             });
         }
+        check_samples(dur, step)?;
         let margin = margin.max(rig.p.margin);
         let refuse = |t: T, cause| Error::PathRefused {
             time: to_f64(t),

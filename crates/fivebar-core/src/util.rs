@@ -50,6 +50,16 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
     if x > pi {
         x -= two_pi;
     }
+    if !(x > -pi && x <= pi) {
+        // Past about 1e16 rad the product above rounds by more than π; the float remainder
+        // is exact, so its result lies in (-2π, 2π) and one turn brings it into range.
+        x = a % two_pi;
+        if x <= -pi {
+            x += two_pi;
+        } else if x > pi {
+            x -= two_pi;
+        }
+    }
     x
 }
 
@@ -82,6 +92,25 @@ pub fn try_wrap_angle<T: RealField + Copy>(a: T) -> Result<T, Error> {
         });
     }
     Ok(wrap_angle(a))
+}
+
+/// Most samples an up-front path check takes (2^20: a 17-minute path at 1 ms). It walks
+/// `duration / step` points, so without a bound a finite but absurd duration never
+/// finishes; in f32 the bound also keeps `t + step` above `t` up to the end.
+pub(crate) const MAX_CHECK_SAMPLES: f64 = 1_048_576.0;
+
+/// `Ok(())` when a check of `duration` every `step` seconds (both finite and > 0) takes at
+/// most [`MAX_CHECK_SAMPLES`] samples.
+pub(crate) fn check_samples<T: RealField + Copy>(duration: T, step: T) -> Result<(), Error> {
+    if duration / step <= c::<T>(MAX_CHECK_SAMPLES) {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "step",
+            expected: "at least duration / 2^20 (a path check takes at most 2^20 samples)",
+            value: to_f64(step),
+        })
+    }
 }
 
 /// `Ok(())` when both components are finite.

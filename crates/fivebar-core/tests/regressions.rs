@@ -16,6 +16,18 @@
 //!   integer forms, the `Display` impls, `Circle::paper` and its phase arithmetic,
 //!   `wrap_angle`'s large-angle branches, `ComputedTorque`'s degraded branches and fallback
 //!   inertia bound, `Params::with_bars`' slender bars and the default rig's values.
+//!
+//! Found by fuzzing (`fuzz/`, `scripts/fuzz`; the tests named `fuzz_*` hold the offending
+//! values):
+//! - `wrap_angle` left angles past ~1e16 rad outside (-π, π] (the product rounded by more
+//!   than π);
+//! - `joint_point` returned `Ok` with an infinite or NaN acceleration for finite but absurd
+//!   task velocities;
+//! - `FiveBar::new` accepted subnormal lengths (infinite reciprocals: NaN from IK) and
+//!   masses whose chain inertias overflow;
+//! - `AdaptiveComputedTorque` accepted gains whose square overflows and priors whose base
+//!   parameters overflow, and returned infinite rates and estimates;
+//! - forward and inverse kinematics returned `Ok(NaN)` when the lengths' squares overflow.
 
 mod common;
 
@@ -25,6 +37,7 @@ use fivebar_core::{
     Params, PathCause, Pd, Sign, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
     try_wrap_angle, wrap_angle, wrap_limit,
 };
+use std::f64::consts::{PI, TAU};
 
 fn rig_and_config() -> (FiveBar<f64>, fivebar_core::Configuration<f64>) {
     let rig = FiveBar::default_rig();
@@ -557,4 +570,285 @@ fn computed_torque_falls_back_when_either_model_torque_overflows() {
         }
     }
     assert!(overflowed > 100, "{overflowed}");
+}
+
+#[test]
+fn fuzz_wrap_angle_of_huge_angles_stays_in_range() {
+    // The fuzzer's angle, then every decade to the float range, both signs, both precisions.
+    let mut n = 0;
+    let mut angles = vec![137_362_204_149_194_910.0_f64];
+    for e in 10..=308 {
+        for m in [1.0, 1.37, 3.3, 7.77] {
+            angles.push(m * 10f64.powi(e));
+        }
+    }
+    angles.push(f64::MAX);
+    for a in angles.into_iter().filter(|a| a.is_finite()) {
+        for a in [a, -a] {
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "wrap_angle({a}) = {w}");
+            let a32 = a as f32;
+            if a32.is_finite() {
+                let w = wrap_angle(a32);
+                assert!(
+                    w > -std::f32::consts::PI && w <= std::f32::consts::PI,
+                    "wrap_angle({a32}f32) = {w}"
+                );
+            }
+            n += 1;
+        }
+    }
+    // Below the limit the result is still the angle less whole turns (to the float spacing).
+    let a = 1e12_f64;
+    let w = wrap_angle(a);
+    let turns = ((a - w) / TAU).round();
+    assert!(
+        ((a - w) - turns * TAU).abs() < 1e-3,
+        "wrap_angle(1e12) = {w}"
+    );
+    assert!(n > 2000);
+}
+
+#[test]
+fn fuzz_joint_point_with_overflowing_velocity_is_non_finite() {
+    let rig = FiveBar::<f64>::default_rig();
+    let p = Vector2::new(0.01, 0.24);
+    for v in [
+        Vector2::new(1e300, -1e300),
+        Vector2::new(4.6e300, 0.0),
+        Vector2::new(0.0, -1e200),
+    ] {
+        let x = fivebar_core::TaskPoint {
+            p,
+            v,
+            a: Vector2::zeros(),
+        };
+        let r = rig.joint_point(&x, WorkingMode::OUTWARD);
+        assert!(matches!(r, Err(Error::NonFinite { .. })), "v = {v}: {r:?}");
+    }
+    // A sane velocity still converts, and its rates are J⁻¹ v.
+    let x = fivebar_core::TaskPoint {
+        p,
+        v: Vector2::new(0.3, -0.1),
+        a: Vector2::new(1.0, 2.0),
+    };
+    let (j, q) = rig.joint_point(&x, WorkingMode::OUTWARD).unwrap();
+    let back = rig.jacobian(&q).unwrap() * j.omega;
+    assert!((back - x.v).norm() < 1e-12 && j.alpha.iter().all(|a| a.is_finite()));
+}
+
+#[test]
+fn fuzz_subnormal_lengths_are_refused() {
+    // The fuzzer's l2 (5.3e-315) made 1/l2 infinite, and its l1 = 5e-324 made IK return NaN.
+    let names = ["l1", "l2", "l3", "l4"];
+    for (i, name) in names.iter().enumerate() {
+        for tiny in [5e-324, 5.30482535e-315] {
+            let mut p = Params::<f64>::default_rig();
+            match i {
+                0 => p.l1 = tiny,
+                1 => p.l2 = tiny,
+                2 => p.l3 = tiny,
+                _ => p.l4 = tiny,
+            }
+            let r = FiveBar::new(p);
+            assert!(
+                matches!(r, Err(Error::InvalidParameter { name: n, .. }) if n == *name),
+                "{name} = {tiny}: {r:?}"
+            );
+        }
+    }
+    // A tiny but normal length is a valid (if odd) rig, and its IK is finite or refused.
+    let mut p = Params::<f64>::default_rig();
+    p.l1 = 1e-300;
+    let rig = FiveBar::new(p).unwrap();
+    for mode in WorkingMode::ALL {
+        if let Ok(t) = rig.inverse_kinematics(Vector2::new(0.0, 0.25), mode) {
+            assert!(t.iter().all(|x| x.is_finite()), "{t}");
+        }
+    }
+}
+
+#[test]
+fn fuzz_inverse_kinematics_with_underflowing_chain_is_refused() {
+    // l1 l2 underflows to zero although each length is normal: IK divided by it.
+    let mut p = Params::<f64>::default_rig();
+    p.l1 = 1e-300;
+    p.l2 = 1e-10;
+    p.d = 1e-300;
+    p.l3 = 0.2;
+    p.l4 = 0.2;
+    let rig = FiveBar::new(p).unwrap();
+    let mut refused = 0;
+    for pt in [Vector2::new(0.0, 1e-10), Vector2::new(1e-11, 1e-10)] {
+        for mode in WorkingMode::ALL {
+            match rig.ik_configuration(pt, mode) {
+                Ok(q) => assert!(q.e.iter().all(|e| e.iter().all(|x| x.is_finite()))),
+                Err(Error::NonFinite { .. } | Error::Unreachable) => refused += 1,
+                Err(e) => panic!("{e}"),
+            }
+        }
+    }
+    assert!(refused > 0);
+}
+
+#[test]
+fn fuzz_huge_lengths_overflow_to_non_finite_not_nan() {
+    // Lengths of 1e200: their squares overflow in both kinematics.
+    let mut p = Params::<f64>::with_bars([1e200, 1e200, 1e200, 1e200], 1e200, [0.3, 0.2, 0.3, 0.2]);
+    // The slender-bar inertias (m l² / 12) are infinite: refused as parameters.
+    assert!(matches!(
+        FiveBar::new(p),
+        Err(Error::InvalidParameter { name: "J1", .. })
+    ));
+    // With the centres of mass at the joints (m c² overflows) the chain inertias do.
+    for l in &mut p.links {
+        l.inertia = 0.0;
+    }
+    assert!(matches!(FiveBar::new(p), Err(Error::NonFinite { .. })));
+    // Point masses at the joints keep the inertias finite: the kinematics refuse.
+    for l in &mut p.links {
+        l.com = 0.0;
+    }
+    let rig = FiveBar::new(p).unwrap();
+    let fk = rig.forward_kinematics(Vector2::new(1.2, 1.9), Assembly::Negative);
+    assert!(matches!(fk, Err(Error::NonFinite { .. })), "{fk:?}");
+    for mode in WorkingMode::ALL {
+        let ik = rig.inverse_kinematics(Vector2::new(0.0, 1e200), mode);
+        assert!(matches!(ik, Err(Error::NonFinite { .. })), "{ik:?}");
+    }
+}
+
+#[test]
+fn fuzz_overflowing_mass_properties_are_refused() {
+    // m c² overflows for a mass of 1e300 at 1e10 m.
+    let mut p = Params::<f64>::default_rig();
+    p.links[0].mass = 1e300;
+    p.links[0].com = 1e10;
+    assert!(matches!(FiveBar::new(p), Err(Error::NonFinite { .. })));
+    // J + m c² overflows although each term is finite.
+    let mut p = Params::<f64>::default_rig();
+    p.links[1].inertia = 1.7e308;
+    p.links[1].com = 1e154;
+    assert!(matches!(FiveBar::new(p), Err(Error::NonFinite { .. })));
+    // Large but representable: accepted.
+    let mut p = Params::<f64>::default_rig();
+    p.links[3].mass = 1e100;
+    assert!(FiveBar::new(p).is_ok());
+}
+
+#[test]
+fn fuzz_adaptive_law_refuses_what_it_cannot_adapt_with() {
+    use fivebar_core::AdaptiveComputedTorque;
+    let rig = FiveBar::<f64>::default_rig();
+    // kd² overflows: the rate Λ would be -inf.
+    let r = AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 1e200, 1.0, 0.0025);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    let r = AdaptiveComputedTorque::with_gains(
+        rig,
+        Assembly::Negative,
+        Vector2::new(2500.0, 2500.0),
+        Vector2::new(100.0, 1e200),
+        Vector2::new(1.0, 1.0),
+        0.0025,
+        false,
+    );
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // A prior whose base parameters overflow (ZZ4R = J2 / l2² and friends) while its chain
+    // inertias are finite: the fuzzer's case had l2 = 5.3e-315, now refused up front.
+    let mut p = Params::<f64>::default_rig();
+    p.l2 = 1e-5;
+    p.l1 = 0.2;
+    p.links[1].inertia = 1e300;
+    let prior = FiveBar::new(p).unwrap();
+    let set = prior.base_set(false);
+    assert!(prior.base_parameters(set).iter().any(|x| !x.is_finite()));
+    let r = AdaptiveComputedTorque::new(prior, Assembly::Negative, 2500.0, 100.0, 1.0, 0.0025);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // The usual gains on the usual rig: finite rates and estimates.
+    let a =
+        AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 100.0, 1.0, 0.0025).unwrap();
+    assert!(
+        a.lambda()
+            .iter()
+            .chain(a.base_parameters().iter())
+            .all(|x| x.is_finite())
+    );
+    // Λ is the slower root of s² + kd s + kp (here a double root at 50).
+    assert!((a.lambda() - Vector2::new(50.0, 50.0)).norm() < 1e-12);
+}
+
+#[test]
+fn fuzz_path_checks_of_absurd_length_are_refused_not_hung() {
+    use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, PointToPoint};
+    // The fuzzer's hang: a circle of 1e300 s checked every 0.02 s never finished (and in
+    // f32 `t + step` stops growing long before the end).
+    let rig = FiveBar::<f64>::default_rig();
+    let r = fivebar_core::JointTrajectory::new(
+        rig,
+        Circle::paper(1e300),
+        WorkingMode::OUTWARD,
+        0.05,
+        0.02,
+    );
+    assert!(
+        matches!(r, Err(Error::InvalidParameter { name: "step", .. })),
+        "{r:?}"
+    );
+    let rig32 = FiveBar::<f32>::default_rig();
+    let r = fivebar_core::JointTrajectory::new(
+        rig32,
+        Circle::paper(1e9_f32),
+        WorkingMode::OUTWARD,
+        0.05,
+        0.01,
+    );
+    assert!(matches!(
+        r,
+        Err(Error::InvalidParameter { name: "step", .. })
+    ));
+    // One step past 2^20 samples is refused; a short hold is checked.
+    let hold = |duration: f64| PointToPoint {
+        start: Vector2::new(0.0, 0.25),
+        end: Vector2::new(0.0, 0.25),
+        duration,
+    };
+    let step = 1.0 / 1024.0;
+    let ok = fivebar_core::JointTrajectory::new(rig, hold(1.0), WorkingMode::OUTWARD, 0.05, step);
+    assert!(ok.is_ok(), "{ok:?}");
+    let r = fivebar_core::JointTrajectory::new(
+        rig,
+        hold(1024.0 + step),
+        WorkingMode::OUTWARD,
+        0.05,
+        step,
+    );
+    assert!(matches!(
+        r,
+        Err(Error::InvalidParameter { name: "step", .. })
+    ));
+    // The excitation check likewise.
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let series = FourierSeries::at_rest(q.theta_a, 1.0, 1e300, 0.0);
+    let r = FourierTrajectory::new(
+        rig,
+        series,
+        WorkingMode::OUTWARD,
+        q.assembly(),
+        ExcitationCheck::new(1.0),
+    );
+    assert!(
+        matches!(r, Err(Error::InvalidParameter { name: "step", .. })),
+        "{r:?}"
+    );
+    let series = FourierSeries::at_rest(q.theta_a, 1.0, 2.0, 0.5);
+    let r = FourierTrajectory::new(
+        rig,
+        series,
+        WorkingMode::OUTWARD,
+        q.assembly(),
+        ExcitationCheck::new(1.0),
+    );
+    assert!(r.is_ok(), "{r:?}");
 }

@@ -120,11 +120,13 @@ impl<T: RealField + Copy> ComputedTorqueIntegral<T> {
         self.ki.component_mul(&self.integral)
     }
 
-    /// Keeps `|Ki ∫e| <= integral_limit` (a zero gain keeps a zero state).
+    /// Keeps `|Ki ∫e| <= integral_limit` (a zero gain keeps a zero state), and the state
+    /// finite: with a tiny gain `lim / k` overflows, and a huge period sums to infinity.
     fn clamp(&mut self) {
         let one = |z: T, k: T, lim: T| -> T {
             if k > T::zero() {
                 let zmax = lim / k;
+                let zmax = T::max_value().map_or(zmax, |big| zmax.min(big));
                 z.max(-zmax).min(zmax)
             } else {
                 T::zero()

@@ -852,3 +852,54 @@ fn fuzz_path_checks_of_absurd_length_are_refused_not_hung() {
     );
     assert!(r.is_ok(), "{r:?}");
 }
+
+#[test]
+fn fuzz_integral_state_stays_finite_with_a_tiny_gain_and_a_huge_period() {
+    use fivebar_core::ComputedTorqueIntegral;
+    // The fuzzer's case (f32): Ki subnormal, so `limit / Ki` overflowed and the clamp let the
+    // sum of e dt (dt = 3e38 s) reach infinity; every later step then refused its own
+    // desired acceleration as non-finite.
+    fn run<T: fivebar_core::nalgebra::RealField + Copy>(ki: T, dt: T) {
+        let rig = FiveBar::<T>::default_rig();
+        let q = rig
+            .ik_configuration(
+                Vector2::new(T::zero(), fivebar_core::nalgebra::convert(0.25)),
+                WorkingMode::OUTWARD,
+            )
+            .unwrap();
+        let z = Vector2::zeros();
+        let mut law = ComputedTorqueIntegral::with_gains(
+            rig,
+            q.assembly(),
+            z,
+            z,
+            Vector2::repeat(ki),
+            Vector2::repeat(T::one()),
+            dt,
+        )
+        .unwrap();
+        let m = JointState {
+            theta: q.theta_a,
+            omega: z,
+        };
+        let d = JointPoint {
+            theta: q.theta_a + Vector2::repeat(fivebar_core::nalgebra::convert(0.1)),
+            omega: z,
+            alpha: z,
+        };
+        for k in 0..50 {
+            let out = law.step(&m, &d).unwrap_or_else(|e| panic!("step {k}: {e}"));
+            assert!(
+                out.torque
+                    .iter()
+                    .all(|t| t.is_finite() && t.abs() <= T::one())
+            );
+            let i = law.integral_term();
+            assert!(i.iter().all(|x| x.is_finite()), "step {k}: {i:?}");
+            // Still within the clamp: |Ki ∫e| <= integral_limit.
+            assert!(i.x.abs() <= law.integral_limit.x && i.y.abs() <= law.integral_limit.y);
+        }
+    }
+    run::<f32>(1e-40, 3e38);
+    run::<f64>(1e-310, 1e308);
+}

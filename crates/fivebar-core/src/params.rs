@@ -214,9 +214,10 @@ impl<T: RealField + Copy> FiveBar<T> {
         let p = &params;
         let positive = "a finite value > 0";
         let nonneg = "a finite value >= 0";
-        // The kinematics divide by the lengths: a subnormal one has an infinite reciprocal.
+        // The kinematics divide by the lengths: a subnormal one has an infinite reciprocal
+        // (and so do zeros: a positive sign and a finite reciprocal make a length > 0).
         let length = "a finite value > 0 with a finite reciprocal";
-        let len = |l: T| l > z && (T::one() / l).is_finite();
+        let len = |l: T| l.is_sign_positive() && (T::one() / l).is_finite();
         check("l1", p.l1, len(p.l1), length)?;
         check("l2", p.l2, len(p.l2), length)?;
         check("l3", p.l3, len(p.l3), length)?;

@@ -826,6 +826,24 @@ fn fuzz_path_checks_of_absurd_length_are_refused_not_hung() {
         r,
         Err(Error::InvalidParameter { name: "step", .. })
     ));
+    // Exactly 2^20 samples (powers of two: the ratio is exact) passes the bound and is
+    // walked: here a point out of reach refuses it at its first sample.
+    let out = PointToPoint {
+        start: Vector2::new(0.0, 5.0),
+        end: Vector2::new(0.0, 5.0),
+        duration: 1024.0,
+    };
+    let r = fivebar_core::JointTrajectory::new(rig, out, WorkingMode::OUTWARD, 0.05, step);
+    assert!(
+        matches!(
+            r,
+            Err(Error::PathRefused {
+                time: 0.0,
+                cause: PathCause::Unreachable
+            })
+        ),
+        "{r:?}"
+    );
     // The excitation check likewise.
     let q = rig
         .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)

@@ -9,7 +9,7 @@ use fivebar_core::{
     HomingConfig, JointPath, JointTrajectory, MAX_HARMONICS, PointToPoint, TaskTrajectory,
     TrackingObserver, try_wrap_angle, wrap_angle, wrap_limit,
 };
-use fivebar_fuzz::{Finite, Input, both_precisions, ok};
+use fivebar_fuzz::{Finite, Input, both_precisions, ok, ok_ctx};
 use libfuzzer_sys::fuzz_target;
 
 /// At most this many samples in an up-front path check, so that a run stays fast (the
@@ -177,7 +177,15 @@ fn fourier<T: RealField + Copy>(inp: &mut Input) {
                 f.configuration(inp.real(1.0, 3.0)),
             );
         }
-        sample_path(inp, &f);
+        for _ in 0..8 {
+            if !inp.more() {
+                break;
+            }
+            let t: T = inp.real(0.5, 2.0);
+            let ctx = || (t, s, check, mode, asm, *rig.params());
+            ok_ctx("FourierTrajectory::sample", ctx, f.sample(t));
+            let _ = f.task(t);
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, check_samples, finite2, to_f64};
+use crate::util::{c, check_samples, finite_result, finite2, to_f64};
 use crate::{
     Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, SingularityKind,
     TaskPoint, WorkingMode,
@@ -344,7 +344,13 @@ impl<T: RealField + Copy> JointPath<T> for FourierTrajectory<T> {
         if !t.is_finite() {
             return Err(Error::NonFinite { what: "t" });
         }
-        Ok(self.series.eval(t))
+        // Between the checked samples huge coefficients can overflow (ω² a in f32).
+        let j = self.series.eval(t);
+        Ok(JointPoint {
+            theta: finite_result(j.theta)?,
+            omega: finite_result(j.omega)?,
+            alpha: finite_result(j.alpha)?,
+        })
     }
 
     /// P by forward kinematics, `Ṗ = J θ̇_a`, `P̈ = J θ̈_a + J̇ θ̇_a`. At a time the check did

@@ -921,3 +921,49 @@ fn fuzz_integral_state_stays_finite_with_a_tiny_gain_and_a_huge_period() {
     run::<f32>(1e-40, 3e38);
     run::<f64>(1e-310, 1e308);
 }
+
+#[test]
+fn fuzz_fourier_sample_between_checks_that_overflows_is_non_finite() {
+    use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, Link};
+    // The fuzzer's case (f32): a check step (750 s) longer than the path (5 s) samples only
+    // the two rest ends, and a sine coefficient of 1e38 rad makes θ̈ = -ω² a overflow at
+    // t = 0.5 s, which `sample` returned as Ok(inf).
+    let link = |mass: f32, com: f32, inertia: f32| Link { mass, com, inertia };
+    let mut p = Params::<f32>::default_rig();
+    (p.l1, p.l2, p.l3, p.l4, p.d) = (0.20101318, 0.28349304, 0.25048828, 0.3362732, 0.14930786);
+    p.links = [
+        link(0.46241364, 0.16117553, 0.001),
+        link(0.2, 0.125, 0.0004681174),
+        link(0.29999176, 0.09999695, 0.0009999726),
+        link(0.1999945, 0.124996185, 0.0016180198),
+    ];
+    p.payload_chain = fivebar_core::Chain::Left;
+    p.gravity = Vector2::new(-0.1725769, -9.809851);
+    p.viscous = Vector2::repeat(0.009999725);
+    p.coulomb = Vector2::repeat(0.016893616);
+    p.margin = 8.446808e-7;
+    let rig = FiveBar::new(p).unwrap();
+    let mut s = FourierSeries::at_rest(
+        Vector2::new(1.1466908, 1.8322589),
+        1.0614259,
+        4.998764,
+        0.9999725,
+    );
+    s.sin[0] = Vector2::new(-0.01370697, 1e38);
+    s.sin[1] = Vector2::new(0.03082428, 0.0);
+    s.cos[0] = Vector2::new(0.0, 316.22775);
+    s.cos[1] = Vector2::new(0.010171508, 5623.413);
+    let mut check = ExcitationCheck::new(1.0);
+    check.torque_share = 0.9303479;
+    check.step = 749.8942;
+    let f =
+        FourierTrajectory::new(rig, s, WorkingMode::OUTWARD, Assembly::Positive, check).unwrap();
+    // The series itself overflows there (its own sum, by hand: ω² · 1e38 > f32::MAX).
+    let w = 1.0614259_f32;
+    assert!(!(w * w * 1e38_f32).is_finite() || !s.eval(0.49996948).alpha.y.is_finite());
+    let r = f.sample(0.49996948);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // The rest ends are still sampled.
+    let end = f.sample(0.0).unwrap();
+    assert_eq!(end.theta, s.offset);
+}

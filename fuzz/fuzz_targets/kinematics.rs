@@ -67,7 +67,11 @@ fn run<T: RealField + Copy>(inp: &mut Input) {
                     let (lo, hi) = ls
                         .iter()
                         .fold((ls[0], ls[0]), |(a, b), &l| (a.min(l), b.max(l)));
-                    let comparable = hi <= lo * nalgebra_c(100.0) && pr.d <= hi * nalgebra_c(100.0);
+                    // (and of a scale, 1e-6 to 1e6, whose h² = l⁴ terms neither overflow nor underflow in f32).
+                    let comparable = hi <= lo * nalgebra_c(100.0)
+                        && pr.d <= hi * nalgebra_c(100.0)
+                        && lo >= nalgebra_c(1e-6)
+                        && hi <= nalgebra_c(1e6);
                     assert!(
                         !comparable
                             || (s.type1_right <= one && s.type1_left <= one && s.type2 <= one),

@@ -244,6 +244,20 @@ impl<T: RealField + Copy> Configuration<T> {
         }
     }
 
+    /// `Ok(self)` when every number is finite: lengths near the float range overflow the
+    /// kinematics' squares (inf - inf is NaN, which the reach tests let through), a product
+    /// `la lb` can underflow, and a tiny distal length can turn `(P - B) / l2` infinite.
+    fn finite(self) -> Result<Self, Error> {
+        let ok = |v: &Vector2<T>| v.x.is_finite() && v.y.is_finite();
+        if ok(&self.theta_a) && ok(&self.p) && ok(&self.b) && ok(&self.d) && self.e.iter().all(ok) {
+            Ok(self)
+        } else {
+            Err(Error::NonFinite {
+                what: "result (inputs too large)",
+            })
+        }
+    }
+
     fn from_points(
         fb: &FiveBar<T>,
         theta1: T,
@@ -330,12 +344,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let along = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) * half * inv_s2;
         let across = crate::maths::sqrt(h2s2) * half * inv_s2 * assembly.sign().value::<T>();
         let p = b + u * along + Vector2::new(-u.y, u.x) * across;
-        // Lengths near the float range overflow the squares above (inf - inf is NaN, which
-        // the reach test lets through).
-        finite2(&p, "result (inputs too large)")?;
-        Ok(Configuration::from_points(
-            self, theta_a.x, theta_a.y, e1, e3, p,
-        ))
+        Configuration::from_points(self, theta_a.x, theta_a.y, e1, e3, p).finite()
     }
 
     /// Inverse kinematics (paper §2.2, all four working modes, general geometry): the active
@@ -375,7 +384,7 @@ impl<T: RealField + Copy> FiveBar<T> {
             Chain::Left,
             pr.margin,
         )?;
-        Ok(Configuration::from_points(self, t1, t3, e1, e3, p))
+        Configuration::from_points(self, t1, t3, e1, e3, p).finite()
     }
 }
 
@@ -415,7 +424,5 @@ fn chain_ik<T: RealField + Copy>(
     let (k1, k2) = (la + lb * cos2, lb * sin2);
     let inv = T::one() / rho2;
     let e1 = Vector2::new((k1 * r.x + k2 * r.y) * inv, (k1 * r.y - k2 * r.x) * inv);
-    // As in forward kinematics: squares that overflow, or a product la lb that underflows.
-    finite2(&e1, "result (inputs too large)")?;
     Ok((wrap_angle(crate::maths::atan2(e1.y, e1.x)), e1))
 }

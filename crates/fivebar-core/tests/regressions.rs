@@ -27,7 +27,13 @@
 //!   masses whose chain inertias overflow;
 //! - `AdaptiveComputedTorque` accepted gains whose square overflows and priors whose base
 //!   parameters overflow, and returned infinite rates and estimates;
-//! - forward and inverse kinematics returned `Ok(NaN)` when the lengths' squares overflow.
+//! - forward and inverse kinematics returned `Ok(NaN)` when the lengths' squares overflow,
+//!   and forward kinematics an infinite link direction for a tiny l4;
+//! - `ComputedTorqueIntegral`'s integral reached infinity with a tiny gain and a huge
+//!   period;
+//! - `JointTrajectory::new` and `FourierTrajectory::new` never finished on a finite but
+//!   absurd duration (now at most 2^20 samples);
+//! - `FourierTrajectory::sample` returned `Ok(inf)` between checked samples.
 
 mod common;
 
@@ -966,4 +972,30 @@ fn fuzz_fourier_sample_between_checks_that_overflows_is_non_finite() {
     // The rest ends are still sampled.
     let end = f.sample(0.0).unwrap();
     assert_eq!(end.theta, s.offset);
+}
+
+#[test]
+fn fuzz_forward_kinematics_with_an_infinite_link_direction_is_non_finite() {
+    use fivebar_core::Link;
+    // The fuzzer's rig: lengths of 3.5e38 and l4 = 2.2e-308 (normal, so 1/l4 is finite);
+    // P - D of 1e23 m divided by l4 made e4 infinite while P stayed finite.
+    let link = |mass: f64, com: f64, inertia: f64| Link { mass, com, inertia };
+    let mut p = Params::<f64>::default_rig();
+    (p.l1, p.l2, p.l3, p.l4, p.d) = (3.5e38, 3.5e38, 3.5e38, 2.2251081917359755e-308, 3.5e38);
+    p.links = [
+        link(1.0, 1.75e38, 1.0208333333333334e76),
+        link(1e-300, 1.75e38, 1.0208333333333333e-224),
+        link(9.719819790881666e-231, 1.75e38, 9.922316036525034e-155),
+        link(3.5e38, 1.112554095867988e-308, 0.0),
+    ];
+    p.rotor = Vector2::zeros();
+    let rig = FiveBar::new(p).unwrap();
+    let r = rig.forward_kinematics(Vector2::new(0.9, TAU), Assembly::Negative);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // On the default rig every field of a configuration is finite, so the check passes.
+    let rig = FiveBar::<f64>::default_rig();
+    let q = rig
+        .forward_kinematics(Vector2::new(1.2, 1.9), Assembly::Negative)
+        .unwrap();
+    assert!(((q.p - q.b).norm() - 0.25).abs() < 1e-12 && (q.e[3].norm() - 1.0).abs() < 1e-12);
 }

@@ -141,7 +141,7 @@ pub enum HomingPhase {
     BackOff(u8),
     /// Both offsets found; holding position.
     Done,
-    /// Timed out; every later step returns the error.
+    /// Timed out (or a stall's offset overflowed); every later step returns the error.
     Failed,
 }
 
@@ -237,7 +237,8 @@ impl<T: RealField + Copy> Homing<T> {
     ///
     /// Errors: [`Error::NonFinite`] readings, [`Error::InvalidParameter`] for a bad `dt`
     /// (the run's state is left as it was), [`Error::HomingTimeout`] when a motor finds no
-    /// stop in time (and on every step after).
+    /// stop in time (and on every step after), [`Error::NonFinite`] when the offset of a
+    /// stall overflows (readings or settings near the float range; the run fails too).
     pub fn step(&mut self, reading: Vector2<T>, dt: T) -> Result<HomingOutput<T>, Error> {
         if let Some(e) = self.error {
             return Err(e);
@@ -316,6 +317,16 @@ impl<T: RealField + Copy> Homing<T> {
                     let stop = get(&cfg.stop_angle, m);
                     let mean = self.sum / c::<T>(f64::from(self.still));
                     let offset = stop + s * bound * cfg.compliance - mean;
+                    if !offset.is_finite() {
+                        // Readings or settings near the float range (their sum, or the
+                        // bound times the compliance, overflowed): no offset to report.
+                        let e = Error::NonFinite {
+                            what: "homing offset (readings or settings too large)",
+                        };
+                        self.error = Some(e);
+                        self.phase = HomingPhase::Failed;
+                        return Err(e);
+                    }
                     if m == 0 {
                         self.found[0] = Some(offset);
                     } else {

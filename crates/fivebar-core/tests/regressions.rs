@@ -33,7 +33,8 @@
 //!   period;
 //! - `JointTrajectory::new` and `FourierTrajectory::new` never finished on a finite but
 //!   absurd duration (now at most 2^20 samples);
-//! - `FourierTrajectory::sample` returned `Ok(inf)` between checked samples.
+//! - `FourierTrajectory::sample` returned `Ok(inf)` between checked samples;
+//! - `Homing` reported infinite offsets when a stall's offset overflowed.
 
 mod common;
 
@@ -998,4 +999,44 @@ fn fuzz_forward_kinematics_with_an_infinite_link_direction_is_non_finite() {
         .forward_kinematics(Vector2::new(1.2, 1.9), Assembly::Negative)
         .unwrap();
     assert!(((q.p - q.b).norm() - 0.25).abs() < 1e-12 && (q.e[3].norm() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn fuzz_homing_offset_that_overflows_fails_the_run() {
+    use fivebar_core::{Homing, HomingConfig, HomingPhase};
+    // The fuzzer's runs reported offsets of ±inf: here the bound times the compliance
+    // (1e300 N m · 1e10 rad/N m) overflows once motor A stalls at its stop.
+    let mut cfg = HomingConfig::new(Vector2::new(-0.5, 3.5), [Sign::Positive; 2], 1e300);
+    cfg.compliance = 1e10;
+    let mut h = Homing::<f64>::new(cfg).unwrap();
+    let reading = Vector2::<f64>::new(0.0, 0.0);
+    let mut result = None;
+    for k in 0..2000 {
+        match h.step(reading, 0.0025) {
+            Ok(out) => {
+                assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1e300));
+                assert!(out.offsets.is_none(), "step {k}: {out:?}");
+            }
+            Err(e) => {
+                result = Some(e);
+                break;
+            }
+        }
+    }
+    let e = result.expect("the stall is reached");
+    assert!(matches!(e, Error::NonFinite { .. }), "{e}");
+    assert_eq!(h.phase(), HomingPhase::Failed);
+    assert_eq!(h.step(reading, 0.0025), Err(e));
+    assert_eq!(h.offsets(), None);
+    // The same run with a finite product finds the offset: stop + bound·compliance - reading.
+    let mut cfg = HomingConfig::new(Vector2::new(-0.5, 3.5), [Sign::Positive; 2], 1e3);
+    cfg.compliance = 1e-3;
+    let mut h = Homing::new(cfg).unwrap();
+    for _ in 0..2000 {
+        h.step(reading, 0.0025).unwrap();
+        if h.phase() != HomingPhase::Approach(0) {
+            break;
+        }
+    }
+    assert_eq!(h.phase(), HomingPhase::BackOff(0));
 }

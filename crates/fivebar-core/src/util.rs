@@ -42,25 +42,17 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
     if a > -pi && a <= pi {
         return a;
     }
-    let mut x = a - two_pi * ((a + pi) / two_pi).floor();
-    // The floor form gives [-pi, pi); move the closed end to +pi as docs/conventions.md asks.
+    // The float remainder is exact: `a` less whole turns of the float 2π, in (-2π, 2π), at
+    // any magnitude (a turn count by `floor` rounds by more than π past ~1e16 rad). One
+    // more turn brings it into range, the closed end at +π as docs/conventions.md asks.
+    let x = a % two_pi;
     if x <= -pi {
-        x += two_pi;
+        x + two_pi
+    } else if x > pi {
+        x - two_pi
+    } else {
+        x
     }
-    if x > pi {
-        x -= two_pi;
-    }
-    if !(x > -pi && x <= pi) {
-        // Past about 1e16 rad the product above rounds by more than π; the float remainder
-        // is exact, so its result lies in (-2π, 2π) and one turn brings it into range.
-        x = a % two_pi;
-        if x <= -pi {
-            x += two_pi;
-        } else if x > pi {
-            x -= two_pi;
-        }
-    }
-    x
 }
 
 /// The tolerance of [`try_wrap_angle`], rad: it refuses an angle whose float spacing could
@@ -69,8 +61,9 @@ const WRAP_TOLERANCE: f64 = 1.0 / 1024.0;
 
 /// The largest |angle| (rad) [`try_wrap_angle`] wraps in precision `T`: `2^-10 / ε`, where the
 /// spacing of floats (at most |a| ε) still resolves 1 mrad; 2^42 ≈ 4.4e12 rad in f64, 2^13 =
-/// 8192 rad in f32. Beyond it `a mod 2π` is mostly rounding: at 1e300 every float is a
-/// multiple of 2π as far as the arithmetic can tell, and [`wrap_angle`] returns 0.
+/// 8192 rad in f32. Beyond it `a mod 2π` is mostly rounding: the float `a` stands for
+/// every angle within its spacing (whole turns at 1e300), so the exact remainder
+/// [`wrap_angle`] returns is one of many.
 pub fn wrap_limit<T: RealField + Copy>() -> T {
     c::<T>(WRAP_TOLERANCE) / T::default_epsilon()
 }

@@ -10,7 +10,7 @@
 //! Found by the hardening review (each test below says which bug it pins):
 //! - `Encoder::counts` cast absurd counts to a saturated `i64` silently;
 //! - `TrackingObserver::update` returned inf/NaN for extreme finite angles;
-//! - `wrap_angle(1e300)` returns 0 silently (kept for hot paths; `try_wrap_angle` refuses);
+//! - `wrap_angle(1e300)` is meaningless, silently (kept for hot paths; `try_wrap_angle` refuses);
 //! - `TrackingObserver::reset_to` accepted NaN, and the next update returned `Ok(NaN)`;
 //! - mutants that survived the suite: Pd's conditional integration (`||` to `&&`), `Sign`'s
 //!   integer forms, the `Display` impls, `Circle::paper` and its phase arithmetic,
@@ -19,8 +19,8 @@
 //!
 //! Found by fuzzing (`fuzz/`, `scripts/fuzz`; the tests named `fuzz_*` hold the offending
 //! values):
-//! - `wrap_angle` left angles past ~1e16 rad outside (-π, π] (the product rounded by more
-//!   than π);
+//! - `wrap_angle` left angles past ~1e16 rad outside (-π, π] (its `floor` turn count rounded
+//!   by more than π; it now takes the exact float remainder);
 //! - `joint_point` returned `Ok` with an infinite or NaN acceleration for finite but absurd
 //!   task velocities;
 //! - `FiveBar::new` accepted subnormal lengths (infinite reciprocals: NaN from IK) and
@@ -190,7 +190,7 @@ fn observer_reset_refuses_non_finite_state() {
     );
 }
 
-/// `wrap_angle(1e300)` is 0: past 2^42 rad in f64 the float spacing exceeds 1 mrad and
+/// `wrap_angle(1e300)` is meaningless: past 2^42 rad in f64 the float spacing exceeds 1 mrad and
 /// wrapping means nothing. `try_wrap_angle` refuses there and agrees with `wrap_angle` below.
 #[test]
 fn try_wrap_angle_refuses_meaningless_angles() {

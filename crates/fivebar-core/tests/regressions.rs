@@ -1040,3 +1040,49 @@ fn fuzz_homing_offset_that_overflows_fails_the_run() {
     }
     assert_eq!(h.phase(), HomingPhase::BackOff(0));
 }
+
+#[test]
+fn integral_state_stays_zero_under_a_zero_gain() {
+    use fivebar_core::ComputedTorqueIntegral;
+    // A mutant (`ki > 0` as `ki >= 0` in the clamp) let the state grow under a zero gain:
+    // invisible until the (public) gain is raised, when the law would jump. The state is
+    // the integral of the errors the law ran with while its gain was non-zero: none here.
+    let rig = FiveBar::<f64>::default_rig();
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let z = Vector2::zeros();
+    let mut law = ComputedTorqueIntegral::with_gains(
+        rig,
+        q.assembly(),
+        z,
+        z,
+        z,
+        Vector2::repeat(1.0),
+        0.0025,
+    )
+    .unwrap();
+    let m = JointState {
+        theta: q.theta_a,
+        omega: z,
+    };
+    let d = JointPoint {
+        theta: q.theta_a + Vector2::new(0.05, -0.05),
+        omega: z,
+        alpha: z,
+    };
+    for _ in 0..20 {
+        let out = law.step(&m, &d).unwrap();
+        assert!(!out.saturated[0] && !out.saturated[1] && !out.degraded);
+    }
+    law.ki = Vector2::repeat(1e3);
+    assert_eq!(law.integral_term(), Vector2::zeros());
+    // One step with the gain on integrates that step's error: Ki e dt.
+    law.step(&m, &d).unwrap();
+    let want = Vector2::new(0.05, -0.05) * (1e3 * 0.0025);
+    assert!(
+        (law.integral_term() - want).norm() < 1e-12,
+        "{}",
+        law.integral_term()
+    );
+}

@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, check_steps, finite2, to_f64};
+use crate::util::{c, check_steps, finite_result, finite2, to_f64};
 use crate::{
     Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, SingularityKind,
     TaskPoint, WorkingMode,
@@ -209,7 +209,8 @@ impl<T: RealField + Copy> FourierTrajectory<T> {
     /// singularity measure at or above the margin, and the inverse-dynamics torque of each
     /// motor must stay within `torque_share · torque_limit`.
     ///
-    /// Errors: [`Error::InvalidParameter`] or [`Error::NonFinite`] for bad numbers;
+    /// Errors: [`Error::InvalidParameter`] or [`Error::NonFinite`] for bad numbers (a check
+    /// step is refused when it would take more than 2^20 samples);
     /// [`Error::PathRefused`] with the first offending time and its cause
     /// ([`PathCause::Unreachable`], [`PathCause::Singular`], [`PathCause::ModeChange`],
     /// [`PathCause::AssemblyChange`], [`PathCause::TorqueLimit`], [`PathCause::NonFinite`]).
@@ -343,7 +344,13 @@ impl<T: RealField + Copy> JointPath<T> for FourierTrajectory<T> {
         if !t.is_finite() {
             return Err(Error::NonFinite { what: "t" });
         }
-        Ok(self.series.eval(t))
+        // Between the checked samples huge coefficients can overflow (ω² a in f32).
+        let j = self.series.eval(t);
+        Ok(JointPoint {
+            theta: finite_result(j.theta)?,
+            omega: finite_result(j.omega)?,
+            alpha: finite_result(j.alpha)?,
+        })
     }
 
     /// P by forward kinematics, `Ṗ = J θ̇_a`, `P̈ = J θ̈_a + J̇ θ̇_a`. At a time the check did

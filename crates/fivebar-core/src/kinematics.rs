@@ -244,6 +244,20 @@ impl<T: RealField + Copy> Configuration<T> {
         }
     }
 
+    /// `Ok(self)` when every number is finite: lengths near the float range overflow the
+    /// kinematics' squares (inf - inf is NaN, which the reach tests let through), a product
+    /// `la lb` can underflow, and a tiny distal length can turn `(P - B) / l2` infinite.
+    fn finite(self) -> Result<Self, Error> {
+        let ok = |v: &Vector2<T>| v.x.is_finite() && v.y.is_finite();
+        if ok(&self.theta_a) && ok(&self.p) && ok(&self.b) && ok(&self.d) && self.e.iter().all(ok) {
+            Ok(self)
+        } else {
+            Err(Error::NonFinite {
+                what: "result (inputs too large)",
+            })
+        }
+    }
+
     fn from_points(
         fb: &FiveBar<T>,
         theta1: T,
@@ -331,9 +345,7 @@ impl<T: RealField + Copy> FiveBar<T> {
         let along = (pr.l2 * pr.l2 - pr.l4 * pr.l4 + s2) * half * inv_s2;
         let across = crate::maths::sqrt(h2s2) * half * inv_s2 * assembly.sign().value::<T>();
         let p = b + u * along + Vector2::new(-u.y, u.x) * across;
-        Ok(Configuration::from_points(
-            self, theta_a.x, theta_a.y, e1, e3, p,
-        ))
+        Configuration::from_points(self, theta_a.x, theta_a.y, e1, e3, p).finite()
     }
 
     /// Inverse kinematics (paper §2.2, all four working modes, general geometry): the active
@@ -373,7 +385,7 @@ impl<T: RealField + Copy> FiveBar<T> {
             Chain::Left,
             pr.margin,
         )?;
-        Ok(Configuration::from_points(self, t1, t3, e1, e3, p))
+        Configuration::from_points(self, t1, t3, e1, e3, p).finite()
     }
 }
 

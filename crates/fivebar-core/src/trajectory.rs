@@ -3,7 +3,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, check_steps, finite2, perp, to_f64, unit};
+use crate::util::{c, check_steps, finite_result, finite2, perp, to_f64, unit};
 use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
 
 /// A point of a task-space trajectory: position, velocity and acceleration of P.
@@ -212,6 +212,9 @@ impl<T: RealField + Copy> FiveBar<T> {
             chain(pr.l1, pr.l2, &e1, &e2, omega.x),
             chain(pr.l3, pr.l4, &e3, &e4, omega.y),
         );
+        // Finite but absurd velocities (1e300 m/s) overflow the squared rates.
+        let omega = finite_result(omega)?;
+        let alpha = finite_result(alpha)?;
         Ok((
             JointPoint {
                 theta: q.theta_a(),

@@ -42,15 +42,17 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
     if a > -pi && a <= pi {
         return a;
     }
-    let mut x = a - two_pi * ((a + pi) / two_pi).floor();
-    // The floor form gives [-pi, pi); move the closed end to +pi as docs/conventions.md asks.
+    // The float remainder is exact: `a` less whole turns of the float 2π, in (-2π, 2π), at
+    // any magnitude (a turn count by `floor` rounds by more than π past ~1e16 rad). One
+    // more turn brings it into range, the closed end at +π as docs/conventions.md asks.
+    let x = a % two_pi;
     if x <= -pi {
-        x += two_pi;
+        x + two_pi
+    } else if x > pi {
+        x - two_pi
+    } else {
+        x
     }
-    if x > pi {
-        x -= two_pi;
-    }
-    x
 }
 
 /// The tolerance of [`try_wrap_angle`], rad: it refuses an angle whose float spacing could
@@ -59,8 +61,9 @@ const WRAP_TOLERANCE: f64 = 1.0 / 1024.0;
 
 /// The largest |angle| (rad) [`try_wrap_angle`] wraps in precision `T`: `2^-10 / ε`, where the
 /// spacing of floats (at most |a| ε) still resolves 1 mrad; 2^42 ≈ 4.4e12 rad in f64, 2^13 =
-/// 8192 rad in f32. Beyond it `a mod 2π` is mostly rounding: at 1e300 every float is a
-/// multiple of 2π as far as the arithmetic can tell, and [`wrap_angle`] returns 0.
+/// 8192 rad in f32. Beyond it `a mod 2π` is mostly rounding: the float `a` stands for
+/// every angle within its spacing (whole turns at 1e300), so the exact remainder
+/// [`wrap_angle`] returns is one of many.
 pub fn wrap_limit<T: RealField + Copy>() -> T {
     c::<T>(WRAP_TOLERANCE) / T::default_epsilon()
 }
@@ -107,14 +110,17 @@ pub(crate) fn angles2<T: RealField + Copy>(
 }
 
 /// The most steps a path check walks ([`crate::JointTrajectory::new`],
-/// [`crate::FourierTrajectory::new`]): 10^7, seconds of checking, 2.8 hours of path at the
-/// usual 1 ms step. A longer check would run for hours, or for ever once `t + step` rounds
-/// back to `t` (a duration of 1e300 s).
+/// [`crate::FourierTrajectory::new`]) in f64: 10^7, seconds of checking, 2.8 hours of path at
+/// the usual 1 ms step. A longer check would run for hours, or for ever once `t + step`
+/// rounds back to `t` (a duration of 1e300 s). In f32 the bound is 2^19 (`1 / (16 ε)`), so
+/// that `t + step` still moves `t` by the step to within an eighth of it up to the end.
 pub const MAX_CHECK_STEPS: f64 = 1e7;
 
-/// `Ok(())` when checking `duration` s at every `step` s takes at most [`MAX_CHECK_STEPS`].
+/// `Ok(())` when checking `duration` s at every `step` s takes at most [`MAX_CHECK_STEPS`]
+/// steps (fewer in f32, as there).
 pub(crate) fn check_steps<T: RealField + Copy>(duration: T, step: T) -> Result<(), Error> {
-    if duration / step <= c(MAX_CHECK_STEPS) {
+    let precision = T::one() / (c::<T>(16.0) * T::default_epsilon());
+    if duration / step <= c::<T>(MAX_CHECK_STEPS).min(precision) {
         Ok(())
     } else {
         Err(Error::InvalidParameter {

@@ -10,12 +10,31 @@
 //! Found by the hardening review (each test below says which bug it pins):
 //! - `Encoder::counts` cast absurd counts to a saturated `i64` silently;
 //! - `TrackingObserver::update` returned inf/NaN for extreme finite angles;
-//! - `wrap_angle(1e300)` returns 0 silently (kept for hot paths; `try_wrap_angle` refuses);
+//! - `wrap_angle(1e300)` is meaningless, silently (kept for hot paths; `try_wrap_angle` refuses);
 //! - `TrackingObserver::reset_to` accepted NaN, and the next update returned `Ok(NaN)`;
 //! - mutants that survived the suite: Pd's conditional integration (`||` to `&&`), `Sign`'s
 //!   integer forms, the `Display` impls, `Circle::paper` and its phase arithmetic,
 //!   `wrap_angle`'s large-angle branches, `ComputedTorque`'s degraded branches and fallback
 //!   inertia bound, `Params::with_bars`' slender bars and the default rig's values.
+//!
+//! Found by fuzzing (`fuzz/`, `scripts/fuzz`; the tests named `fuzz_*` hold the offending
+//! values):
+//! - `wrap_angle` left angles past ~1e16 rad outside (-π, π] (its `floor` turn count rounded
+//!   by more than π; it now takes the exact float remainder);
+//! - `joint_point` returned `Ok` with an infinite or NaN acceleration for finite but absurd
+//!   task velocities;
+//! - `FiveBar::new` accepted subnormal lengths (infinite reciprocals: NaN from IK) and
+//!   masses whose chain inertias overflow;
+//! - `AdaptiveComputedTorque` accepted gains whose square overflows and priors whose base
+//!   parameters overflow, and returned infinite rates and estimates;
+//! - forward and inverse kinematics returned `Ok(NaN)` when the lengths' squares overflow,
+//!   and forward kinematics an infinite link direction for a tiny l4;
+//! - `ComputedTorqueIntegral`'s integral reached infinity with a tiny gain and a huge
+//!   period;
+//! - `JointTrajectory::new` and `FourierTrajectory::new` never finished on a finite but
+//!   absurd duration (now at most 2^20 samples);
+//! - `FourierTrajectory::sample` returned `Ok(inf)` between checked samples;
+//! - `Homing` reported infinite offsets when a stall's offset overflowed.
 
 mod common;
 
@@ -25,6 +44,7 @@ use fivebar_core::{
     Params, PathCause, Pd, Sign, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
     try_wrap_angle, wrap_angle, wrap_limit,
 };
+use std::f64::consts::{PI, TAU};
 
 fn rig_and_config() -> (FiveBar<f64>, fivebar_core::Configuration<f64>) {
     let rig = FiveBar::default_rig();
@@ -174,7 +194,7 @@ fn observer_reset_refuses_non_finite_state() {
     );
 }
 
-/// `wrap_angle(1e300)` is 0: past 2^42 rad in f64 the float spacing exceeds 1 mrad and
+/// `wrap_angle(1e300)` is meaningless: past 2^42 rad in f64 the float spacing exceeds 1 mrad and
 /// wrapping means nothing. `try_wrap_angle` refuses there and agrees with `wrap_angle` below.
 #[test]
 fn try_wrap_angle_refuses_meaningless_angles() {
@@ -561,4 +581,531 @@ fn computed_torque_falls_back_when_either_model_torque_overflows() {
         }
     }
     assert!(overflowed > 100, "{overflowed}");
+}
+
+#[test]
+fn fuzz_wrap_angle_of_huge_angles_stays_in_range() {
+    // The fuzzer's angle, then every decade to the float range, both signs, both precisions.
+    let mut n = 0;
+    let mut angles = vec![137_362_204_149_194_910.0_f64];
+    for e in 10..=308 {
+        for m in [1.0, 1.37, 3.3, 7.77] {
+            angles.push(m * 10f64.powi(e));
+        }
+    }
+    angles.push(f64::MAX);
+    for a in angles.into_iter().filter(|a| a.is_finite()) {
+        for a in [a, -a] {
+            let w = wrap_angle(a);
+            assert!(w > -PI && w <= PI, "wrap_angle({a}) = {w}");
+            let a32 = a as f32;
+            if a32.is_finite() {
+                let w = wrap_angle(a32);
+                assert!(
+                    w > -std::f32::consts::PI && w <= std::f32::consts::PI,
+                    "wrap_angle({a32}f32) = {w}"
+                );
+            }
+            n += 1;
+        }
+    }
+    // Below the limit the result is still the angle less whole turns (to the float spacing).
+    let a = 1e12_f64;
+    let w = wrap_angle(a);
+    let turns = ((a - w) / TAU).round();
+    assert!(
+        ((a - w) - turns * TAU).abs() < 1e-3,
+        "wrap_angle(1e12) = {w}"
+    );
+    assert!(n > 2000);
+}
+
+#[test]
+fn fuzz_joint_point_with_overflowing_velocity_is_non_finite() {
+    let rig = FiveBar::<f64>::default_rig();
+    let p = Vector2::new(0.01, 0.24);
+    for v in [
+        Vector2::new(1e300, -1e300),
+        Vector2::new(4.6e300, 0.0),
+        Vector2::new(0.0, -1e200),
+    ] {
+        let x = fivebar_core::TaskPoint {
+            p,
+            v,
+            a: Vector2::zeros(),
+        };
+        let r = rig.joint_point(&x, WorkingMode::OUTWARD);
+        assert!(matches!(r, Err(Error::NonFinite { .. })), "v = {v}: {r:?}");
+    }
+    // A sane velocity still converts, and its rates are J⁻¹ v.
+    let x = fivebar_core::TaskPoint {
+        p,
+        v: Vector2::new(0.3, -0.1),
+        a: Vector2::new(1.0, 2.0),
+    };
+    let (j, q) = rig.joint_point(&x, WorkingMode::OUTWARD).unwrap();
+    let back = rig.jacobian(&q).unwrap() * j.omega;
+    assert!((back - x.v).norm() < 1e-12 && j.alpha.iter().all(|a| a.is_finite()));
+}
+
+#[test]
+fn fuzz_subnormal_lengths_are_refused() {
+    // The fuzzer's l2 (5.3e-315) made 1/l2 infinite, and its l1 = 5e-324 made IK return NaN.
+    let names = ["l1", "l2", "l3", "l4"];
+    for (i, name) in names.iter().enumerate() {
+        for tiny in [5e-324, 5.30482535e-315] {
+            let mut p = Params::<f64>::default_rig();
+            match i {
+                0 => p.l1 = tiny,
+                1 => p.l2 = tiny,
+                2 => p.l3 = tiny,
+                _ => p.l4 = tiny,
+            }
+            let r = FiveBar::new(p);
+            assert!(
+                matches!(r, Err(Error::InvalidParameter { name: n, .. }) if n == *name),
+                "{name} = {tiny}: {r:?}"
+            );
+        }
+    }
+    // A tiny but normal length is a valid (if odd) rig, and its IK is finite or refused.
+    let mut p = Params::<f64>::default_rig();
+    p.l1 = 1e-300;
+    let rig = FiveBar::new(p).unwrap();
+    for mode in WorkingMode::ALL {
+        if let Ok(t) = rig.inverse_kinematics(Vector2::new(0.0, 0.25), mode) {
+            assert!(t.iter().all(|x| x.is_finite()), "{t}");
+        }
+    }
+}
+
+#[test]
+fn fuzz_inverse_kinematics_with_underflowing_chain_is_refused() {
+    // l1 l2 underflows to zero although each length is normal: IK divided by it.
+    let mut p = Params::<f64>::default_rig();
+    p.l1 = 1e-300;
+    p.l2 = 1e-10;
+    p.d = 1e-300;
+    p.l3 = 0.2;
+    p.l4 = 0.2;
+    let rig = FiveBar::new(p).unwrap();
+    let mut refused = 0;
+    for pt in [Vector2::new(0.0, 1e-10), Vector2::new(1e-11, 1e-10)] {
+        for mode in WorkingMode::ALL {
+            match rig.ik_configuration(pt, mode) {
+                Ok(q) => assert!(q.e.iter().all(|e| e.iter().all(|x| x.is_finite()))),
+                Err(Error::NonFinite { .. } | Error::Unreachable) => refused += 1,
+                Err(e) => panic!("{e}"),
+            }
+        }
+    }
+    assert!(refused > 0);
+}
+
+#[test]
+fn fuzz_huge_lengths_overflow_to_non_finite_not_nan() {
+    // Lengths of 1e200: their squares overflow in both kinematics.
+    let mut p = Params::<f64>::with_bars([1e200, 1e200, 1e200, 1e200], 1e200, [0.3, 0.2, 0.3, 0.2]);
+    // The slender-bar inertias (m l² / 12) are infinite: refused as parameters.
+    assert!(matches!(
+        FiveBar::new(p),
+        Err(Error::InvalidParameter { name: "J1", .. })
+    ));
+    // With the centres of mass at the joints (m c² overflows) the chain inertias do.
+    for l in &mut p.links {
+        l.inertia = 0.0;
+    }
+    assert!(matches!(FiveBar::new(p), Err(Error::NonFinite { .. })));
+    // Point masses at the joints keep the inertias finite: the kinematics refuse.
+    for l in &mut p.links {
+        l.com = 0.0;
+    }
+    let rig = FiveBar::new(p).unwrap();
+    let fk = rig.forward_kinematics(Vector2::new(1.2, 1.9), Assembly::Negative);
+    assert!(matches!(fk, Err(Error::NonFinite { .. })), "{fk:?}");
+    for mode in WorkingMode::ALL {
+        let ik = rig.inverse_kinematics(Vector2::new(0.0, 1e200), mode);
+        assert!(matches!(ik, Err(Error::NonFinite { .. })), "{ik:?}");
+    }
+}
+
+#[test]
+fn fuzz_overflowing_mass_properties_are_refused() {
+    // m c² overflows for a mass of 1e300 at 1e10 m.
+    let mut p = Params::<f64>::default_rig();
+    p.links[0].mass = 1e300;
+    p.links[0].com = 1e10;
+    assert!(matches!(FiveBar::new(p), Err(Error::NonFinite { .. })));
+    // J + m c² overflows although each term is finite.
+    let mut p = Params::<f64>::default_rig();
+    p.links[1].inertia = 1.7e308;
+    p.links[1].com = 1e154;
+    assert!(matches!(FiveBar::new(p), Err(Error::NonFinite { .. })));
+    // Large but representable: accepted.
+    let mut p = Params::<f64>::default_rig();
+    p.links[3].mass = 1e100;
+    assert!(FiveBar::new(p).is_ok());
+}
+
+#[test]
+fn fuzz_adaptive_law_refuses_what_it_cannot_adapt_with() {
+    use fivebar_core::AdaptiveComputedTorque;
+    let rig = FiveBar::<f64>::default_rig();
+    // kd² overflows: the rate Λ would be -inf.
+    let r = AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 1e200, 1.0, 0.0025);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    let r = AdaptiveComputedTorque::with_gains(
+        rig,
+        Assembly::Negative,
+        Vector2::new(2500.0, 2500.0),
+        Vector2::new(100.0, 1e200),
+        Vector2::new(1.0, 1.0),
+        0.0025,
+        false,
+    );
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // A prior whose base parameters overflow (ZZ4R = J2 / l2² and friends) while its chain
+    // inertias are finite: the fuzzer's case had l2 = 5.3e-315, now refused up front.
+    let mut p = Params::<f64>::default_rig();
+    p.l2 = 1e-5;
+    p.l1 = 0.2;
+    p.links[1].inertia = 1e300;
+    let prior = FiveBar::new(p).unwrap();
+    let set = prior.base_set(false);
+    assert!(prior.base_parameters(set).iter().any(|x| !x.is_finite()));
+    let r = AdaptiveComputedTorque::new(prior, Assembly::Negative, 2500.0, 100.0, 1.0, 0.0025);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // The usual gains on the usual rig: finite rates and estimates.
+    let a =
+        AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 100.0, 1.0, 0.0025).unwrap();
+    assert!(
+        a.lambda()
+            .iter()
+            .chain(a.base_parameters().iter())
+            .all(|x| x.is_finite())
+    );
+    // Λ is the slower root of s² + kd s + kp (here a double root at 50).
+    assert!((a.lambda() - Vector2::new(50.0, 50.0)).norm() < 1e-12);
+}
+
+#[test]
+fn fuzz_path_checks_of_absurd_length_are_refused_not_hung() {
+    use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, PointToPoint};
+    // The fuzzer's hang: a circle of 1e300 s checked every 0.02 s never finished (and in
+    // f32 `t + step` stops growing long before the end).
+    let rig = FiveBar::<f64>::default_rig();
+    let r = fivebar_core::JointTrajectory::new(
+        rig,
+        Circle::paper(1e300),
+        WorkingMode::OUTWARD,
+        0.05,
+        0.02,
+    );
+    assert!(
+        matches!(
+            r,
+            Err(Error::InvalidParameter {
+                name: "duration",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+    let rig32 = FiveBar::<f32>::default_rig();
+    let r = fivebar_core::JointTrajectory::new(
+        rig32,
+        Circle::paper(1e9_f32),
+        WorkingMode::OUTWARD,
+        0.05,
+        0.01,
+    );
+    assert!(matches!(
+        r,
+        Err(Error::InvalidParameter {
+            name: "duration",
+            ..
+        })
+    ));
+    // One step past MAX_CHECK_STEPS (f64) is refused; a short hold is checked.
+    let hold = |duration: f64| PointToPoint {
+        start: Vector2::new(0.0, 0.25),
+        end: Vector2::new(0.0, 0.25),
+        duration,
+    };
+    let step = 1.0 / 1024.0;
+    let ok = fivebar_core::JointTrajectory::new(rig, hold(1.0), WorkingMode::OUTWARD, 0.05, step);
+    assert!(ok.is_ok(), "{ok:?}");
+    let r = fivebar_core::JointTrajectory::new(
+        rig,
+        hold(fivebar_core::MAX_CHECK_STEPS * step + step),
+        WorkingMode::OUTWARD,
+        0.05,
+        step,
+    );
+    assert!(matches!(
+        r,
+        Err(Error::InvalidParameter {
+            name: "duration",
+            ..
+        })
+    ));
+    // Exactly MAX_CHECK_STEPS steps (1e7 / 1024 s is exact, and so is its ratio to the
+    // step) passes the bound and is walked: here a point out of reach refuses it at its
+    // first sample.
+    let out = PointToPoint {
+        start: Vector2::new(0.0, 5.0),
+        end: Vector2::new(0.0, 5.0),
+        duration: fivebar_core::MAX_CHECK_STEPS * step,
+    };
+    let r = fivebar_core::JointTrajectory::new(rig, out, WorkingMode::OUTWARD, 0.05, step);
+    assert!(
+        matches!(
+            r,
+            Err(Error::PathRefused {
+                time: 0.0,
+                cause: PathCause::Unreachable
+            })
+        ),
+        "{r:?}"
+    );
+    // The excitation check likewise.
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let series = FourierSeries::at_rest(q.theta_a, 1.0, 1e300, 0.0);
+    let r = FourierTrajectory::new(
+        rig,
+        series,
+        WorkingMode::OUTWARD,
+        q.assembly(),
+        ExcitationCheck::new(1.0),
+    );
+    assert!(
+        matches!(
+            r,
+            Err(Error::InvalidParameter {
+                name: "duration",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+    let series = FourierSeries::at_rest(q.theta_a, 1.0, 2.0, 0.5);
+    let r = FourierTrajectory::new(
+        rig,
+        series,
+        WorkingMode::OUTWARD,
+        q.assembly(),
+        ExcitationCheck::new(1.0),
+    );
+    assert!(r.is_ok(), "{r:?}");
+}
+
+#[test]
+fn fuzz_integral_state_stays_finite_with_a_tiny_gain_and_a_huge_period() {
+    use fivebar_core::ComputedTorqueIntegral;
+    // The fuzzer's case (f32): Ki subnormal, so `limit / Ki` overflowed and the clamp let the
+    // sum of e dt (dt = 3e38 s) reach infinity; every later step then refused its own
+    // desired acceleration as non-finite.
+    fn run<T: fivebar_core::nalgebra::RealField + Copy>(ki: T, dt: T) {
+        let rig = FiveBar::<T>::default_rig();
+        let q = rig
+            .ik_configuration(
+                Vector2::new(T::zero(), fivebar_core::nalgebra::convert(0.25)),
+                WorkingMode::OUTWARD,
+            )
+            .unwrap();
+        let z = Vector2::zeros();
+        let mut law = ComputedTorqueIntegral::with_gains(
+            rig,
+            q.assembly(),
+            z,
+            z,
+            Vector2::repeat(ki),
+            Vector2::repeat(T::one()),
+            dt,
+        )
+        .unwrap();
+        let m = JointState {
+            theta: q.theta_a,
+            omega: z,
+        };
+        let d = JointPoint {
+            theta: q.theta_a + Vector2::repeat(fivebar_core::nalgebra::convert(0.1)),
+            omega: z,
+            alpha: z,
+        };
+        for k in 0..50 {
+            let out = law.step(&m, &d).unwrap_or_else(|e| panic!("step {k}: {e}"));
+            assert!(
+                out.torque
+                    .iter()
+                    .all(|t| t.is_finite() && t.abs() <= T::one())
+            );
+            let i = law.integral_term();
+            assert!(i.iter().all(|x| x.is_finite()), "step {k}: {i:?}");
+            // Still within the clamp: |Ki ∫e| <= integral_limit.
+            assert!(i.x.abs() <= law.integral_limit.x && i.y.abs() <= law.integral_limit.y);
+        }
+    }
+    run::<f32>(1e-40, 3e38);
+    run::<f64>(1e-310, 1e308);
+}
+
+#[test]
+fn fuzz_fourier_sample_between_checks_that_overflows_is_non_finite() {
+    use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, Link};
+    // The fuzzer's case (f32): a check step (750 s) longer than the path (5 s) samples only
+    // the two rest ends, and a sine coefficient of 1e38 rad makes θ̈ = -ω² a overflow at
+    // t = 0.5 s, which `sample` returned as Ok(inf).
+    let link = |mass: f32, com: f32, inertia: f32| Link { mass, com, inertia };
+    let mut p = Params::<f32>::default_rig();
+    (p.l1, p.l2, p.l3, p.l4, p.d) = (0.20101318, 0.28349304, 0.25048828, 0.3362732, 0.14930786);
+    p.links = [
+        link(0.46241364, 0.16117553, 0.001),
+        link(0.2, 0.125, 0.0004681174),
+        link(0.29999176, 0.09999695, 0.0009999726),
+        link(0.1999945, 0.124996185, 0.0016180198),
+    ];
+    p.payload_chain = fivebar_core::Chain::Left;
+    p.gravity = Vector2::new(-0.1725769, -9.809851);
+    p.viscous = Vector2::repeat(0.009999725);
+    p.coulomb = Vector2::repeat(0.016893616);
+    p.margin = 8.446808e-7;
+    let rig = FiveBar::new(p).unwrap();
+    let mut s = FourierSeries::at_rest(
+        Vector2::new(1.1466908, 1.8322589),
+        1.0614259,
+        4.998764,
+        0.9999725,
+    );
+    s.sin[0] = Vector2::new(-0.01370697, 1e38);
+    s.sin[1] = Vector2::new(0.03082428, 0.0);
+    s.cos[0] = Vector2::new(0.0, 316.22775);
+    s.cos[1] = Vector2::new(0.010171508, 5623.413);
+    let mut check = ExcitationCheck::new(1.0);
+    check.torque_share = 0.9303479;
+    check.step = 749.8942;
+    let f =
+        FourierTrajectory::new(rig, s, WorkingMode::OUTWARD, Assembly::Positive, check).unwrap();
+    // The series itself overflows there (its own sum, by hand: ω² · 1e38 > f32::MAX).
+    let w = 1.0614259_f32;
+    assert!(!(w * w * 1e38_f32).is_finite() || !s.eval(0.49996948).alpha.y.is_finite());
+    let r = f.sample(0.49996948);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // The rest ends are still sampled.
+    let end = f.sample(0.0).unwrap();
+    assert_eq!(end.theta, s.offset);
+}
+
+#[test]
+fn fuzz_forward_kinematics_with_an_infinite_link_direction_is_non_finite() {
+    use fivebar_core::Link;
+    // The fuzzer's rig: lengths of 3.5e38 and l4 = 2.2e-308 (normal, so 1/l4 is finite);
+    // P - D of 1e23 m divided by l4 made e4 infinite while P stayed finite.
+    let link = |mass: f64, com: f64, inertia: f64| Link { mass, com, inertia };
+    let mut p = Params::<f64>::default_rig();
+    (p.l1, p.l2, p.l3, p.l4, p.d) = (3.5e38, 3.5e38, 3.5e38, 2.2251081917359755e-308, 3.5e38);
+    p.links = [
+        link(1.0, 1.75e38, 1.0208333333333334e76),
+        link(1e-300, 1.75e38, 1.0208333333333333e-224),
+        link(9.719819790881666e-231, 1.75e38, 9.922316036525034e-155),
+        link(3.5e38, 1.112554095867988e-308, 0.0),
+    ];
+    p.rotor = Vector2::zeros();
+    let rig = FiveBar::new(p).unwrap();
+    let r = rig.forward_kinematics(Vector2::new(0.9, TAU), Assembly::Negative);
+    assert!(matches!(r, Err(Error::NonFinite { .. })), "{r:?}");
+    // On the default rig every field of a configuration is finite, so the check passes.
+    let rig = FiveBar::<f64>::default_rig();
+    let q = rig
+        .forward_kinematics(Vector2::new(1.2, 1.9), Assembly::Negative)
+        .unwrap();
+    assert!(((q.p - q.b).norm() - 0.25).abs() < 1e-12 && (q.e[3].norm() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn fuzz_homing_offset_that_overflows_fails_the_run() {
+    use fivebar_core::{Homing, HomingConfig, HomingPhase};
+    // The fuzzer's runs reported offsets of ±inf: here the bound times the compliance
+    // (1e300 N m · 1e10 rad/N m) overflows once motor A stalls at its stop.
+    let mut cfg = HomingConfig::new(Vector2::new(-0.5, 3.5), [Sign::Positive; 2], 1e300);
+    cfg.compliance = 1e10;
+    let mut h = Homing::<f64>::new(cfg).unwrap();
+    let reading = Vector2::<f64>::new(0.0, 0.0);
+    let mut result = None;
+    for k in 0..2000 {
+        match h.step(reading, 0.0025) {
+            Ok(out) => {
+                assert!(out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1e300));
+                assert!(out.offsets.is_none(), "step {k}: {out:?}");
+            }
+            Err(e) => {
+                result = Some(e);
+                break;
+            }
+        }
+    }
+    let e = result.expect("the stall is reached");
+    assert!(matches!(e, Error::NonFinite { .. }), "{e}");
+    assert_eq!(h.phase(), HomingPhase::Failed);
+    assert_eq!(h.step(reading, 0.0025), Err(e));
+    assert_eq!(h.offsets(), None);
+    // The same run with a finite product finds the offset: stop + bound·compliance - reading.
+    let mut cfg = HomingConfig::new(Vector2::new(-0.5, 3.5), [Sign::Positive; 2], 1e3);
+    cfg.compliance = 1e-3;
+    let mut h = Homing::new(cfg).unwrap();
+    for _ in 0..2000 {
+        h.step(reading, 0.0025).unwrap();
+        if h.phase() != HomingPhase::Approach(0) {
+            break;
+        }
+    }
+    assert_eq!(h.phase(), HomingPhase::BackOff(0));
+}
+
+#[test]
+fn integral_state_stays_zero_under_a_zero_gain() {
+    use fivebar_core::ComputedTorqueIntegral;
+    // A mutant (`ki > 0` as `ki >= 0` in the clamp) let the state grow under a zero gain:
+    // invisible until the (public) gain is raised, when the law would jump. The state is
+    // the integral of the errors the law ran with while its gain was non-zero: none here.
+    let rig = FiveBar::<f64>::default_rig();
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let z = Vector2::zeros();
+    let mut law = ComputedTorqueIntegral::with_gains(
+        rig,
+        q.assembly(),
+        z,
+        z,
+        z,
+        Vector2::repeat(1.0),
+        0.0025,
+    )
+    .unwrap();
+    let m = JointState {
+        theta: q.theta_a,
+        omega: z,
+    };
+    let d = JointPoint {
+        theta: q.theta_a + Vector2::new(0.05, -0.05),
+        omega: z,
+        alpha: z,
+    };
+    for _ in 0..20 {
+        let out = law.step(&m, &d).unwrap();
+        assert!(!out.saturated[0] && !out.saturated[1] && !out.degraded);
+    }
+    law.ki = Vector2::repeat(1e3);
+    assert_eq!(law.integral_term(), Vector2::zeros());
+    // One step with the gain on integrates that step's error: Ki e dt.
+    law.step(&m, &d).unwrap();
+    let want = Vector2::new(0.05, -0.05) * (1e3 * 0.0025);
+    assert!(
+        (law.integral_term() - want).norm() < 1e-12,
+        "{}",
+        law.integral_term()
+    );
 }

@@ -41,6 +41,21 @@ def _run_one(scenario: "_native.Scenario", want_series: bool) -> _Outcome:
     return asdict(run.summary), (run.series.as_dict() if want_series else None), None
 
 
+def _run_batch(scenarios: List["_native.Scenario"], want_series: bool) -> List[_Outcome]:
+    """Runs a few scenarios in one task: a cluster's per-task cost (scheduling, pickling
+    the call) is then paid once for the batch. Each run still fails on its own."""
+    return [_run_one(s, want_series) for s in scenarios]
+
+
+def _batch_size(n: int, executor: Optional[cf.Executor]) -> int:
+    """Scenarios per task: one on the default thread pool (no per-task cost worth saving);
+    elsewhere enough for about 16 tasks, at most 16 a task, so that the workers stay evenly
+    loaded and the progress bar moves."""
+    if executor is None or isinstance(executor, cf.ThreadPoolExecutor):
+        return 1
+    return max(1, min(16, n // 16))
+
+
 def _flatten(prefix: str, value: Any, out: Dict[str, Any]) -> None:
     """Spreads a setting over columns: tuples as ``_1, _2...``, rigs and paths by their
     parameters (``plant_payload``, ``trajectory_diameter``...)."""
@@ -160,6 +175,10 @@ def simulate_many(
     - with ``series=True``, ``series``: each run's :class:`Series` (None where it failed).
       Series hold a few MB per simulated minute: leave them off for large studies.
 
+    On an executor other than a thread pool the scenarios go a few to a task (up to 16, for
+    about 16 tasks), which a cluster's per-task cost otherwise dominates for short runs;
+    results and failures are still per scenario.
+
     ``progress`` shows a tqdm bar when stderr is a terminal and tqdm is installed.
     Needs pandas (the ``study`` extra); Ctrl-C cancels the runs not yet started.
     """
@@ -172,23 +191,29 @@ def simulate_many(
     own = executor is None
     ex = default_executor() if executor is None else executor
     bar = _bar(len(items), progress)
-    futures: Dict[cf.Future[_Outcome], int] = {}
+    size = _batch_size(len(items), executor)
+    futures: Dict[cf.Future[List[_Outcome]], range] = {}
     try:
-        for i, s in enumerate(items):
+        for start in range(0, len(items), size):
+            batch = range(start, min(start + size, len(items)))
             try:
-                futures[ex.submit(_run_one, s, series)] = i
+                f = ex.submit(_run_batch, [items[i] for i in batch], series)
+                futures[f] = batch
             except Exception as e:  # noqa: BLE001 - e.g. a scenario the executor cannot send
-                outcomes[i] = (None, None, f"{type(e).__name__}: {e}")
+                for i in batch:
+                    outcomes[i] = (None, None, f"{type(e).__name__}: {e}")
                 if bar is not None:
-                    bar.update()
+                    bar.update(len(batch))
         for f in cf.as_completed(futures):
-            i = futures[f]
+            batch = futures[f]
             try:
-                outcomes[i] = f.result()
+                for i, o in zip(batch, f.result()):
+                    outcomes[i] = o
             except Exception as e:  # noqa: BLE001 - a worker lost, a result not returned
-                outcomes[i] = (None, None, f"{type(e).__name__}: {e}")
+                for i in batch:
+                    outcomes[i] = (None, None, f"{type(e).__name__}: {e}")
             if bar is not None:
-                bar.update()
+                bar.update(len(batch))
     except BaseException:
         for f in futures:
             f.cancel()

@@ -412,7 +412,7 @@ _PATH = "a path is only numbers until JointTrajectory checks it on a rig (unreac
 _LINEAR = "the result is linear in it: as large and finite (an overflow is NonFiniteError)"
 ACCEPTED = {
     **{("FiveBar", a): "a dynamic parameter: results that overflow with it are NonFiniteError"
-       for a in ("payload", "m", "c", "J", "rotor", "gravity", "viscous", "coulomb")},
+       for a in ("payload", "m", "J", "rotor", "gravity", "viscous", "coulomb")},
     ("FiveBar.replace", "m"): "as FiveBar's m",
     ("FiveBar.reachable", "p"): "a mask: a point 1e300 m away is not reachable (False)",
     ("FiveBar.inverse_dynamics", "ddtheta_a"): _LINEAR,
@@ -431,7 +431,7 @@ ACCEPTED = {
     **{("Pd", a): _KEPT for a in ("kp", "kd", "ki", "limit", "dt")},
     **{("ComputedTorque", a): _KEPT for a in ("kp", "kd", "limit")},
     **{("ComputedTorque.critically_damped", a): _KEPT for a in ("damping", "limit")},
-    **{("AdaptiveComputedTorque", a): _KEPT for a in ("kp", "kd", "limit", "dt")},
+    **{("AdaptiveComputedTorque", a): _KEPT for a in ("kp", "limit", "dt")},
     **{("Impedance", a): _KEPT for a in ("stiffness", "damping", "limit")},
     **{("TrackingObserver", a): _KEPT for a in ("dt", "bandwidth_hz")},
     **{("PdGains", a): _KEPT for a in ("kp", "kd", "ki")},
@@ -457,6 +457,8 @@ UNNAMED = {
     **{("FiveBar", a): "ImpossibleGeometryError: the links together can never close"
        for a in ("l1", "l2", "l3", "l4", "d")},
     ("FiveBar.replace", "l1"): "as FiveBar's l1",
+    ("FiveBar", "c"): "NonFiniteError: the chains' mass properties overflow (m c^2)",
+    ("AdaptiveComputedTorque", "kd"): "NonFiniteError: the law's adaptation gain (kd^2) overflows",
     ("ComputedTorque.critically_damped", "natural_frequency"): "its square kp overflows: kp",
     ("Homing.step", "dt"): "a tick longer than the timeout: HomingTimeout",
     ("identify", "tau"): "one 1e300 N m outlier swamps the fit: IdentificationError",

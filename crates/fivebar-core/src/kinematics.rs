@@ -224,10 +224,13 @@ impl<T: RealField + Copy> Configuration<T> {
 
     /// The singularity measures.
     pub fn singularity(&self) -> Singularity<T> {
+        // |sin| of unit vectors' cross products: rounding can put one a few ulps past 1 (in
+        // f32, on rigs of unequal lengths), which the documented range [0, 1] excludes.
+        let one = T::one();
         Singularity {
-            type1_right: self.sin2().abs(),
-            type1_left: self.sin4().abs(),
-            type2: self.sin24().abs(),
+            type1_right: self.sin2().abs().min(one),
+            type1_left: self.sin4().abs().min(one),
+            type2: self.sin24().abs().min(one),
         }
     }
 

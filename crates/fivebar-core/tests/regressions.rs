@@ -1109,3 +1109,32 @@ fn integral_state_stays_zero_under_a_zero_gain() {
         law.integral_term()
     );
 }
+
+#[test]
+fn fuzz_singularity_measures_stay_within_one_in_f32() {
+    // The fuzzer's case (f32, in a CI run): unequal link lengths, and rounding put the
+    // left type I measure at 1.0000025, past the documented [0, 1].
+    let mut p = fivebar_core::Params::<f32>::default_rig();
+    p.l1 = 6.283_185_5;
+    p.l2 = 6.283_185_5;
+    p.l3 = 0.257_254_03;
+    p.l4 = 0.25;
+    p.d = 0.133_054_96;
+    let rig = FiveBar::new(p).expect("a valid rig");
+    let mut seen = 0;
+    for t1 in [1.037_790_5_f32, 1.0, 1.1, 0.9] {
+        for t3 in [-std::f32::consts::PI, -3.0, 3.0, 2.5] {
+            let Ok(q) =
+                rig.forward_kinematics(Vector2::new(t1, t3), fivebar_core::Assembly::Negative)
+            else {
+                continue;
+            };
+            seen += 1;
+            let m = q.singularity();
+            for v in [m.type1_right, m.type1_left, m.type2] {
+                assert!((0.0..=1.0).contains(&v), "{m:?} at ({t1}, {t3})");
+            }
+        }
+    }
+    assert!(seen > 0, "no configuration assembled");
+}

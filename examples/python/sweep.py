@@ -24,11 +24,33 @@ import numpy as np
 import fivebar
 
 
-def grid(small: bool, shape: str, turns: int):
+def grid_shape(text: str) -> tuple:
+    """``--grid``: "KPxKD", two whole numbers of at least 1."""
+    try:
+        nkp, nkd = (int(n) for n in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not KPxKD (e.g. 20x10)") from None
+    if nkp < 1 or nkd < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: each count must be at least 1")
+    return nkp, nkd
+
+
+def positive_int(text: str) -> int:
+    """``--turns``: a whole number of at least 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: at least 1")
+    return n
+
+
+def grid(small: bool, shape: tuple, turns: int):
     if small:
         kps, kds, turns = [600.0, 900.0], [2.5, 3.5], 1
     else:
-        nkp, nkd = (int(n) for n in shape.lower().split("x"))
+        nkp, nkd = shape
         kps, kds = list(np.linspace(300.0, 1500.0, nkp)), list(np.linspace(1.0, 6.0, nkd))
     return [
         fivebar.Scenario.circle(fivebar.PdGains(kp=float(kp), kd=float(kd)), turns)
@@ -42,8 +64,8 @@ def main() -> int:
     ap.add_argument("--engine", choices=("local", "dask", "ray"), default="local")
     ap.add_argument("--check-serial", action="store_true", help="rerun serially and compare")
     ap.add_argument("--small", action="store_true", help="a 2 x 2 grid of one-turn runs")
-    ap.add_argument("--grid", default="7x6", help="Kp values x Kd values (default 7x6)")
-    ap.add_argument("--turns", type=int, default=3, help="scored turns per run (default 3)")
+    ap.add_argument("--grid", type=grid_shape, default=(7, 6), help="Kp values x Kd values (default 7x6)")
+    ap.add_argument("--turns", type=positive_int, default=3, help="scored turns per run (default 3)")
     args = ap.parse_args()
 
     scenarios = grid(args.small, args.grid, args.turns)

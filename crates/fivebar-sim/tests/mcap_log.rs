@@ -584,32 +584,24 @@ fn unwritable_log_path_fails_before_the_run() {
 /// and agrees with the same run made now.
 #[test]
 fn format_1_logs_still_read() {
-    let bytes = include_bytes!("data/format1.mcap");
-    let back = read_log(bytes).expect("a format-1 log reads");
-    assert_eq!(back.format, 1);
-    assert!(back.complete);
-    assert_eq!(back.series.len(), 41);
+    let back = old_log_agrees_with_today(include_bytes!("data/format1.mcap"), 1);
     assert_eq!(back.message_counts["/joint_state"], 41);
-    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
-    s.duration = 0.1;
-    let now = run(&s, None).expect("run");
-    assert_eq!(back.series.t, now.series.t);
-    for k in 0..41 {
-        // The plant's f32 rounding has changed since the fixture was written (by under 2e-6
-        // rad, a hundredth of its error against the exact model): same run, not same bits.
-        assert!((back.series.theta1[k] - now.series.theta1[k]).abs() < 1e-5);
-        assert!((back.series.p_y[k] - now.series.p_y[k]).abs() < 1e-6);
-        assert_eq!(back.series.saturated3[k], now.series.saturated3[k]);
-    }
 }
 
 /// A log of format 2 (the record as JSON), written before the record became protobuf,
 /// reads back exactly (JSON kept every digit) and agrees with the same run made now.
 #[test]
 fn format_2_logs_still_read() {
-    let bytes = include_bytes!("data/format2.mcap");
-    let back = read_log(bytes).expect("a format-2 log reads");
-    assert_eq!(back.format, 2);
+    old_log_agrees_with_today(include_bytes!("data/format2.mcap"), 2);
+}
+
+/// An old fixture (0.1 s of the paper's circle with computed torque, 41 ticks) reads as
+/// complete, of `format`, and agrees with the same run made now. The plant's f32 rounding
+/// has changed since the fixtures were written (by under 2e-6 rad, a hundredth of its
+/// error against the exact model): the same run, not the same bits.
+fn old_log_agrees_with_today(bytes: &[u8], format: u32) -> fivebar_sim::log::LogContents {
+    let back = read_log(bytes).expect("an old log reads");
+    assert_eq!(back.format, format);
     assert!(back.complete);
     assert_eq!(back.series.len(), 41);
     let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
@@ -617,11 +609,11 @@ fn format_2_logs_still_read() {
     let now = run(&s, None).expect("run");
     assert_eq!(back.series.t, now.series.t);
     for k in 0..41 {
-        // As for format 1: the same run on a plant whose rounding has changed since.
         assert!((back.series.theta1[k] - now.series.theta1[k]).abs() < 1e-5);
         assert!((back.series.p_y[k] - now.series.p_y[k]).abs() < 1e-6);
         assert_eq!(back.series.saturated3[k], now.series.saturated3[k]);
     }
+    back
 }
 
 /// A log that says it is of a newer format is refused with a message naming both formats.

@@ -104,7 +104,8 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
         )));
     }
     // Each chunk's CRC is checked before any of its messages is let out (so damage reads as
-    // damage, not as a message that does not decode), and no record may claim more than
+    // damage, not as a message that does not decode, and a message can be decoded as soon
+    // as it is out), and no record may claim more than
     // `RECORD_LIMIT` bytes (so a damaged length cannot make the reader allocate it).
     let options = LinearReaderOptions::default()
         .with_skip_end_magic(true)
@@ -112,8 +113,9 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
         .with_record_length_limit(RECORD_LIMIT);
     let mut reader = MessageReader::new_with_options(options);
     let mut rest = bytes;
-    let mut raw: Vec<(String, Vec<u8>)> = Vec::new();
-    let mut records = 0;
+    let mut series = Series::default();
+    let mut legacy = legacy::Rows::default();
+    let mut counts = BTreeMap::new();
     while let Some(event) = reader.next_event() {
         match event {
             Ok(MessageReadEvent::ReadRequest(n)) => {
@@ -123,37 +125,35 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
                 rest = later;
             }
             Ok(MessageReadEvent::Message(m)) => {
-                records += usize::from(m.channel.topic == RECORD);
-                raw.push((m.channel.topic.clone(), m.data.into_owned()));
+                let topic = m.channel.topic.as_str();
+                *counts.entry(topic.to_string()).or_insert(0) += 1;
+                if topic == RECORD {
+                    let what = |e: &dyn std::fmt::Display| {
+                        bad(format!("{RECORD} message {}: {e}", series.len()))
+                    };
+                    let s: Sample = if format >= 3 {
+                        Record::decode(&m.data[..]).map_err(|e| what(&e))?.0
+                    } else {
+                        serde_json::from_slice(&m.data).map_err(|e| what(&e))?
+                    };
+                    series.push(&s);
+                } else if format == 1 {
+                    legacy.take(topic, &m.data)?;
+                }
             }
             Err(e) if torn(&e) && !finished => {
                 complete = false;
                 break;
             }
             Err(source) => {
-                return Err(SimError::LogCorrupt {
-                    ticks_read: records,
-                    source,
-                });
+                // Format 1 rebuilds its series at the end: count its ticks instead.
+                let ticks_read = if format == 1 {
+                    counts.get("/joint_state").copied().unwrap_or(0)
+                } else {
+                    series.len()
+                };
+                return Err(SimError::LogCorrupt { ticks_read, source });
             }
-        }
-    }
-    let mut series = Series::default();
-    let mut legacy = legacy::Rows::default();
-    let mut counts = BTreeMap::new();
-    for (topic, data) in &raw {
-        *counts.entry(topic.clone()).or_insert(0) += 1;
-        if topic == RECORD {
-            let what =
-                |e: &dyn std::fmt::Display| bad(format!("{RECORD} message {}: {e}", series.len()));
-            let s: Sample = if format >= 3 {
-                Record::decode(&data[..]).map_err(|e| what(&e))?.0
-            } else {
-                serde_json::from_slice(data).map_err(|e| what(&e))?
-            };
-            series.push(&s);
-        } else if format == 1 {
-            legacy.take(topic, data)?;
         }
     }
     if format == 1 {

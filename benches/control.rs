@@ -45,14 +45,14 @@ fn ct<T: RealField + Copy>() -> ComputedTorque<T> {
     .expect("valid gains")
 }
 
-/// Computed torque with integral action, the triple pole at the natural frequency of the
-/// computed-torque spec, 1 N m limit.
+/// Computed torque with integral action at the simulator's tuned poles, 1 N m limit.
 fn cti<T: RealField + Copy>() -> ComputedTorqueIntegral<T> {
-    let natural_frequency = CtGains::TUNED.natural_frequency;
-    ComputedTorqueIntegral::new(
+    let g = CtGains::TUNED_INTEGRAL;
+    ComputedTorqueIntegral::with_poles(
         FiveBar::default_rig(),
         Assembly::Negative,
-        convert(natural_frequency),
+        convert(g.natural_frequency),
+        convert(g.damping),
         T::one(),
         convert(DT),
     )

@@ -121,8 +121,9 @@ fn main() -> ExitCode {
     }
     println!(
         "\nGains as in the circle example: PD Kp 900, Kd 3.5 (difference); PID Kp 800, Kd 3, Ki 20,000; CT \
-         zeta 1 with a 100 Hz observer;\nCT+I a triple pole at 50 rad/s; adaptive CT wn 50, zeta 1, \
-         the nominal rig as its prior."
+         zeta 1 with a 100 Hz observer;\nCT+I {}; adaptive CT {}, the nominal rig as its prior.",
+        ControllerSpec::COMPUTED_TORQUE_INTEGRAL,
+        ControllerSpec::ADAPTIVE
     );
     ExitCode::SUCCESS
 }

@@ -72,17 +72,39 @@ impl<T: RealField + Copy> ComputedTorqueIntegral<T> {
         limit: T,
         dt: T,
     ) -> Result<Self, Error> {
-        let wn = natural_frequency;
-        let three: T = c(3.0);
+        Self::with_poles(model, assembly, natural_frequency, T::one(), limit, dt)
+    }
+
+    /// A real pole at `-ωn` and a pair `s² + 2ζωn s + ωn²` (`natural_frequency` ωn in rad/s,
+    /// `damping` ζ > 0): `Kp = (1 + 2ζ) ωn²`, `Kd = (1 + 2ζ) ωn`, `Ki = ωn³`, equal on both
+    /// joints. ζ = 1 is [`ComputedTorqueIntegral::new`]'s triple pole; a smaller ζ keeps
+    /// the integral gain with less `Kd` and `Kp`, which carry the rate and angle noise.
+    pub fn with_poles(
+        model: FiveBar<T>,
+        assembly: Assembly,
+        natural_frequency: T,
+        damping: T,
+        limit: T,
+        dt: T,
+    ) -> Result<Self, Error> {
+        check_gains("damping", &Vector2::repeat(damping))?;
+        let (kp, kd, ki) = Self::pole_gains(natural_frequency, damping);
         Self::with_gains(
             model,
             assembly,
-            Vector2::repeat(three * wn * wn),
-            Vector2::repeat(three * wn),
-            Vector2::repeat(wn * wn * wn),
+            Vector2::repeat(kp),
+            Vector2::repeat(kd),
+            Vector2::repeat(ki),
             Vector2::repeat(limit),
             dt,
         )
+    }
+
+    /// `(Kp, Kd, Ki)` of [`ComputedTorqueIntegral::with_poles`]: `((1 + 2ζ) ωn²,
+    /// (1 + 2ζ) ωn, ωn³)`, in 1/s², 1/s and 1/s³.
+    pub fn pole_gains(natural_frequency: T, damping: T) -> (T, T, T) {
+        let (wn, k) = (natural_frequency, T::one() + damping + damping);
+        (k * wn * wn, k * wn, wn * wn * wn)
     }
 
     /// Per-joint gains (`kp` in 1/s², `kd` in 1/s, `ki` in 1/s³), limits (N m) and the
@@ -366,6 +388,36 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
     /// [`FiveBar::base_parameters`]).
     pub fn base_parameters(&self) -> BaseVector<T> {
         self.estimate
+    }
+
+    /// Restores an estimate (e.g. one saved from [`AdaptiveComputedTorque::base_parameters`]),
+    /// so that a learnt law can be stored and resumed. Entries past `set.k()` are ignored
+    /// (kept at zero). Errors: a non-finite entry ([`Error::NonFinite`]), or one outside the
+    /// box `lower..=upper` the update projects onto ([`Error::InvalidParameter`], named
+    /// `"estimate"`): the law could never have reached it.
+    pub fn set_base_parameters(&mut self, estimate: &BaseVector<T>) -> Result<(), Error> {
+        let k = self.set.k();
+        let mut next = BaseVector::zeros();
+        let rows = next
+            .iter_mut()
+            .zip(estimate.iter().zip(self.lower.iter().zip(&self.upper)));
+        for (slot, (&x, (&lo, &hi))) in rows.take(k) {
+            if !x.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "adaptive law's estimate",
+                });
+            }
+            if x < lo || x > hi {
+                return Err(Error::InvalidParameter {
+                    name: "estimate",
+                    expected: "each base parameter within the law's box lower..=upper",
+                    value: to_f64(x),
+                });
+            }
+            *slot = x;
+        }
+        self.estimate = next;
+        Ok(())
     }
 
     /// The prior's base parameters, where [`Controller::reset`] returns.

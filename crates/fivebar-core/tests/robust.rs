@@ -12,8 +12,8 @@ use common::{MIN_MEASURE, Rng, Worst, cases, sample_config, sample_near};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral,
-    ControlOutput, Controller, Encoder, FiveBar, JointPoint, JointState, JointTrajectory, Params,
-    SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
+    ControlOutput, Controller, Encoder, Error, FiveBar, JointPoint, JointState, JointTrajectory,
+    Params, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
 };
 
 /// The paper's control period, s.
@@ -143,6 +143,60 @@ fn rms(e: &[f64], t0: f64, t1: f64) -> f64 {
 /// The integral law's torque is the model's inverse dynamics of
 /// `u = θ̈_d + Kd ė + Kp e + Ki Σ e dt`, the sum kept here independently over the steps
 /// that did not saturate.
+/// `with_poles` puts the roots of `s³ + Kd s² + Kp s + Ki` (the error dynamics with an exact
+/// model) where it says: at `-ωn` and at `-ζωn ± jωn√(1-ζ²)` (or `-ζωn ± ωn√(ζ²-1)`).
+#[test]
+fn integral_law_places_its_poles() {
+    let rig = FiveBar::default_rig();
+    for (wn, zeta) in [(30.0, 1.0), (90.0, 0.5), (60.0, 0.2), (40.0, 1.8)] {
+        let ctl =
+            ComputedTorqueIntegral::with_poles(rig, Assembly::Negative, wn, zeta, 1.0, DT).unwrap();
+        let (kp, kd, ki) = (ctl.ct.kp.x, ctl.ct.kd.x, ctl.ki.x);
+        assert_eq!((kp, kd, ki), (ctl.ct.kp.y, ctl.ct.kd.y, ctl.ki.y));
+        // p(s) for s = a + jb, by hand: s² = (a² - b²) + j 2ab, s³ = s² s.
+        let p = |a: f64, b: f64| {
+            let (s2r, s2i) = (a * a - b * b, 2.0 * a * b);
+            let (s3r, s3i) = (s2r * a - s2i * b, s2r * b + s2i * a);
+            let re = s3r + kd * s2r + kp * a + ki;
+            let im = s3i + kd * s2i + kp * b;
+            (re * re + im * im).sqrt() / (wn * wn * wn)
+        };
+        let disc = 1.0 - zeta * zeta;
+        let pair = if disc >= 0.0 {
+            [
+                (-zeta * wn, wn * disc.sqrt()),
+                (-zeta * wn, -wn * disc.sqrt()),
+            ]
+        } else {
+            let r = wn * (-disc).sqrt();
+            [(-zeta * wn + r, 0.0), (-zeta * wn - r, 0.0)]
+        };
+        for (a, b) in [(-wn, 0.0)].into_iter().chain(pair) {
+            assert!(
+                p(a, b) < 1e-12,
+                "wn {wn}, zeta {zeta}: |p({a} + {b}j)| = {}",
+                p(a, b)
+            );
+        }
+    }
+    let triple = ComputedTorqueIntegral::new(rig, Assembly::Negative, 50.0, 1.0, DT).unwrap();
+    let same = ComputedTorqueIntegral::with_poles(rig, Assembly::Negative, 50.0, 1.0, 1.0, DT);
+    assert_eq!(Ok(triple), same);
+    for zeta in [-0.1, f64::NAN, f64::INFINITY] {
+        let r = ComputedTorqueIntegral::with_poles(rig, Assembly::Negative, 50.0, zeta, 1.0, DT);
+        assert!(
+            matches!(
+                r,
+                Err(Error::InvalidParameter {
+                    name: "damping",
+                    ..
+                })
+            ),
+            "zeta {zeta}: {r:?}"
+        );
+    }
+}
+
 #[test]
 fn integral_law_computes_its_formula() {
     let mut w = Worst::new("CT+I: |tau - inverse dynamics of u| (N m)", 1e-9);
@@ -439,6 +493,35 @@ fn adaptive_learns_a_heavier_plant() {
         );
         assert!(to < 0.5 * from, "{}: {to} vs {from}", a.set.names()[i]);
     }
+    // A fresh law given the learnt estimate resumes where this one is: the same torques
+    // from then on (what pickling a learnt law relies on), unlike a fresh law on the prior.
+    let mut resumed =
+        AdaptiveComputedTorque::new(model, Assembly::Negative, 2500.0, 100.0, 1.0, DT).unwrap();
+    let mut fresh = resumed;
+    resumed.set_base_parameters(&phi).unwrap();
+    assert_eq!(resumed.base_parameters(), phi);
+    let (ea, _) = track(&plant, &mut a, 2.0);
+    let (eb, _) = track(&plant, &mut resumed, 2.0);
+    let (ef, _) = track(&plant, &mut fresh, 2.0);
+    assert_eq!(ea, eb);
+    assert!(rms(&ef, 0.0, 2.0) > 2.0 * rms(&ea, 0.0, 2.0));
+    // An estimate the law could not hold is refused, naming it, and changes nothing.
+    let before = resumed.base_parameters();
+    let mut bad = phi;
+    bad[0] = f64::NAN;
+    assert!(matches!(
+        resumed.set_base_parameters(&bad),
+        Err(Error::NonFinite { .. })
+    ));
+    bad[0] = resumed.upper[0] * 1.5;
+    assert!(matches!(
+        resumed.set_base_parameters(&bad),
+        Err(Error::InvalidParameter {
+            name: "estimate",
+            ..
+        })
+    ));
+    assert_eq!(resumed.base_parameters(), before);
     a.reset();
     assert_eq!(a.base_parameters(), prior);
 }

@@ -15,23 +15,29 @@
 //!   there, so that the zero-order hold costs no half-step delay.
 //! - **How.** A least-squares polynomial of degree [`IdentifyOptions::degree`] (4) through the
 //!   `2m` angles nearest the midpoint (a Savitzky–Golay fit, window [`IdentifyOptions::window`],
-//!   0.1 s by default) gives the angle, rate and acceleration there. Offline, a centred fit
-//!   has no phase lag, and degree 4 keeps the bias on the acceleration below 1e-3 for motion
-//!   under ~3 Hz while averaging the quantization noise over the window.
-//! - **Parallel filtering** (Gautier). The fit is a low-pass filter, and the regressor is
-//!   not linear in the states: the regressor rows computed at every midpoint and the torques
-//!   (`τ[k]` stands at the midpoint of its interval) then go through one and the same
-//!   smoothing kernel (a degree-4 fit over `2m + 1` rows), so both sides of `τ = Y φ` see
-//!   exactly the same filter. That removes what the estimates cannot follow (the hold steps,
-//!   the feedback's response to quantization) from both sides, and keeps the Coulomb columns
-//!   `sign ω` consistent with the torques they explain: filtering only the torques would
-//!   smear each friction step over the window and trade Coulomb for viscous friction (a
-//!   5-10 % bias in simulation). The first and last `2m` intervals, where a window does not
-//!   fit, are dropped, and so is the last torque (its interval has no closing sample).
-//! - **Decimation.** The filtered rows are correlated over the window, so only every
-//!   [`IdentifyOptions::decimate`]-th row is kept (default `m / 4`, which stays above the filter's
-//!   Nyquist rate): the residual is closer to white and the standard deviations less
-//!   optimistic.
+//!   0.05 s by default) gives the angle, rate and acceleration there. Offline, a centred fit
+//!   has no phase lag. The window is short on purpose: the averaging is the next step's job,
+//!   and a long polynomial fit smears the step in acceleration that Coulomb friction makes at
+//!   each reversal, which biased the inertias by 2-3 % at 0.1 s.
+//! - **Parallel filtering** (Gautier). The regressor is not linear in the states, so the
+//!   regressor rows computed at every midpoint and the torques (`τ[k]` stands at the
+//!   midpoint of its interval) go through one and the same zero-phase low-pass filter, so
+//!   that both sides of `τ = Y φ` see exactly the same filter: a windowed-sinc FIR
+//!   (Blackman window, cutoff [`IdentifyOptions::cutoff`], 5 Hz by default, transition band
+//!   half the cutoff, about -74 dB beyond it). That removes what the estimates cannot follow
+//!   from both sides: the hold steps, and the feedback's response to encoder quantization,
+//!   torque chatter far above the motion that a polynomial smoother lets through its
+//!   sidelobes (with a degree-4 smoother instead, the chatter left made the inertias wrong
+//!   by 5-20 % on the rapier plant). It also keeps the Coulomb columns `sign ω` consistent
+//!   with the torques they explain: filtering only the torques would smear each friction
+//!   step and trade Coulomb for viscous friction (a 5-10 % bias in simulation). Motion
+//!   above the cutoff is discarded, not mis-fitted: the identity holds for the filtered
+//!   rows whatever the cutoff. The first and last `m` plus half the filter's intervals,
+//!   where a window does not fit, are dropped, and so is the last torque (its interval has
+//!   no closing sample).
+//! - **Decimation.** The filtered rows are correlated over the filter's length, so only
+//!   every [`IdentifyOptions::decimate`]-th row is kept (default: four rows per cycle of the
+//!   cutoff): the residual is closer to white and the standard deviations less optimistic.
 //!
 //! [`identify_states`] skips all this for exact states (simulation, or states estimated
 //! elsewhere).
@@ -57,12 +63,16 @@ use fivebar_core::{Assembly, BaseSet, BaseVector, Error, FiveBar, MAX_BASE};
 /// How [`identify`] turns a run into equations; see the module docs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IdentifyOptions {
-    /// Length of the Savitzky–Golay window in seconds (default 0.1 s: 40 samples at 400 Hz).
+    /// Length of the Savitzky–Golay window in seconds (default 0.05 s: 20 samples at 400 Hz).
     pub window: f64,
     /// Degree of the local polynomial (default 4; at least 2 for an acceleration).
     pub degree: usize,
-    /// Keep every `decimate`-th filtered row; `None` for the default `max(1, m / 4)` with
-    /// `m` the window's half length in samples.
+    /// Cutoff of the parallel low-pass filter, Hz (default 5 Hz: five times the highest
+    /// harmonic of the designed excitations and of the paper's circle); below half the
+    /// sampling rate. The filter spans `11 / cutoff` seconds.
+    pub cutoff: f64,
+    /// Keep every `decimate`-th filtered row; `None` for the default, four rows per cycle
+    /// of the cutoff (`max(1, ⌊1 / (4 cutoff h)⌋)`, h the sampling step).
     pub decimate: Option<usize>,
     /// Smallest scaled singular value, relative to the largest, that counts as excited
     /// (default 1e-7).
@@ -72,8 +82,9 @@ pub struct IdentifyOptions {
 impl Default for IdentifyOptions {
     fn default() -> Self {
         Self {
-            window: 0.1,
+            window: 0.05,
             degree: 4,
+            cutoff: 5.0,
             decimate: None,
             rank_tolerance: 1e-7,
         }
@@ -368,17 +379,33 @@ pub fn identify_with(
             });
         }
     }
-    // Half window in samples: the fit uses 2m angles, the smoothing 2m + 1 rows.
+    let cycles = options.cutoff * h;
+    if !(cycles.is_finite() && cycles > 0.0 && cycles < 0.5) {
+        return Err(IdentifyError::InvalidOption {
+            name: "cutoff",
+            reason: "must be a frequency > 0 below half the sampling rate",
+        });
+    }
+    // Half window in samples: the fit uses 2m angles.
     let m = ((options.window / h / 2.0).round() as usize).max(options.degree.div_ceil(2) + 1);
-    let decimate = options.decimate.unwrap_or((m / 4).max(1));
+    // Half length of the low-pass filter (2f + 1 taps): a Blackman window's transition band
+    // is about 5.5 / taps cycles per sample, half the cutoff here.
+    let f = (FILTER_SPAN / cycles / 2.0).round() as usize;
+    let decimate = options
+        .decimate
+        .unwrap_or(((0.25 / cycles).floor() as usize).max(1));
     // Intervals k with m <= k and k + m <= n - 2 have a state estimate; of those, the ones
-    // m away from either end have a full smoothing window.
-    let usable = (n - 1).saturating_sub(4 * m);
+    // f away from either end have a full filter.
+    // Saturating: a tiny cutoff or a huge window asks for more samples than exist.
+    let ends = m.saturating_add(f).saturating_mul(2);
+    let usable = (n - 1).saturating_sub(ends);
     let need_rows = set.k();
     if usable.div_ceil(decimate) < need_rows {
         return Err(IdentifyError::TooFewSamples {
             got: n,
-            need: 4 * m + 1 + need_rows * decimate,
+            need: ends
+                .saturating_add(1)
+                .saturating_add(need_rows.saturating_mul(decimate)),
         });
     }
     let fit = SavGol::new(options.degree, m);
@@ -401,17 +428,18 @@ pub fn identify_with(
         }
     });
     let (ys, taus) = equations(rows, model, assembly, set)?;
-    // Parallel filtering: the same smoothing kernel on the regressor's rows and the torques.
+    // Parallel filtering: the same low-pass filter on the regressor's rows and the torques.
+    let kernel = lowpass(cycles, f);
     let (mut fy, mut ft) = (Vec::new(), Vec::new());
-    for i in (m..ys.len() - m).step_by(decimate) {
+    for i in (f..ys.len().saturating_sub(f)).step_by(decimate) {
         let mut y = [0.0; 2 * MAX_BASE];
         let mut t = Vector2::zeros();
-        for (j, w) in fit.torque.iter().enumerate() {
-            let src = &ys[i + j - m];
+        for (j, w) in kernel.iter().enumerate() {
+            let src = &ys[i + j - f];
             for (a, b) in y.iter_mut().zip(src) {
                 *a += w * b;
             }
-            t += taus[i + j - m] * *w;
+            t += taus[i + j - f] * *w;
         }
         fy.push(y);
         ft.push(t);
@@ -419,20 +447,42 @@ pub fn identify_with(
     solve(&fy, &ft, model, set, options)
 }
 
-/// Savitzky–Golay weights: for the angles at offsets `(j - m + 1/2)`, j = 0..2m (in steps,
-/// the centre at the hold midpoint), the value, first and second derivative (per step);
-/// for the torques at offsets `j - m`, j = 0..=2m, the value.
+/// Length of the parallel filter in cycles of its cutoff: 11 gives a Blackman window's
+/// transition band (5.5 / taps) of half the cutoff.
+const FILTER_SPAN: f64 = 11.0;
+
+/// Windowed-sinc low-pass (Blackman window), cutoff `fc` in cycles per sample, `2 half + 1`
+/// taps, symmetric (zero phase about the centre tap), unit gain at DC.
+fn lowpass(fc: f64, half: usize) -> Vec<f64> {
+    use std::f64::consts::PI;
+    let n = (2 * half).max(1) as f64;
+    let mut w: Vec<f64> = (0..=2 * half)
+        .map(|j| {
+            let x = j as f64 - half as f64;
+            let sinc = if x == 0.0 {
+                2.0 * fc
+            } else {
+                (2.0 * PI * fc * x).sin() / (PI * x)
+            };
+            let a = 2.0 * PI * j as f64 / n;
+            sinc * (0.42 - 0.5 * a.cos() + 0.08 * (2.0 * a).cos())
+        })
+        .collect();
+    let sum: f64 = w.iter().sum();
+    w.iter_mut().for_each(|x| *x /= sum);
+    w
+}
+
+/// Savitzky–Golay weights for the angles at offsets `(j - m + 1/2)`, j = 0..2m (in steps,
+/// the centre at the hold midpoint): the value, first and second derivative (per step).
 struct SavGol {
     angle: Vec<[f64; 3]>,
-    torque: Vec<f64>,
 }
 
 impl SavGol {
     fn new(degree: usize, m: usize) -> Self {
         let xa: Vec<f64> = (0..2 * m).map(|j| j as f64 - m as f64 + 0.5).collect();
-        let xt: Vec<f64> = (0..=2 * m).map(|j| j as f64 - m as f64).collect();
         let pa = Self::projector(&xa, degree, m as f64);
-        let pt = Self::projector(&xt, degree, m as f64);
         let s = m as f64;
         Self {
             // Row d of the projector gives the coefficient of (x/s)^d: the d-th derivative at
@@ -440,7 +490,6 @@ impl SavGol {
             angle: (0..xa.len())
                 .map(|j| [pa[(0, j)], pa[(1, j)] / s, 2.0 * pa[(2, j)] / (s * s)])
                 .collect(),
-            torque: (0..xt.len()).map(|j| pt[(0, j)]).collect(),
         }
     }
 

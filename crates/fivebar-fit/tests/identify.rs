@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 use common::{Rng, random_params};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{Assembly, Error, FiveBar, Params};
-use fivebar_fit::{IdentifyError, identify, identify_states};
+use fivebar_fit::{IdentifyError, IdentifyOptions, identify, identify_states, identify_with};
 
 /// A smooth multi-sine joint motion about a centre: `θ = θ0 + Σ a_i sin(2π f_i t + p_i)` per
 /// joint, with its exact rate and acceleration.
@@ -280,7 +280,8 @@ fn simulated_run_identifies_the_rig() {
     }
 }
 
-/// A 2 s run at 400 Hz (exact angles and torques): rig, assembly, t, theta, tau.
+/// A 4 s run at 400 Hz (exact angles and torques): rig, assembly, t, theta, tau. Long
+/// enough for the default filters (2.2 s of parallel filter, plus the window).
 type SmallRun = (
     FiveBar<f64>,
     Assembly,
@@ -291,9 +292,9 @@ type SmallRun = (
 
 fn small_run() -> SmallRun {
     let mut rng = Rng::new(83);
-    let (rig, asm, motion) = rig_and_motion(&mut rng, 2.0);
+    let (rig, asm, motion) = rig_and_motion(&mut rng, 4.0);
     let (mut t, mut th, mut tau) = (vec![], vec![], vec![]);
-    for k in 0..800 {
+    for k in 0..1600 {
         let tk = k as f64 / 400.0;
         let (x, w, a) = motion.at(tk);
         let q = rig.forward_kinematics(x, asm).unwrap();
@@ -319,13 +320,13 @@ fn bad_input_gives_each_error() {
     );
     assert!(e.to_string().contains("too few samples"));
 
-    let e = identify(&t, &th[..799], &tau, &rig, asm, true).unwrap_err();
+    let e = identify(&t, &th[..1599], &tau, &rig, asm, true).unwrap_err();
     assert_eq!(
         e,
         IdentifyError::LengthMismatch {
             what: "theta",
-            len: 799,
-            expected: 800
+            len: 1599,
+            expected: 1600
         }
     );
     let e = identify(&t, &th, &tau[1..], &rig, asm, true).unwrap_err();
@@ -456,4 +457,67 @@ fn bad_input_gives_each_error() {
             row: 3
         }
     );
+}
+
+/// Options that cannot work are refused by name; sizes that ask for more samples than the run
+/// has (a huge window, a tiny cutoff) are too few samples, never an overflow.
+#[test]
+fn bad_options_are_named() {
+    let (rig, asm, t, th, tau) = small_run();
+    let run = |o: IdentifyOptions| identify_with(&t, &th, &tau, &rig, asm, true, &o);
+    let d = IdentifyOptions::default();
+    assert!(run(d).is_ok());
+    // 400 Hz: the cutoff must stay below 200 Hz.
+    for (name, o) in [
+        ("cutoff", IdentifyOptions { cutoff: 0.0, ..d }),
+        ("cutoff", IdentifyOptions { cutoff: -1.0, ..d }),
+        (
+            "cutoff",
+            IdentifyOptions {
+                cutoff: f64::NAN,
+                ..d
+            },
+        ),
+        ("cutoff", IdentifyOptions { cutoff: 200.0, ..d }),
+        ("window", IdentifyOptions { window: 0.0, ..d }),
+        ("degree", IdentifyOptions { degree: 1, ..d }),
+        (
+            "decimate",
+            IdentifyOptions {
+                decimate: Some(0),
+                ..d
+            },
+        ),
+        (
+            "rank_tolerance",
+            IdentifyOptions {
+                rank_tolerance: f64::INFINITY,
+                ..d
+            },
+        ),
+    ] {
+        match run(o) {
+            Err(IdentifyError::InvalidOption { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    for o in [
+        IdentifyOptions {
+            cutoff: 1e-300,
+            ..d
+        },
+        IdentifyOptions { window: 1e300, ..d },
+        IdentifyOptions {
+            decimate: Some(usize::MAX),
+            ..d
+        },
+    ] {
+        let e = run(o).unwrap_err();
+        assert!(
+            matches!(e, IdentifyError::TooFewSamples { got: 1600, .. }),
+            "{o:?}: {e}"
+        );
+    }
+    // Just below Nyquist is a valid, if useless, filter.
+    assert!(run(IdentifyOptions { cutoff: 199.0, ..d }).is_ok());
 }

@@ -6,7 +6,7 @@ use fivebar_core::{
     JointState, Pd, TrackingObserver,
 };
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 pub(crate) use crate::convert::tuple2;
@@ -662,23 +662,19 @@ PyAdaptiveComputedTorque {
         )
     }
 
-    /// Pickles the settings. The core offers no way to set an estimate, so a controller
-    /// whose estimate has moved from the prior refuses to pickle rather than lose it.
+    /// Pickles the settings and the current estimate, which `__setstate__` restores: a
+    /// learnt law resumes where it was.
     #[allow(clippy::type_complexity)]
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(
         Bound<'py, PyAny>,
         (PyFiveBar, (f64, f64), (f64, f64), (f64, f64), i8, f64, bool),
+        Vec<f64>,
     )> {
         let me = slf.borrow();
-        if me.inner.base_parameters() != me.inner.prior_parameters() {
-            return Err(PyTypeError::new_err(
-                "cannot pickle an AdaptiveComputedTorque whose estimate has moved from its \
-                 prior: the estimate cannot be restored (reset() first, or pickle \
-                 base_parameters separately)",
-            ));
-        }
+        let k = me.inner.set.k();
+        let estimate = me.inner.base_parameters().iter().take(k).copied().collect();
         Ok((
             slf.get_type().into_any(),
             (
@@ -690,6 +686,24 @@ PyAdaptiveComputedTorque {
                 me.inner.dt,
                 me.friction(),
             ),
+            estimate,
         ))
+    }
+
+    /// Restores an estimate of the K base parameters (what `__reduce__` saved). ValueError
+    /// for a wrong length, a non-finite value or one outside the law's projection box.
+    fn __setstate__(&mut self, py: Python<'_>, state: Vec<f64>) -> PyResult<()> {
+        let k = self.inner.set.k();
+        if state.len() != k {
+            return Err(PyValueError::new_err(format!(
+                "AdaptiveComputedTorque state: expected {k} base parameters, got {}",
+                state.len()
+            )));
+        }
+        let mut phi = fivebar_core::BaseVector::zeros();
+        phi.iter_mut().zip(&state).for_each(|(x, v)| *x = *v);
+        self.inner
+            .set_base_parameters(&phi)
+            .map_err(|e| simple(py, e, "AdaptiveComputedTorque state"))
     }
 }

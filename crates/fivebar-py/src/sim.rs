@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
-use fivebar_core::FiveBar;
+use fivebar_core::{ComputedTorqueIntegral, FiveBar};
 use fivebar_sim::log::read_log;
 use fivebar_sim::record::{COLUMNS, Kind, Stored, Values};
 use fivebar_sim::{
@@ -34,11 +34,6 @@ pub(crate) struct PyPdGains {
 fn pd_default() -> (f64, f64, f64) {
     let PdGains { kp, kd, ki } = PdGains::TUNED;
     (kp, kd, ki)
-}
-
-/// The simulator's tuned computed-torque outer loop.
-fn ct_default() -> (f64, f64) {
-    (CtGains::TUNED.natural_frequency, CtGains::TUNED.damping)
 }
 
 crate::pymethods_with_getters! {
@@ -132,6 +127,26 @@ impl CtLaw {
         }
     }
 
+    /// The simulator's tuned gains for this law, the defaults of `ComputedTorqueGains`.
+    fn tuned(self) -> CtGains {
+        match self {
+            Self::Integral => CtGains::TUNED_INTEGRAL,
+            Self::Plain | Self::Adaptive => CtGains::TUNED,
+        }
+    }
+
+    /// The outer loop's `(Kp, Kd)` for these gains, 1/s² and 1/s.
+    fn kp_kd(self, g: CtGains) -> (f64, f64) {
+        match self {
+            Self::Integral => {
+                let (kp, kd, _) =
+                    ComputedTorqueIntegral::<f64>::pole_gains(g.natural_frequency, g.damping);
+                (kp, kd)
+            }
+            Self::Plain | Self::Adaptive => (g.kp(), g.kd()),
+        }
+    }
+
     fn spec(self, g: CtGains) -> ControllerSpec {
         match self {
             Self::Plain => ControllerSpec::ComputedTorque(g),
@@ -147,12 +162,12 @@ PyCtGains {
     natural_frequency -> f64 = |s| s.natural_frequency;
     /// Damping ratio (1 = critical).
     damping -> f64 = |s| s.damping;
-    /// Outer-loop stiffness wn^2, 1/s^2.
-    kp -> f64 = |s| s.natural_frequency * s.natural_frequency;
-    /// Outer-loop damping 2 damping wn, 1/s.
-    kd -> f64 = |s| 2.0 * s.damping * s.natural_frequency;
-    /// The law: "computed_torque", "integral" (outer-loop integral action, a triple pole at
-    /// the natural frequency; the damping is not used) or "adaptive" (base parameters
+    /// Outer-loop stiffness, 1/s^2: wn^2 ((1 + 2 damping) wn^2 for "integral").
+    kp -> f64 = |s| s.law.kp_kd(s.gains()).0;
+    /// Outer-loop damping, 1/s: 2 damping wn ((1 + 2 damping) wn for "integral").
+    kd -> f64 = |s| s.law.kp_kd(s.gains()).1;
+    /// The law: "computed_torque", "integral" (outer-loop integral action, a real pole at
+    /// -wn and the pair s^2 + 2 damping wn s + wn^2) or "adaptive" (base parameters
     /// estimated online, the scenario's model as the prior).
     law -> &'static str = |s| s.law.key();
     /// "CT", "CT+I" or "Adaptive CT".
@@ -166,11 +181,12 @@ PyCtGains {
         damping: Option<f64>,
         law: &str,
     ) -> PyResult<Self> {
-        let (dw, dz) = ct_default();
+        let law = CtLaw::parse(law)?;
+        let tuned = law.tuned();
         let g = Self {
-            natural_frequency: natural_frequency.unwrap_or(dw),
-            damping: damping.unwrap_or(dz),
-            law: CtLaw::parse(law)?,
+            natural_frequency: natural_frequency.unwrap_or(tuned.natural_frequency),
+            damping: damping.unwrap_or(tuned.damping),
+            law,
         };
         for (name, v) in [
             ("natural_frequency", g.natural_frequency),
@@ -186,13 +202,17 @@ PyCtGains {
                 ));
             }
         }
-        // The gains the law runs on, Kp = wn^2 and Kd = 2 damping wn, must be finite too.
-        if !(g.kp().is_finite() && g.kd().is_finite()) {
+        // The gains the law runs on (Kp, Kd: see their getters) must be finite too.
+        let ki = match g.law {
+            CtLaw::Integral => ComputedTorqueIntegral::pole_gains(g.natural_frequency, g.damping).2,
+            CtLaw::Plain | CtLaw::Adaptive => 0.0,
+        };
+        if !(g.kp().is_finite() && g.kd().is_finite() && ki.is_finite()) {
             return Err(invalid(
                 py,
                 "ComputedTorqueGains",
                 "natural_frequency",
-                "a value with finite kp = natural_frequency^2 and kd = 2 damping natural_frequency",
+                "a value with finite gains kp, kd (and ki = natural_frequency^3 for \"integral\")",
                 g.natural_frequency,
             ));
         }
@@ -224,11 +244,15 @@ PyCtGains {
 }
 
 impl PyCtGains {
-    fn spec(&self) -> ControllerSpec {
-        self.law.spec(CtGains {
+    fn gains(&self) -> CtGains {
+        CtGains {
             natural_frequency: self.natural_frequency,
             damping: self.damping,
-        })
+        }
+    }
+
+    fn spec(&self) -> ControllerSpec {
+        self.law.spec(self.gains())
     }
 }
 

@@ -153,14 +153,38 @@ def test_adaptive_learns_a_payload(gravity_rig, traj):
     np.testing.assert_array_equal(ad.base_parameters, prior)
 
 
-def test_adaptive_pickle_only_with_the_prior(gravity_rig, traj):
+def test_adaptive_pickle_keeps_the_estimate(gravity_rig, traj):
     ad = fivebar.AdaptiveComputedTorque(gravity_rig, kp=(1600.0, 2000.0), kd=80.0, limit=LIMIT)
     back = pickle.loads(pickle.dumps(ad))
     assert back == ad and back.kp == (1600.0, 2000.0)
-    run_closed_loop(ad, gravity_rig.replace(payload=0.1), traj, 2.0)
+    plant = gravity_rig.replace(payload=0.1)
+    run_closed_loop(ad, plant, traj, 2.0)
     assert np.any(ad.base_parameters != ad.prior_parameters)
-    with pytest.raises(TypeError, match="estimate"):
-        pickle.dumps(ad)
+    back = pickle.loads(pickle.dumps(ad))
+    assert back == ad
+    np.testing.assert_array_equal(back.base_parameters, ad.base_parameters)
+    np.testing.assert_array_equal(back.prior_parameters, ad.prior_parameters)
+    # The restored law resumes where the learnt one is: the same torques from then on, and
+    # not those of a law back on its prior.
+    fresh = pickle.loads(pickle.dumps(ad))
+    fresh.reset()
+    th, om, al = traj.sample(3.0)
+    steps = [law.step(th, om, th, om, al).torque for law in (ad, back, fresh)]
+    np.testing.assert_array_equal(steps[0], steps[1])
+    assert np.any(steps[0] != steps[2])
+
+
+def test_adaptive_state_is_checked(gravity_rig):
+    ad = fivebar.AdaptiveComputedTorque(gravity_rig)
+    k = len(ad.base_names)
+    state = list(ad.prior_parameters)
+    with pytest.raises(ValueError, match=f"expected {k} base parameters"):
+        ad.__setstate__(state[:-1])
+    with pytest.raises(fivebar.NonFiniteError):
+        ad.__setstate__([np.nan] + state[1:])
+    with pytest.raises(fivebar.InvalidParameterError, match="estimate"):
+        ad.__setstate__([1e3 * abs(state[0]) + 1.0] + state[1:])
+    np.testing.assert_array_equal(ad.base_parameters, ad.prior_parameters)
 
 
 def test_adaptive_errors(gravity_rig):

@@ -114,9 +114,10 @@ class Row:
 
 
 def _samples():
-    """A run's worth of consistent samples: a circle in joint space and its torques."""
-    path = fivebar.JointTrajectory(FB, fivebar.Circle.paper(2.0))
-    t = np.arange(0.0, 2.0, 0.0025)
+    """A run's worth of consistent samples: a circle in joint space and its torques (4 s:
+    identify's filters span 2.2 s)."""
+    path = fivebar.JointTrajectory(FB, fivebar.Circle.paper(4.0))
+    t = np.arange(0.0, 4.0, 0.0025)
     theta, omega, alpha = path.sample(t)
     return t, theta, FB.inverse_dynamics(theta, omega, alpha)
 

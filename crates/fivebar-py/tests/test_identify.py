@@ -119,8 +119,8 @@ def test_identify_without_friction_takes_the_models(truth, run):
 def test_identify_takes_lists(truth, run):
     """Plain lists convert like arrays; the result does not depend on the container."""
     _, (t, theta, tau) = run
-    a = fivebar.identify(t[:800], theta[:800], tau[:800], truth)
-    b = fivebar.identify(list(t[:800]), theta[:800].tolist(), tau[:800].tolist(), truth)
+    a = fivebar.identify(t[:1600], theta[:1600], tau[:1600], truth)
+    b = fivebar.identify(list(t[:1600]), theta[:1600].tolist(), tau[:1600].tolist(), truth)
     np.testing.assert_array_equal(a.base_parameters, b.base_parameters)
 
 

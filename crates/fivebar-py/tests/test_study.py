@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import fivebar
@@ -110,6 +111,22 @@ def test_new_controller_kinds_round_trip(kind, name):
     assert fivebar.Scenario(**s.as_dict()) == s
     # Different laws with equal gains are different controllers.
     assert s != s.replace(controller=fivebar.ComputedTorqueGains(40.0, 0.8))
+
+
+def test_integral_gains_are_its_poles():
+    # The string kind and the gains object's defaults are the same tuned law.
+    g = fivebar.Scenario.circle("computed_torque_integral", 1).controller
+    assert g == fivebar.ComputedTorqueGains(law="integral")
+    assert g.law == "integral" and g.damping < 1.0
+    # Its gains put the roots of s^3 + kd s^2 + kp s + ki at -wn and at the pair of wn, zeta.
+    wn, z = g.natural_frequency, g.damping
+    ki = wn**3
+    roots = np.roots([1.0, g.kd, g.kp, ki])
+    pair = np.roots([1.0, 2.0 * z * wn, wn * wn])
+    want = np.sort_complex(np.concatenate([[-wn], pair]))
+    np.testing.assert_allclose(np.sort_complex(roots), want, rtol=1e-9)
+    plain = fivebar.ComputedTorqueGains(wn, z)
+    assert (plain.kp, plain.kd) == (wn * wn, 2.0 * z * wn)
 
 
 def test_impedance_kind_round_trips():

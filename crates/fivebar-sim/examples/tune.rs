@@ -7,7 +7,7 @@
 //!
 //! `cargo run -p fivebar-sim --release --example tune`
 
-use fivebar_sim::{ControllerSpec, CtGains, PdGains, Scenario, VelocityEstimate, run};
+use fivebar_sim::{ControllerSpec, CtGains, PdGains, Scenario, VelocityEstimate, mismatch, run};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -189,5 +189,63 @@ fn main() {
         .collect();
     let cols: Vec<String> = zetas.iter().map(|z| format!("zeta {z}")).collect();
     table("Computed torque (observer 100 Hz, lead 0.5)", &rows, &cols);
+
+    // Integral action is for a wrong model, so its pole is tuned on the mismatch study's
+    // model-error rows (nominal model, unknown plant) as well as on the exact one.
+    let changes = [
+        "exact model (the paper's experiment)",
+        "payload 0.2 kg at P, unknown",
+        "payload 0.2 kg + distal links +20 %",
+        "all links -20 %",
+        "viscous friction 0.02 N m s/rad, unknown",
+        "Coulomb friction 0.03 N m, unknown",
+    ];
+    let integral = |natural_frequency: f64, damping: f64| {
+        ControllerSpec::ComputedTorqueIntegral(CtGains {
+            natural_frequency,
+            damping,
+        })
+    };
+    let poles = [
+        (50.0, 1.0),
+        (60.0, 1.0),
+        (70.0, 1.0),
+        (80.0, 1.0),
+        (70.0, 0.7),
+        (80.0, 0.7),
+        (90.0, 0.7),
+        (80.0, 0.5),
+        (90.0, 0.5),
+        (100.0, 0.5),
+        (90.0, 0.4),
+        (100.0, 0.4),
+        (110.0, 0.5),
+    ];
+    let laws: Vec<(String, ControllerSpec)> = poles
+        .iter()
+        .map(|&(wn, z)| (format!("CT+I wn {wn}, zeta {z}"), integral(wn, z)))
+        .chain([("PID".to_string(), ControllerSpec::PID)])
+        .collect();
+    let rows: Vec<(String, Vec<Scenario>)> = laws
+        .iter()
+        .map(|(name, law)| {
+            let v = changes
+                .iter()
+                .filter_map(|c| mismatch::row(c))
+                .map(|change| {
+                    let mut s = base(*law);
+                    change(&mut s);
+                    s
+                })
+                .collect();
+            (name.clone(), v)
+        })
+        .collect();
+    let cols: Vec<String> = changes.iter().map(|c| c.to_string()).collect();
+    table(
+        "Computed torque with integral action (poles at -wn and s² + 2 zeta wn s + wn²), nominal model",
+        &rows,
+        &cols,
+    );
     print_tables(&tables);
 }

@@ -550,10 +550,11 @@ fn make_controller(
             g.damping,
             s.torque_limit,
         )?),
-        ControllerSpec::ComputedTorqueIntegral(g) => Box::new(ComputedTorqueIntegral::new(
+        ControllerSpec::ComputedTorqueIntegral(g) => Box::new(ComputedTorqueIntegral::with_poles(
             *model,
             assembly,
             g.natural_frequency,
+            g.damping,
             s.torque_limit,
             dt,
         )?),

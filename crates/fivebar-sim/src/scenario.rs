@@ -85,6 +85,16 @@ impl CtGains {
         damping: 1.0,
     };
 
+    /// Computed torque with integral action as tuned on the default rig's plant against the
+    /// mismatch study's model errors (crate docs, "Gains"): a real pole at -ωn and a pair
+    /// at ωn = 90 rad/s, ζ = 0.5. Stiffer than [`CtGains::TUNED`]: its integral gain, not
+    /// its feedback, is what a wrong model needs; the low ζ keeps `Kp` and `Kd`, which carry
+    /// the encoder noise, down.
+    pub const TUNED_INTEGRAL: Self = Self {
+        natural_frequency: 90.0,
+        damping: 0.5,
+    };
+
     /// `Kp = ωn²`, 1/s².
     pub fn kp(&self) -> f64 {
         self.natural_frequency * self.natural_frequency
@@ -128,8 +138,8 @@ pub enum ControllerSpec {
     /// D (ṗ_d - ṗ)`, `τ = Jᵀ F` plus the chosen compensation, on the scenario's `model`.
     Impedance(ImpedanceGains),
     /// Computed torque with integral action on the outer loop and anti-windup
-    /// (`fivebar_core::ComputedTorqueIntegral`), a triple pole at the natural frequency;
-    /// the gains' damping is not used.
+    /// (`fivebar_core::ComputedTorqueIntegral::with_poles`): a real pole at `-ωn` and the
+    /// pair `s² + 2ζωn s + ωn²` (ζ = 1: a triple pole).
     ComputedTorqueIntegral(CtGains),
     /// Adaptive computed torque (`fivebar_core::AdaptiveComputedTorque`): the scenario's
     /// `model` is its prior, the base parameters, friction included, are estimated online.
@@ -145,8 +155,9 @@ impl ControllerSpec {
     pub const COMPUTED_TORQUE: Self = Self::ComputedTorque(CtGains::TUNED);
     /// [`ImpedanceGains::STIFF`].
     pub const IMPEDANCE: Self = Self::Impedance(ImpedanceGains::STIFF);
-    /// Integral computed torque with a triple pole at [`CtGains::TUNED`]'s ωn.
-    pub const COMPUTED_TORQUE_INTEGRAL: Self = Self::ComputedTorqueIntegral(CtGains::TUNED);
+    /// [`CtGains::TUNED_INTEGRAL`].
+    pub const COMPUTED_TORQUE_INTEGRAL: Self =
+        Self::ComputedTorqueIntegral(CtGains::TUNED_INTEGRAL);
     /// Adaptive computed torque with [`CtGains::TUNED`]'s outer loop.
     pub const ADAPTIVE: Self = Self::AdaptiveComputedTorque(CtGains::TUNED);
 
@@ -175,9 +186,11 @@ impl std::fmt::Display for ControllerSpec {
             Self::ComputedTorque(g) | Self::AdaptiveComputedTorque(g) => {
                 write!(f, "wn {} rad/s, zeta {}", g.natural_frequency, g.damping)
             }
-            Self::ComputedTorqueIntegral(g) => {
-                write!(f, "triple pole at {} rad/s", g.natural_frequency)
-            }
+            Self::ComputedTorqueIntegral(g) => write!(
+                f,
+                "poles at -wn and wn {} rad/s, zeta {}",
+                g.natural_frequency, g.damping
+            ),
             Self::Impedance(g) => write!(
                 f,
                 "K {:?} N/m, D {:?} N s/m, {:?}",

@@ -97,10 +97,10 @@ fn logged_excitation_identifies_the_plant_and_identified_ct_beats_nominal_ct() {
             100.0 * (got - want) / want
         );
     }
-    // The residual is mostly the feedback's response to quantisation (13-17 % here and in
-    // the identify example); the nominal model's error alone gives over 40 % on the circle.
+    // The parallel low-pass leaves about 1 % (the identify example: 0.9 %); a polynomial
+    // smoother let the feedback's response to quantisation through, 13-17 %.
     assert!(
-        id.relative_residual < 0.3,
+        id.relative_residual < 0.03,
         "residual {}",
         id.relative_residual
     );
@@ -125,9 +125,9 @@ fn logged_excitation_identifies_the_plant_and_identified_ct_beats_nominal_ct() {
         on_identified < on_nominal,
         "identified CT {on_identified} mm is no better than nominal CT {on_nominal} mm"
     );
-    // The target is 1.5x the exact model's; bound with margin.
+    // The target: within 1.5x of the exact model's (the identify example: 0.93x).
     assert!(
-        on_identified < 2.0 * on_exact,
+        on_identified < 1.5 * on_exact,
         "identified CT {on_identified} mm against exact CT {on_exact} mm"
     );
 }

@@ -221,8 +221,8 @@ fn rms(cells: &[Option<Cell>], i: usize) -> f64 {
 /// "payload 0.2 kg at P, unknown": each figure within ±20 %, and the prose's orderings:
 /// computed torque on the nominal model 13-67x worse than on the exact model, and worse
 /// than PD; ωn 100 buys most of it back (under half the error) for more torque; integral
-/// action at least 5x better than plain CT but not better than PID with a payload;
-/// identified CT at least 1.5x better than PID.
+/// action at least 5x better than plain CT and better than PID; identified CT within 1.5x
+/// of CT on the exact model and at least 1.5x better than PID.
 #[test]
 fn mismatch_payload_as_in_the_readme() {
     let c = mismatch_row(
@@ -249,12 +249,16 @@ fn mismatch_payload_as_in_the_readme() {
         c[3].unwrap().peak > c[2].unwrap().peak,
         "wn 100 takes more torque"
     );
-    // Integral action at least 5x better than plain CT, but not better than PID here.
+    // Integral action at least 5x better than plain CT, and better than PID.
     assert!(
-        cti < ct50 / 5.0 && cti > pid,
+        cti < ct50 / 5.0 && cti < pid,
         "CT+I {cti}, CT {ct50}, PID {pid}"
     );
-    // Identified CT at least 1.5x better than PID.
+    // Identified CT within 1.5x of the exact model's, at least 1.5x better than PID.
+    assert!(
+        id < 1.5 * exact,
+        "identified CT {id} against exact CT {exact}"
+    );
     assert!(id < pid / 1.5, "identified CT {id} against PID {pid}");
 }
 

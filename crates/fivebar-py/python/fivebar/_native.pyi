@@ -735,10 +735,12 @@ class PdGains:
 class ComputedTorqueGains:
     """Computed-torque gains for a :class:`Scenario`: outer-loop natural frequency (rad/s)
     and damping ratio, ``kp = wn^2``, ``kd = 2 damping wn``. Defaults: the simulator's
-    tuned values. ``law`` picks the law they drive: ``"computed_torque"`` (default),
-    ``"integral"`` (outer-loop integral action with anti-windup, a triple pole at the
-    natural frequency: the damping is not used) or ``"adaptive"`` (adaptive computed
-    torque, the scenario's model as its prior)."""
+    tuned values for the law (50 rad/s and 1; 90 rad/s and 0.5 for ``"integral"``).
+    ``law`` picks the law they drive: ``"computed_torque"`` (default), ``"integral"``
+    (outer-loop integral action with anti-windup, a real pole at ``-wn`` and the pair
+    ``s^2 + 2 damping wn s + wn^2``: ``kp = (1 + 2 damping) wn^2``, ``kd = (1 + 2 damping)
+    wn``, ``ki = wn^3``) or ``"adaptive"`` (adaptive computed torque, the scenario's model
+    as its prior)."""
 
     def __new__(
         cls,
@@ -754,10 +756,12 @@ class ComputedTorqueGains:
         """Damping ratio."""
     @property
     def kp(self) -> float:
-        """``natural_frequency**2``, 1/s^2."""
+        """``natural_frequency**2`` (``(1 + 2 damping) natural_frequency**2`` for
+        ``"integral"``), 1/s^2."""
     @property
     def kd(self) -> float:
-        """``2 * damping * natural_frequency``, 1/s."""
+        """``2 * damping * natural_frequency`` (``(1 + 2 damping) natural_frequency`` for
+        ``"integral"``), 1/s."""
     @property
     def law(self) -> str:
         """``"computed_torque"``, ``"integral"`` or ``"adaptive"``."""
@@ -977,7 +981,9 @@ def identify(
     ``t`` (N,) s, uniform (the control instants); ``theta_a`` (N, 2) rad as the encoders
     read them (unwrapped, quantized); ``tau`` (N, 2) N m the motors applied, ``tau[k]``
     held from ``t[k]`` to ``t[k+1]``. Rates and accelerations are estimated offline (a
-    centred Savitzky-Golay fit, 0.1 s window) and the regressor and torques filtered alike.
+    centred Savitzky-Golay fit, 0.05 s window) and the regressor and torques go through
+    the same zero-phase 5 Hz low-pass filter, which spans 2.2 s: a run needs a few seconds
+    more than that.
     ``model`` gives the geometry and gravity (and the friction, taken as known, when
     ``friction`` is False); ``assembly`` is the run's assembly mode. Runs with the GIL
     released.
@@ -1245,8 +1251,7 @@ class AdaptiveComputedTorque:
     error, within a box about the prior, held while a motor saturates or the motion is
     still. Outer loop ``kp`` (1/s^2), ``kd`` (1/s) and ``limit`` (N m), numbers or pairs;
     ``dt`` the control period, s; ``friction`` whether friction is estimated too (else
-    the prior's). Picklable while its estimate is the prior's (the estimate itself cannot
-    be restored: pickling a controller that has learnt raises ``TypeError``).
+    the prior's). Picklable with its current estimate: a learnt law resumes where it was.
 
     Raises :class:`InvalidParameterError` for bad gains, limit or period.
     """
@@ -1302,6 +1307,11 @@ class AdaptiveComputedTorque:
     @property
     def dt(self) -> float:
         """Control period, s."""
+    def __setstate__(self, state: Sequence[float], /) -> None:
+        """Restores an estimate of the K base parameters (what pickling saved).
+
+        Raises ValueError for a wrong length, :class:`NonFiniteError` for a non-finite
+        value and :class:`InvalidParameterError` for one outside the law's box."""
     def __eq__(self, other: object, /) -> bool: ...
 
 # ----------------------------------------------------------------------------- homing

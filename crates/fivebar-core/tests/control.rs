@@ -6,68 +6,16 @@ mod common;
 
 use std::f64::consts::PI;
 
-use common::{MIN_MEASURE, Rng, Worst, cases, sample_config, sample_near};
+use common::{
+    MIN_MEASURE, Rng, Worst, cases, check_output, rk4, sample_config, sample_near, wild_angles,
+    wild2,
+};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
-    Assembly, Circle, ComputedTorque, ControlOutput, Controller, Encoder, Error, FiveBar,
-    JointPoint, JointState, JointTrajectory, Pd, SingularityKind, TaskTrajectory, TrackingObserver,
-    WorkingMode, wrap_angle,
+    Assembly, Circle, ComputedTorque, Controller, Encoder, Error, FiveBar, JointPoint, JointState,
+    JointTrajectory, Pd, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
+    wrap_angle,
 };
-
-/// A value from one of several regimes: ordinary, large, huge, tiny.
-fn wild(rng: &mut Rng, ordinary: f64) -> f64 {
-    let s = if rng.coin() { 1.0 } else { -1.0 };
-    match rng.below(6) {
-        0 => s * rng.log_uniform(1e3, 1e12) * ordinary,
-        1 => s * rng.log_uniform(1e100, 1e300),
-        2 => s * rng.log_uniform(1e-300, 1e-100),
-        _ => rng.uniform(-ordinary, ordinary),
-    }
-}
-
-fn wild2(rng: &mut Rng, ordinary: f64) -> Vector2<f64> {
-    Vector2::new(wild(rng, ordinary), wild(rng, ordinary))
-}
-
-/// Active angles: a configuration clear of singularities, one near each kind, one that
-/// does not assemble, or wild numbers.
-fn angles(rng: &mut Rng, rig: &FiveBar<f64>) -> Vector2<f64> {
-    match rng.below(6) {
-        0 => sample_config(rng, rig, MIN_MEASURE).theta_a(),
-        1 => sample_near(rng, rig, SingularityKind::TypeII, 0.0, 0.02).theta_a(),
-        2 => sample_near(rng, rig, SingularityKind::TypeIRight, 0.0, 0.02).theta_a(),
-        3 => sample_near(rng, rig, SingularityKind::TypeILeft, 0.0, 0.02).theta_a(),
-        4 => rng.vec2(-PI, PI),
-        _ => wild2(rng, PI),
-    }
-}
-
-fn check_output(
-    out: &ControlOutput<f64>,
-    limit: Vector2<f64>,
-    w: &mut Worst,
-    ctx: impl FnOnce() -> String,
-) {
-    for i in 0..2 {
-        assert!(
-            out.torque[i].is_finite() && out.demanded[i].is_finite(),
-            "{out:?}"
-        );
-        let (t, d) = (out.torque[i], out.demanded[i]);
-        if !out.saturated[i] {
-            assert!(t == d && d.abs() <= limit[i], "{out:?}");
-        } else if d.abs() > limit[i] {
-            assert_eq!(t, limit[i] * d.signum(), "{out:?}");
-        } else {
-            // A law that produced a non-finite torque is cut to zero and flagged.
-            assert!(t == 0.0 && d == 0.0, "{out:?}");
-        }
-    }
-    w.record(
-        (out.torque.x.abs() / limit.x).max(out.torque.y.abs() / limit.y),
-        ctx,
-    );
-}
 
 /// Over random, near-singular and wild inputs neither controller returns NaN or a torque
 /// beyond its limit, and neither fails on finite input.
@@ -103,11 +51,11 @@ fn controllers_never_return_nan_or_exceed_the_limit() {
             // A few steps each, so that PD's integrator sees a history.
             for _ in 0..3 {
                 let m = JointState {
-                    theta: angles(&mut rng, &rig),
+                    theta: wild_angles(&mut rng, &rig),
                     omega: wild2(&mut rng, 10.0),
                 };
                 let d = JointPoint {
-                    theta: angles(&mut rng, &rig),
+                    theta: wild_angles(&mut rng, &rig),
                     omega: wild2(&mut rng, 10.0),
                     alpha: wild2(&mut rng, 200.0),
                 };
@@ -127,11 +75,11 @@ fn controllers_never_return_nan_or_exceed_the_limit() {
                 }
                 let out = pd.step(&m, &d).unwrap();
                 assert!(!out.degraded);
-                check_output(&out, limit, &mut wp, ctx);
+                wp.record(check_output(&out, limit), ctx);
                 let out = ct.step(&m, &d).unwrap();
                 degraded += usize::from(out.degraded);
                 steps += 1;
-                check_output(&out, limit, &mut wc, ctx);
+                wc.record(check_output(&out, limit), ctx);
             }
         }
     }
@@ -449,29 +397,6 @@ fn computed_torque_degrades_near_a_singularity() {
     assert!(out.degraded && out.torque.iter().all(|t| t.is_finite() && t.abs() <= 1.0));
     eprintln!("  {fallback} degraded cases had a singular desired configuration too");
     w.finish();
-}
-
-/// One RK4 step of the core's own forward dynamics under a held torque.
-fn rk4(
-    rig: &FiveBar<f64>,
-    asm: Assembly,
-    th: Vector2<f64>,
-    om: Vector2<f64>,
-    tau: Vector2<f64>,
-    h: f64,
-) -> (Vector2<f64>, Vector2<f64>) {
-    let f = |th: Vector2<f64>, om: Vector2<f64>| {
-        let q = rig.forward_kinematics(th, asm).unwrap();
-        (om, rig.forward_dynamics(&q, om, tau).unwrap())
-    };
-    let (k1t, k1o) = f(th, om);
-    let (k2t, k2o) = f(th + k1t * (h / 2.0), om + k1o * (h / 2.0));
-    let (k3t, k3o) = f(th + k2t * (h / 2.0), om + k2o * (h / 2.0));
-    let (k4t, k4o) = f(th + k3t * h, om + k3o * h);
-    (
-        th + (k1t + k2t * 2.0 + k3t * 2.0 + k4t) * (h / 6.0),
-        om + (k1o + k2o * 2.0 + k3o * 2.0 + k4o) * (h / 6.0),
-    )
 }
 
 /// Closed loop at 400 Hz with zero-order hold on the core's own dynamics (RK4, 4 substeps

@@ -8,13 +8,13 @@ mod common;
 use std::f64::consts::PI;
 
 use common::{
-    MIN_MEASURE, Pose, Rng, Worst, cases, each_case, own_fk, params_f32, params_f64, sample_config,
-    sample_near,
+    MIN_MEASURE, Pose, Rng, Worst, cases, check_output, each_case, own_fk, params_f32, params_f64,
+    sample_config, sample_near, wild2,
 };
 use fivebar_core::nalgebra::{Matrix2, Vector2};
 use fivebar_core::{
-    Assembly, Compensation, Configuration, ControlOutput, Error, FiveBar, Impedance, JointState,
-    Params, SingularityKind, TaskController, TaskPoint,
+    Assembly, Compensation, Configuration, Error, FiveBar, Impedance, JointState, Params,
+    SingularityKind, TaskController, TaskPoint,
 };
 
 /// The default guard of [`Impedance`], restated: the taper runs from it to twice it.
@@ -347,37 +347,6 @@ fn type_i_force_along_the_stretched_chain_is_not_rendered() {
     w.finish();
 }
 
-fn wild(rng: &mut Rng, ordinary: f64) -> f64 {
-    let s = if rng.coin() { 1.0 } else { -1.0 };
-    match rng.below(6) {
-        0 => s * rng.log_uniform(1e3, 1e12) * ordinary,
-        1 => s * rng.log_uniform(1e100, 1e300),
-        2 => s * rng.log_uniform(1e-300, 1e-100),
-        _ => rng.uniform(-ordinary, ordinary),
-    }
-}
-
-fn wild2(rng: &mut Rng, ordinary: f64) -> Vector2<f64> {
-    Vector2::new(wild(rng, ordinary), wild(rng, ordinary))
-}
-
-/// Saturation is exact: unsaturated torques equal the demand and lie within the limit,
-/// saturated ones sit at the limit with the demand's sign (or at zero, flagged, for a
-/// demand that could not be evaluated); all finite.
-fn check_output(out: &ControlOutput<f64>, limit: f64) {
-    for i in 0..2 {
-        let (t, d) = (out.torque[i], out.demanded[i]);
-        assert!(t.is_finite() && d.is_finite(), "{out:?}");
-        if !out.saturated[i] {
-            assert!(t == d && d.abs() <= limit, "{out:?}");
-        } else if d.abs() > limit {
-            assert_eq!(t, limit * d.signum(), "{out:?}");
-        } else {
-            assert!(t == 0.0 && d == 0.0, "{out:?}");
-        }
-    }
-}
-
 /// On wild finite input (up to 1e300, at and near every singularity, angles that do not
 /// assemble) the output is finite and within the limit in every compensation mode; NaN and
 /// infinities are refused with [`Error::NonFinite`].
@@ -420,7 +389,7 @@ fn output_is_finite_and_saturated_on_wild_input() {
             )
             .with_compensation(comp);
             let out = c.step(&m, &des, f).unwrap();
-            check_output(&out, limit);
+            check_output(&out, Vector2::repeat(limit));
             counts[0] += 1;
             counts[1] += usize::from(out.saturated.iter().any(|&s| s));
             counts[2] += usize::from(out.degraded);

@@ -6,14 +6,12 @@
 
 mod common;
 
-use std::f64::consts::PI;
-
-use common::{MIN_MEASURE, Rng, Worst, cases, sample_config, sample_near};
+use common::{Rng, Worst, cases, check_output, rk4, sample_config, wild_angles, wild2};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
-    AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral,
-    ControlOutput, Controller, Encoder, Error, FiveBar, JointPoint, JointState, JointTrajectory,
-    Params, SingularityKind, TaskTrajectory, TrackingObserver, WorkingMode,
+    AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral, Controller,
+    Encoder, Error, FiveBar, JointPoint, JointState, JointTrajectory, Params, TaskTrajectory,
+    TrackingObserver, WorkingMode,
 };
 
 /// The paper's control period, s.
@@ -32,72 +30,6 @@ fn heavy_plant() -> FiveBar<f64> {
 }
 
 /// A value from one of several regimes: ordinary, huge, tiny.
-fn wild(rng: &mut Rng, ordinary: f64) -> f64 {
-    let s = if rng.coin() { 1.0 } else { -1.0 };
-    match rng.below(6) {
-        0 => s * rng.log_uniform(1e3, 1e12) * ordinary,
-        1 => s * rng.log_uniform(1e100, 1e300),
-        2 => s * rng.log_uniform(1e-300, 1e-100),
-        _ => rng.uniform(-ordinary, ordinary),
-    }
-}
-
-fn wild2(rng: &mut Rng, ordinary: f64) -> Vector2<f64> {
-    Vector2::new(wild(rng, ordinary), wild(rng, ordinary))
-}
-
-/// Active angles: clear of singularities, near each kind, not assembling, or wild.
-fn angles(rng: &mut Rng, rig: &FiveBar<f64>) -> Vector2<f64> {
-    match rng.below(6) {
-        0 => sample_config(rng, rig, MIN_MEASURE).theta_a(),
-        1 => sample_near(rng, rig, SingularityKind::TypeII, 0.0, 0.02).theta_a(),
-        2 => sample_near(rng, rig, SingularityKind::TypeIRight, 0.0, 0.02).theta_a(),
-        3 => sample_near(rng, rig, SingularityKind::TypeILeft, 0.0, 0.02).theta_a(),
-        4 => rng.vec2(-PI, PI),
-        _ => wild2(rng, PI),
-    }
-}
-
-/// Finite, within the limit, and saturation reported as it happened.
-fn check_output(out: &ControlOutput<f64>, limit: f64, w: &mut Worst, ctx: impl FnOnce() -> String) {
-    for i in 0..2 {
-        let (t, d) = (out.torque[i], out.demanded[i]);
-        assert!(
-            t.is_finite() && d.is_finite() && t.abs() <= limit,
-            "{out:?}"
-        );
-        if !out.saturated[i] {
-            assert!(t == d, "{out:?}");
-        } else if d.abs() > limit {
-            assert_eq!(t, limit * d.signum(), "{out:?}");
-        }
-    }
-    w.record(out.torque.amax() / limit, ctx);
-}
-
-/// One RK4 step of the core's own forward dynamics under a held torque.
-fn rk4(
-    rig: &FiveBar<f64>,
-    asm: Assembly,
-    th: Vector2<f64>,
-    om: Vector2<f64>,
-    tau: Vector2<f64>,
-    h: f64,
-) -> (Vector2<f64>, Vector2<f64>) {
-    let f = |th: Vector2<f64>, om: Vector2<f64>| {
-        let q = rig.forward_kinematics(th, asm).unwrap();
-        (om, rig.forward_dynamics(&q, om, tau).unwrap())
-    };
-    let (k1t, k1o) = f(th, om);
-    let (k2t, k2o) = f(th + k1t * (h / 2.0), om + k1o * (h / 2.0));
-    let (k3t, k3o) = f(th + k2t * (h / 2.0), om + k2o * (h / 2.0));
-    let (k4t, k4o) = f(th + k3t * h, om + k3o * h);
-    (
-        th + (k1t + k2t * 2.0 + k3t * 2.0 + k4t) * (h / 6.0),
-        om + (k1o + k2o * 2.0 + k3o * 2.0 + k4o) * (h / 6.0),
-    )
-}
-
 /// Substeps of the plant per control tick (RK4 at 1/4000 s).
 const SUBSTEPS: usize = 10;
 
@@ -341,11 +273,11 @@ fn integral_law_is_finite_and_saturated_on_wild_inputs() {
         let mut ctl = ComputedTorqueIntegral::new(rig, Assembly::Negative, 50.0, 1.0, DT).unwrap();
         for k in 0..cases() {
             let m = JointState {
-                theta: angles(&mut rng, &rig),
+                theta: wild_angles(&mut rng, &rig),
                 omega: wild2(&mut rng, 10.0),
             };
             let d = JointPoint {
-                theta: angles(&mut rng, &rig),
+                theta: wild_angles(&mut rng, &rig),
                 omega: wild2(&mut rng, 10.0),
                 alpha: wild2(&mut rng, 100.0),
             };
@@ -359,7 +291,9 @@ fn integral_law_is_finite_and_saturated_on_wild_inputs() {
                 continue;
             }
             let out = ctl.step(&m, &d).unwrap();
-            check_output(&out, 1.0, &mut w, || format!("step {k}: {m:?} {d:?}"));
+            w.record(check_output(&out, Vector2::repeat(1.0)), || {
+                format!("step {k}: {m:?} {d:?}")
+            });
             assert!(ctl.integral_term().iter().all(|x| x.is_finite()));
         }
     }
@@ -625,11 +559,11 @@ fn adaptive_law_is_finite_and_saturated_on_wild_inputs() {
             AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 100.0, 1.0, DT).unwrap();
         for k in 0..cases() {
             let m = JointState {
-                theta: angles(&mut rng, &rig),
+                theta: wild_angles(&mut rng, &rig),
                 omega: wild2(&mut rng, 10.0),
             };
             let d = JointPoint {
-                theta: angles(&mut rng, &rig),
+                theta: wild_angles(&mut rng, &rig),
                 omega: wild2(&mut rng, 10.0),
                 alpha: wild2(&mut rng, 100.0),
             };
@@ -644,7 +578,9 @@ fn adaptive_law_is_finite_and_saturated_on_wild_inputs() {
             }
             let before = a.base_parameters();
             let out = a.step(&m, &d).unwrap();
-            check_output(&out, 1.0, &mut w, || format!("step {k}: {m:?} {d:?}"));
+            w.record(check_output(&out, Vector2::repeat(1.0)), || {
+                format!("step {k}: {m:?} {d:?}")
+            });
             if out.degraded {
                 degraded += 1;
                 assert_eq!(a.base_parameters(), before);

@@ -3,6 +3,10 @@
 //! design's), smooth (derivatives match finite differences), far better conditioned than a
 //! naive single sine, and reproducible from their seed.
 
+#[path = "../../fivebar-core/tests/common/mod.rs"]
+mod common;
+
+use common::rk4;
 use fivebar_core::nalgebra::{DMatrix, Vector2};
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, Controller, FiveBar, FourierSeries, FourierTrajectory,
@@ -208,28 +212,6 @@ fn bad_arguments_are_refused() {
     assert!(e.to_string().contains("no excitation"), "{e}");
 }
 
-/// One RK4 step of the core's forward dynamics under a held torque.
-fn rk4(
-    rig: &FiveBar<f64>,
-    th: Vector2<f64>,
-    om: Vector2<f64>,
-    tau: Vector2<f64>,
-    h: f64,
-) -> (Vector2<f64>, Vector2<f64>) {
-    let f = |th: Vector2<f64>, om: Vector2<f64>| {
-        let q = rig.forward_kinematics(th, ASM).unwrap();
-        (om, rig.forward_dynamics(&q, om, tau).unwrap())
-    };
-    let (k1t, k1o) = f(th, om);
-    let (k2t, k2o) = f(th + k1t * (h / 2.0), om + k1o * (h / 2.0));
-    let (k3t, k3o) = f(th + k2t * (h / 2.0), om + k2o * (h / 2.0));
-    let (k4t, k4o) = f(th + k3t * h, om + k3o * h);
-    (
-        th + (k1t + k2t * 2.0 + k3t * 2.0 + k4t) * (h / 6.0),
-        om + (k1o + k2o * 2.0 + k3o * 2.0 + k4o) * (h / 6.0),
-    )
-}
-
 /// A designed excitation is what lets an adaptive law learn: on a plant much heavier than
 /// its prior (0.2 kg at P, distal links +20 %), run on a 40 s excitation designed on the
 /// prior with the default 60 % torque share (so the plant saturates the motors at times),
@@ -272,7 +254,7 @@ fn adaptive_law_learns_every_base_parameter_on_a_designed_excitation() {
         let out = a.step(&m, &path.sample(t).unwrap()).unwrap();
         saturated += out.saturated.iter().any(|s| *s) as usize;
         for _ in 0..10 {
-            (th, om) = rk4(&plant, th, om, out.torque, dt / 10.0);
+            (th, om) = rk4(&plant, ASM, th, om, out.torque, dt / 10.0);
         }
         errs.push((path.sample(t + dt).unwrap().theta - th).amax());
     }

@@ -9,7 +9,8 @@ use std::f64::consts::PI;
 
 use fivebar_core::nalgebra::{SVector, Vector2};
 use fivebar_core::{
-    Assembly, Chain, Configuration, FiveBar, Link, Params, Sign, WorkingMode, wrap_angle,
+    Assembly, Chain, Configuration, ControlOutput, FiveBar, Link, Params, Sign, SingularityKind,
+    WorkingMode, wrap_angle,
 };
 
 /// SplitMix64: tiny, seedable, good enough to spread test cases.
@@ -618,4 +619,76 @@ pub fn best_diff<const N: usize>(
         }
     }
     best
+}
+
+/// A value from one of several regimes: ordinary (within `±ordinary`), large, huge, tiny.
+pub fn wild(rng: &mut Rng, ordinary: f64) -> f64 {
+    let s = if rng.coin() { 1.0 } else { -1.0 };
+    match rng.below(6) {
+        0 => s * rng.log_uniform(1e3, 1e12) * ordinary,
+        1 => s * rng.log_uniform(1e100, 1e300),
+        2 => s * rng.log_uniform(1e-300, 1e-100),
+        _ => rng.uniform(-ordinary, ordinary),
+    }
+}
+
+/// Two [`wild`] values.
+pub fn wild2(rng: &mut Rng, ordinary: f64) -> Vector2<f64> {
+    Vector2::new(wild(rng, ordinary), wild(rng, ordinary))
+}
+
+/// Active angles: a configuration clear of singularities, one near each kind, one that
+/// does not assemble, or wild numbers.
+pub fn wild_angles(rng: &mut Rng, rig: &FiveBar<f64>) -> Vector2<f64> {
+    match rng.below(6) {
+        0 => sample_config(rng, rig, MIN_MEASURE).theta_a(),
+        1 => sample_near(rng, rig, SingularityKind::TypeII, 0.0, 0.02).theta_a(),
+        2 => sample_near(rng, rig, SingularityKind::TypeIRight, 0.0, 0.02).theta_a(),
+        3 => sample_near(rng, rig, SingularityKind::TypeILeft, 0.0, 0.02).theta_a(),
+        4 => rng.vec2(-PI, PI),
+        _ => wild2(rng, PI),
+    }
+}
+
+/// A control output is what saturation promises: finite; unsaturated torques equal the
+/// demand and lie within the limit; saturated ones sit at the limit with the demand's sign,
+/// or at zero with a zero demand (a law whose torque could not be evaluated). Returns the
+/// larger `|torque| / limit`.
+pub fn check_output(out: &ControlOutput<f64>, limit: Vector2<f64>) -> f64 {
+    for i in 0..2 {
+        let (t, d) = (out.torque[i], out.demanded[i]);
+        assert!(t.is_finite() && d.is_finite(), "{out:?}");
+        if !out.saturated[i] {
+            assert!(t == d && d.abs() <= limit[i], "{out:?}");
+        } else if d.abs() > limit[i] {
+            assert_eq!(t, limit[i] * d.signum(), "{out:?}");
+        } else {
+            assert!(t == 0.0 && d == 0.0, "{out:?}");
+        }
+    }
+    (out.torque.x.abs() / limit.x).max(out.torque.y.abs() / limit.y)
+}
+
+/// One RK4 step of the core's own forward dynamics under a held torque: the test plant
+/// of the closed-loop tests (independent of the controllers, not of the dynamics).
+pub fn rk4(
+    rig: &FiveBar<f64>,
+    asm: Assembly,
+    th: Vector2<f64>,
+    om: Vector2<f64>,
+    tau: Vector2<f64>,
+    h: f64,
+) -> (Vector2<f64>, Vector2<f64>) {
+    let f = |th: Vector2<f64>, om: Vector2<f64>| {
+        let q = rig.forward_kinematics(th, asm).unwrap();
+        (om, rig.forward_dynamics(&q, om, tau).unwrap())
+    };
+    let (k1t, k1o) = f(th, om);
+    let (k2t, k2o) = f(th + k1t * (h / 2.0), om + k1o * (h / 2.0));
+    let (k3t, k3o) = f(th + k2t * (h / 2.0), om + k2o * (h / 2.0));
+    let (k4t, k4o) = f(th + k3t * h, om + k3o * h);
+    (
+        th + (k1t + k2t * 2.0 + k3t * 2.0 + k4t) * (h / 6.0),
+        om + (k1o + k2o * 2.0 + k3o * 2.0 + k4o) * (h / 6.0),
+    )
 }

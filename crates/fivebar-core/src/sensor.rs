@@ -15,14 +15,18 @@ pub struct Encoder {
 }
 
 impl Default for Encoder {
+    /// The paper's encoder, [`Encoder::PAPER_COUNTS`].
     fn default() -> Self {
         Self {
-            counts_per_rev: 32_000,
+            counts_per_rev: Self::PAPER_COUNTS,
         }
     }
 }
 
 impl Encoder {
+    /// The paper's encoders: 32,000 counts per revolution.
+    pub const PAPER_COUNTS: u32 = 32_000;
+
     /// An encoder with `counts_per_rev` counts a turn. Errors: zero counts.
     pub fn new(counts_per_rev: u32) -> Result<Self, Error> {
         if counts_per_rev == 0 {

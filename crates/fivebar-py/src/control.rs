@@ -16,17 +16,18 @@ use crate::convert::{
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 use crate::traj::hash_floats;
+use fivebar_sim::{CtGains, Scenario};
 
-/// The controllers' defaults in the Python API (its spec): a 1 N m torque limit (the
-/// paper's motors), an outer loop critically damped at 50 rad/s (Kp = 50^2, Kd = 2 * 50),
-/// and the paper's 400 Hz control period. The Rust constructors take them explicitly.
-pub(crate) const DEFAULT_LIMIT: f64 = 1.0;
+/// The controllers' defaults in the Python API (its spec), the simulator's: the paper's
+/// torque limit (1 N m) and control period (1/400 s), and the tuned computed-torque outer
+/// loop (Kp = 2500, Kd = 100). The Rust constructors take them explicitly.
+pub(crate) const DEFAULT_LIMIT: f64 = Scenario::PAPER_TORQUE_LIMIT;
 /// See [`DEFAULT_LIMIT`].
-pub(crate) const DEFAULT_KP: f64 = 2500.0;
+pub(crate) const DEFAULT_KP: f64 = CtGains::TUNED.kp();
 /// See [`DEFAULT_LIMIT`].
-pub(crate) const DEFAULT_KD: f64 = 100.0;
+pub(crate) const DEFAULT_KD: f64 = CtGains::TUNED.kd();
 /// See [`DEFAULT_LIMIT`].
-pub(crate) const DEFAULT_DT: f64 = 0.0025;
+pub(crate) const DEFAULT_DT: f64 = 1.0 / Scenario::PAPER_CONTROL_RATE;
 
 /// 2^63: the counts an i64 holds are those in [-2^63, 2^63).
 const I64_BOUND: f64 = 9_223_372_036_854_775_808.0;
@@ -138,7 +139,7 @@ PyPd {
     dt -> f64 = |s| s.inner.dt;
 }
     #[new]
-    #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = 0.0025))]
+    #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT))]
     fn new(
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
@@ -486,7 +487,7 @@ pub(crate) struct PyTrackingObserver {
 #[pymethods]
 impl PyTrackingObserver {
     #[new]
-    #[pyo3(signature = (dt = 0.0025, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ), text_signature = "(dt=0.0025, bandwidth_hz=100.0)")]
+    #[pyo3(signature = (dt = DEFAULT_DT, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ), text_signature = "(dt=0.0025, bandwidth_hz=100.0)")]
     fn new(py: Python<'_>, dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
         TrackingObserver::new(dt, bandwidth_hz)
             .map(|inner| Self { inner })

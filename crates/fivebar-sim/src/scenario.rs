@@ -96,12 +96,12 @@ impl CtGains {
     };
 
     /// `Kp = ωn²`, 1/s².
-    pub fn kp(&self) -> f64 {
+    pub const fn kp(&self) -> f64 {
         self.natural_frequency * self.natural_frequency
     }
 
     /// `Kd = 2 ζ ωn`, 1/s.
-    pub fn kd(&self) -> f64 {
+    pub const fn kd(&self) -> f64 {
         2.0 * self.damping * self.natural_frequency
     }
 }
@@ -413,6 +413,15 @@ impl Scenario {
     /// Default rate of the log's scene channel, Hz.
     pub const SCENE_RATE: f64 = 30.0;
 
+    /// The paper's motors' torque limit, N m.
+    pub const PAPER_TORQUE_LIMIT: f64 = 1.0;
+
+    /// The paper's control rate, Hz.
+    pub const PAPER_CONTROL_RATE: f64 = 400.0;
+
+    /// The paper's encoders, counts per revolution ([`fivebar_core::Encoder::PAPER_COUNTS`]).
+    pub const PAPER_ENCODER_COUNTS: u32 = fivebar_core::Encoder::PAPER_COUNTS;
+
     /// The paper's experiment on the project's default rig with an exact model: the 0.1 m
     /// circle at 0.3142 m/s about (0, 0.25) m, 400 Hz control, 1 N m limit, 32,000-count
     /// encoders, the rate estimate [`VelocityEstimate::tuned_for`] the controller; 0.5 s ramp
@@ -435,11 +444,11 @@ impl Scenario {
             mode: WorkingMode::OUTWARD,
             path_margin: 0.05,
             controller,
-            torque_limit: 1.0,
-            control_rate: 400.0,
+            torque_limit: Self::PAPER_TORQUE_LIMIT,
+            control_rate: Self::PAPER_CONTROL_RATE,
             substeps: 5,
             solver_iterations: 2,
-            encoder_counts: 32_000,
+            encoder_counts: Self::PAPER_ENCODER_COUNTS,
             encoder_offset: Vector2::zeros(),
             hard_stops: HardStops::default(),
             external_force: ForceField::None,

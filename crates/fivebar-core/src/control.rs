@@ -219,12 +219,16 @@ pub struct ComputedTorque<T> {
     pub kd: Vector2<T>,
     /// Torque limit per motor, N m.
     pub limit: Vector2<T>,
-    /// Singularity measure below which the law degrades (dimensionless). Default 0.02.
+    /// Singularity measure below which the law degrades (dimensionless). Default
+    /// [`ComputedTorque::DEFAULT_GUARD`].
     pub guard: T,
     pub(crate) fallback_inertia: Vector2<T>,
 }
 
 impl<T: RealField + Copy> ComputedTorque<T> {
+    /// Default singularity guard (dimensionless): the law degrades below a measure of 0.02.
+    pub const DEFAULT_GUARD: f64 = 0.02;
+
     /// A critically damped outer loop (`Kp = ωn²`, `Kd = 2 ζ ωn`) with equal gains on both
     /// joints; `natural_frequency` in rad/s, `limit` in N m.
     pub fn new(
@@ -267,7 +271,7 @@ impl<T: RealField + Copy> ComputedTorque<T> {
             kp,
             kd,
             limit,
-            guard: c(0.02),
+            guard: c(Self::DEFAULT_GUARD),
         })
     }
 

@@ -28,6 +28,20 @@ pub(crate) const DEFAULT_KP: f64 = CtGains::TUNED.kp();
 pub(crate) const DEFAULT_KD: f64 = CtGains::TUNED.kd();
 /// See [`DEFAULT_LIMIT`].
 pub(crate) const DEFAULT_DT: f64 = 1.0 / Scenario::PAPER_CONTROL_RATE;
+/// The computed-torque laws' singularity guard.
+const DEFAULT_GUARD: f64 = ComputedTorque::<f64>::DEFAULT_GUARD;
+
+/// An optional number or pair (`name` in errors), `default` on both joints when absent.
+pub(crate) fn pair_or(
+    o: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    default: f64,
+) -> PyResult<Vector2<f64>> {
+    Ok(match o {
+        Some(v) => pair_or_scalar(v, name)?,
+        None => Vector2::repeat(default),
+    })
+}
 
 /// 2^63: the counts an i64 holds are those in [-2^63, 2^63).
 const I64_BOUND: f64 = 9_223_372_036_854_775_808.0;
@@ -139,7 +153,7 @@ PyPd {
     dt -> f64 = |s| s.inner.dt;
 }
     #[new]
-    #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT))]
+    #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
     fn new(
         py: Python<'_>,
         kp: &Bound<'_, PyAny>,
@@ -150,15 +164,9 @@ PyPd {
     ) -> PyResult<Self> {
         let kp = pair_or_scalar(kp, "kp")?;
         let kd = pair_or_scalar(kd, "kd")?;
-        let ki = ki.map(|k| pair_or_scalar(k, "ki")).transpose()?;
-        let limit = limit.map(|l| pair_or_scalar(l, "limit")).transpose()?;
-        Pd::with_gains(
-            kp,
-            kd,
-            ki.unwrap_or_else(Vector2::zeros),
-            limit.unwrap_or_else(|| Vector2::repeat(DEFAULT_LIMIT)),
-            dt,
-        )
+        let ki = pair_or(ki, "ki", 0.0)?;
+        let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
+        Pd::with_gains(kp, kd, ki, limit, dt)
         .map(|inner| Self { inner })
         .map_err(|e| simple(py, e, "Pd"))
     }
@@ -255,7 +263,7 @@ PyComputedTorque {
     guard -> f64 = |s| s.inner.guard;
 }
     #[new]
-    #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = 0.02), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
+    #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
     fn new(
         py: Python<'_>,
         model: PyRef<'_, PyFiveBar>,
@@ -266,19 +274,9 @@ PyComputedTorque {
         guard: f64,
     ) -> PyResult<Self> {
         let f = "ComputedTorque";
-        // Defaults: a critically damped outer loop at 50 rad/s (Kp = 50^2, Kd = 2 * 50).
-        let kp = kp
-            .map(|k| pair_or_scalar(k, "kp"))
-            .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(DEFAULT_KP));
-        let kd = kd
-            .map(|k| pair_or_scalar(k, "kd"))
-            .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(DEFAULT_KD));
-        let limit = limit
-            .map(|l| pair_or_scalar(l, "limit"))
-            .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(DEFAULT_LIMIT));
+        let kp = pair_or(kp, "kp", DEFAULT_KP)?;
+        let kd = pair_or(kd, "kd", DEFAULT_KD)?;
+        let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
         let guard = check_guard(py, f, guard)?;
         let mut inner =
             ComputedTorque::with_gains(model.inner, parse_assembly(assembly)?.0, kp, kd, limit)
@@ -289,7 +287,7 @@ PyComputedTorque {
 
     /// A critically damped (for damping = 1) outer loop: Kp = wn^2, Kd = 2 damping wn.
     #[staticmethod]
-    #[pyo3(signature = (model, natural_frequency, damping = 1.0, limit = 1.0, assembly = None, guard = 0.02), text_signature = "(model, natural_frequency, damping=1.0, limit=1.0, assembly=-1, guard=0.02)")]
+    #[pyo3(signature = (model, natural_frequency, damping = 1.0, limit = DEFAULT_LIMIT, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, natural_frequency, damping=1.0, limit=1.0, assembly=-1, guard=0.02)")]
     fn critically_damped(
         py: Python<'_>,
         model: PyRef<'_, PyFiveBar>,
@@ -579,14 +577,9 @@ PyAdaptiveComputedTorque {
         dt: f64,
         friction: bool,
     ) -> PyResult<Self> {
-        let pair = |o: Option<&Bound<'_, PyAny>>, name: &str, default: f64| {
-            o.map(|k| pair_or_scalar(k, name))
-                .transpose()
-                .map(|v| v.unwrap_or_else(|| Vector2::repeat(default)))
-        };
-        let kp = pair(kp, "kp", DEFAULT_KP)?;
-        let kd = pair(kd, "kd", DEFAULT_KD)?;
-        let limit = pair(limit, "limit", DEFAULT_LIMIT)?;
+        let kp = pair_or(kp, "kp", DEFAULT_KP)?;
+        let kd = pair_or(kd, "kd", DEFAULT_KD)?;
+        let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
         AdaptiveComputedTorque::with_gains(
             model.inner,
             parse_assembly(assembly)?.0,

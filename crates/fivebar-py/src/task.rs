@@ -1,6 +1,6 @@
 //! Task-space control: `fivebar.Impedance`, a spring and damper at P through J^T.
 
-use fivebar_core::nalgebra::{Matrix2, Vector2};
+use fivebar_core::nalgebra::Matrix2;
 use fivebar_core::{Compensation, Impedance, JointState, TaskController, TaskPoint};
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -8,8 +8,8 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
-use crate::control::{DEFAULT_LIMIT, PyControlOutput, one_pair, tuple2};
-use crate::convert::{Gain, assembly as parse_assembly, gain, pair_or_scalar};
+use crate::control::{DEFAULT_LIMIT, PyControlOutput, one_pair, pair_or, tuple2};
+use crate::convert::{Gain, assembly as parse_assembly, gain};
 use crate::errors::simple;
 use crate::rig::PyFiveBar;
 
@@ -98,10 +98,7 @@ PyImpedance {
         let f = "Impedance";
         let k = gain(stiffness, "stiffness")?;
         let d = gain(damping, "damping")?;
-        let limit = limit
-            .map(|l| pair_or_scalar(l, "limit"))
-            .transpose()?
-            .unwrap_or_else(|| Vector2::repeat(DEFAULT_LIMIT));
+        let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
         let (asm, _) = parse_assembly(assembly)?;
         let compensation = parse_compensation(compensate)?;
         let rig = model.inner;

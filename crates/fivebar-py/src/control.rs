@@ -109,7 +109,7 @@ fn py_bool(b: bool) -> &'static str {
 
 /// Runs one step of any controller.
 #[allow(clippy::too_many_arguments)]
-fn step<C: Controller<f64>>(
+pub(crate) fn step<C: Controller<f64>>(
     py: Python<'_>,
     c: &mut C,
     func: &str,
@@ -152,6 +152,7 @@ PyPd {
     /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
 }
+    controller "Pd.step", "One control step from the measured state to saturated torques.", "Clears the integrator.";
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
     fn new(
@@ -172,33 +173,6 @@ PyPd {
     }
 
 
-    /// One control step from the measured state to saturated torques.
-    #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
-    fn step(
-        &mut self,
-        py: Python<'_>,
-        theta: &Bound<'_, PyAny>,
-        omega: &Bound<'_, PyAny>,
-        theta_d: &Bound<'_, PyAny>,
-        omega_d: Option<&Bound<'_, PyAny>>,
-        alpha_d: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<PyControlOutput> {
-        step(
-            py,
-            &mut self.inner,
-            "Pd.step",
-            theta,
-            omega,
-            theta_d,
-            omega_d,
-            alpha_d,
-        )
-    }
-
-    /// Clears the integrator.
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
         self.config() == other.config()
@@ -262,6 +236,7 @@ PyComputedTorque {
     /// Singularity measure below which the law degrades.
     guard -> f64 = |s| s.inner.guard;
 }
+    controller "ComputedTorque.step", "One control step from the measured state to saturated torques.", "Clears internal state (the law has none; kept for symmetry with Pd).";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
     fn new(
@@ -327,33 +302,6 @@ PyComputedTorque {
         }
     }
 
-    /// One control step from the measured state to saturated torques.
-    #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
-    fn step(
-        &mut self,
-        py: Python<'_>,
-        theta: &Bound<'_, PyAny>,
-        omega: &Bound<'_, PyAny>,
-        theta_d: &Bound<'_, PyAny>,
-        omega_d: Option<&Bound<'_, PyAny>>,
-        alpha_d: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<PyControlOutput> {
-        step(
-            py,
-            &mut self.inner,
-            "ComputedTorque.step",
-            theta,
-            omega,
-            theta_d,
-            omega_d,
-            alpha_d,
-        )
-    }
-
-    /// Clears internal state (the law has none; kept for symmetry with Pd).
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
         self.inner == other.inner
@@ -563,6 +511,7 @@ PyAdaptiveComputedTorque {
     /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
 }
+    controller "AdaptiveComputedTorque.step", "One control step (as `ComputedTorque.step`), updating the estimate.", "Back to the prior's base parameters.";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),
         text_signature = "(model, kp=2500.0, kd=100.0, limit=1.0, assembly=-1, dt=0.0025, friction=False)")]
@@ -593,33 +542,6 @@ PyAdaptiveComputedTorque {
         .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
     }
 
-    /// One control step (as `ComputedTorque.step`), updating the estimate.
-    #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
-    fn step(
-        &mut self,
-        py: Python<'_>,
-        theta: &Bound<'_, PyAny>,
-        omega: &Bound<'_, PyAny>,
-        theta_d: &Bound<'_, PyAny>,
-        omega_d: Option<&Bound<'_, PyAny>>,
-        alpha_d: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<PyControlOutput> {
-        step(
-            py,
-            &mut self.inner,
-            "AdaptiveComputedTorque.step",
-            theta,
-            omega,
-            theta_d,
-            omega_d,
-            alpha_d,
-        )
-    }
-
-    /// Back to the prior's base parameters.
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
 
     /// The current estimate of the K base parameters.
     #[getter]

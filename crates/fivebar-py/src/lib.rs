@@ -7,6 +7,45 @@
 /// (with their doc comments), followed by the block's other items as written.
 #[macro_export]
 macro_rules! pymethods_with_getters {
+    // A joint-space controller: `step` and `reset` delegate to the core's `Controller`
+    // (`label` names the method in errors), then the rest as below.
+    ($ty:ident {
+        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident| $e:expr;)*
+    } controller $label:literal, $step_doc:literal, $reset_doc:literal; $($rest:tt)*) => {
+        $crate::pymethods_with_getters! {
+        $ty {
+            $($(#[doc = $doc])* $name -> $ret = |$s| $e;)*
+        }
+            #[doc = $step_doc]
+            #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
+            fn step(
+                &mut self,
+                py: Python<'_>,
+                theta: &Bound<'_, PyAny>,
+                omega: &Bound<'_, PyAny>,
+                theta_d: &Bound<'_, PyAny>,
+                omega_d: Option<&Bound<'_, PyAny>>,
+                alpha_d: Option<&Bound<'_, PyAny>>,
+            ) -> PyResult<$crate::control::PyControlOutput> {
+                $crate::control::step(
+                    py,
+                    &mut self.inner,
+                    $label,
+                    theta,
+                    omega,
+                    theta_d,
+                    omega_d,
+                    alpha_d,
+                )
+            }
+
+            #[doc = $reset_doc]
+            fn reset(&mut self) {
+                fivebar_core::Controller::reset(&mut self.inner);
+            }
+            $($rest)*
+        }
+    };
     ($ty:ident {
         $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident| $e:expr;)*
     } $($rest:tt)*) => {

@@ -6,6 +6,8 @@
 
 mod common;
 
+use std::f64::consts::PI;
+
 use common::{Rng, Worst, cases, check_output, rk4, sample_config, wild_angles, wild2};
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
@@ -623,4 +625,63 @@ fn laws_work_in_f32() {
     }
     assert!(a.base_parameters().iter().all(|x| x.is_finite()));
     assert_ne!(a.base_parameters(), a.prior_parameters());
+}
+
+/// Both laws refuse a control period that is not a finite time > 0, naming it, and accept
+/// any that is; the integral clamp defaults to half the torque limit over the model's
+/// inertia bound (checked against its own formula: the limit, its share, and the inertia
+/// the law falls back on, recovered as the degraded law's torque per unit of outer loop).
+#[test]
+fn laws_check_their_period_and_default_their_clamp() {
+    let rig = FiveBar::default_rig();
+    let asm = Assembly::Negative;
+    for dt in [0.0, -DT, f64::NAN, f64::INFINITY, -f64::INFINITY] {
+        let i = ComputedTorqueIntegral::new(rig, asm, 50.0, 1.0, dt);
+        let a = AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1.0, dt);
+        for r in [i.map(|_| ()), a.map(|_| ())] {
+            assert!(
+                matches!(r, Err(Error::InvalidParameter { name: "dt", .. })),
+                "dt {dt}: {r:?}"
+            );
+        }
+    }
+    for dt in [f64::MIN_POSITIVE, 1e-9, DT, 1.0] {
+        assert!(ComputedTorqueIntegral::new(rig, asm, 50.0, 1.0, dt).is_ok());
+        assert!(AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1.0, dt).is_ok());
+    }
+    // The fallback inertia: far outside the workspace both configurations fail, and the
+    // law's torque is that inertia times the outer loop Kp e (zero rates, zero desired
+    // acceleration).
+    let limit = 2.0;
+    let mut ctl = ComputedTorqueIntegral::new(rig, asm, 10.0, limit, DT).unwrap();
+    let (kp, e) = (ctl.ct.kp.x, 1e-4);
+    let far = [(0.0, PI), (PI, 0.0)]
+        .map(|(a, b)| Vector2::new(a, b))
+        .into_iter()
+        .find(|t| {
+            let d = t + Vector2::repeat(e);
+            rig.forward_kinematics(*t, asm).is_err() && rig.forward_kinematics(d, asm).is_err()
+        })
+        .expect("the elbows pointing apart do not assemble");
+    let m = JointState {
+        theta: far,
+        omega: Vector2::zeros(),
+    };
+    let d = JointPoint {
+        theta: far + Vector2::repeat(e),
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    let out = ctl.step(&m, &d).unwrap();
+    assert!(out.degraded);
+    let inertia = out.torque / (kp * e);
+    let share = ComputedTorqueIntegral::<f64>::DEFAULT_INTEGRAL_SHARE;
+    for j in 0..2 {
+        let want = limit / inertia[j] * share;
+        assert!(
+            (ctl.integral_limit[j] - want).abs() <= 1e-9 * want,
+            "joint {j}: clamp {} against {want}",
+            ctl.integral_limit[j]
+        );
+    }
 }

@@ -210,6 +210,43 @@ fn integral_does_not_wind_up() {
         assert!(out.saturated[0] && out.saturated[1], "{out:?}");
         assert_eq!(ctl.integral_term(), Vector2::zeros());
     }
+    // One motor saturating is enough to hold the integrator (either one): its limit low,
+    // the other's high.
+    let (kp, kd, ki) = ComputedTorqueIntegral::<f64>::pole_gains(50.0, 1.0);
+    for j in 0..2 {
+        let mut limit = Vector2::repeat(1e6);
+        limit[j] = 0.05;
+        let (kp, kd, ki) = (
+            Vector2::repeat(kp),
+            Vector2::repeat(kd),
+            Vector2::repeat(ki),
+        );
+        let mut ctl = ComputedTorqueIntegral::with_gains(rig, asm, kp, kd, ki, limit, DT).unwrap();
+        for _ in 0..100 {
+            let out = ctl.step(&m, &d).unwrap();
+            assert!(out.saturated[j] && !out.saturated[1 - j], "{out:?}");
+            assert_eq!(ctl.integral_term(), Vector2::zeros());
+        }
+    }
+    // So is the degraded law (a measured configuration that does not assemble), unsaturated.
+    let apart = [(0.0, PI), (PI, 0.0)]
+        .map(|(a, b)| Vector2::new(a, b))
+        .into_iter()
+        .find(|t| rig.forward_kinematics(*t, asm).is_err())
+        .expect("the elbows pointing apart do not assemble");
+    let mut ctl = ComputedTorqueIntegral::new(rig, asm, 50.0, 1e6, DT).unwrap();
+    let lost = JointState {
+        theta: apart,
+        omega: Vector2::zeros(),
+    };
+    for _ in 0..100 {
+        let out = ctl.step(&lost, &d).unwrap();
+        assert!(
+            out.degraded && !out.saturated[0] && !out.saturated[1],
+            "{out:?}"
+        );
+        assert_eq!(ctl.integral_term(), Vector2::zeros());
+    }
     // Unsaturated (a large limit), the same error integrates up to the clamp and stops.
     // The clamp of 1 N m motors, with a limit high enough that the torque never saturates.
     let lim = ComputedTorqueIntegral::new(rig, asm, 50.0, 1.0, DT)
@@ -683,5 +720,34 @@ fn laws_check_their_period_and_default_their_clamp() {
             "joint {j}: clamp {} against {want}",
             ctl.integral_limit[j]
         );
+    }
+}
+
+/// The adaptive law's `Λ` is the slower root of `s² + kd s + kp` (the outer loop's own
+/// poles, so that `s = ė + Λ e` filters like it) when the gains are overdamped, and `kd/2`
+/// otherwise; checked against the roots' sum and product.
+#[test]
+fn adaptive_lambda_is_the_slower_pole() {
+    let rig = FiveBar::default_rig();
+    for (kp, kd) in [
+        (1600.0, 100.0),
+        (900.0, 100.0),
+        (2500.0, 100.0),
+        (2500.0, 60.0),
+    ] {
+        let a = AdaptiveComputedTorque::new(rig, Assembly::Negative, kp, kd, 1.0, DT).unwrap();
+        let lam = a.lambda();
+        assert_eq!(lam.x, lam.y);
+        if kd * kd > 4.0 * kp {
+            // The roots r1 <= r2 of s² - kd s + kp: r1 + r2 = kd, r1 r2 = kp.
+            let (r1, r2) = (lam.x, kd - lam.x);
+            assert!(r1 <= r2, "kp {kp}, kd {kd}: {r1} is not the slower root");
+            assert!(
+                (r1 * r2 - kp).abs() <= 1e-9 * kp,
+                "kp {kp}, kd {kd}: {r1} x {r2}"
+            );
+        } else {
+            assert_eq!(lam.x, kd / 2.0, "kp {kp}, kd {kd}");
+        }
     }
 }

@@ -13,7 +13,7 @@ use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral, Controller,
     Encoder, Error, FiveBar, JointPoint, JointState, JointTrajectory, Params, TaskTrajectory,
-    TrackingObserver, WorkingMode,
+    TrackingObserver, WorkingMode, wrap_angle,
 };
 
 /// The paper's control period, s.
@@ -748,6 +748,88 @@ fn adaptive_lambda_is_the_slower_pole() {
             );
         } else {
             assert_eq!(lam.x, kd / 2.0, "kp {kp}, kd {kd}");
+        }
+    }
+}
+
+/// With the measured configuration lost (it does not assemble) and the desired one fine, the
+/// adaptive law falls back on the model at the desired configuration: the prior's inverse
+/// dynamics of `θ̈_d + Kd ė + Kp e` there, its friction at the desired rates included (the
+/// rigs here have friction; friction is not estimated), flagged degraded.
+#[test]
+fn adaptive_law_degrades_to_the_model_at_the_desired_configuration() {
+    let asm = Assembly::Negative;
+    for (name, rig) in common::rigs() {
+        let rig = FiveBar::new(Params {
+            viscous: Vector2::new(0.02, 0.03),
+            coulomb: Vector2::new(0.01, 0.02),
+            ..*rig.params()
+        })
+        .unwrap();
+        let Some(lost) = [(0.0, PI), (PI, 0.0)]
+            .map(|(a, b)| Vector2::new(a, b))
+            .into_iter()
+            .find(|t| rig.forward_kinematics(*t, asm).is_err())
+        else {
+            continue;
+        };
+        let mut rng = Rng::new(0xde9a);
+        let qd = loop {
+            let q = sample_config(&mut rng, &rig, 0.1);
+            if q.assembly() == asm {
+                break q;
+            }
+        };
+        let mut ctl = AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1e6, DT).unwrap();
+        let m = JointState {
+            theta: lost,
+            omega: Vector2::new(0.3, -0.2),
+        };
+        let d = JointPoint {
+            theta: qd.theta_a(),
+            omega: Vector2::new(0.5, -0.4),
+            alpha: Vector2::new(3.0, -2.0),
+        };
+        let e = (d.theta - m.theta).map(wrap_angle);
+        let u = d.alpha + e * 2500.0 + (d.omega - m.omega) * 100.0;
+        let want = rig.inverse_dynamics(&qd, d.omega, u).unwrap();
+        let out = ctl.step(&m, &d).unwrap();
+        assert!(out.degraded, "{name}: {out:?}");
+        let err = (out.torque - want).amax() / want.amax();
+        assert!(err < 1e-9, "{name}: {:?} against {want:?}", out.torque);
+    }
+}
+
+/// `set_base_parameters` takes any estimate inside the box, its ends included, and refuses
+/// one just outside either end.
+#[test]
+fn adaptive_estimate_box_ends_are_inside() {
+    let rig = FiveBar::default_rig();
+    let mut a =
+        AdaptiveComputedTorque::new(rig, Assembly::Negative, 2500.0, 100.0, 1.0, DT).unwrap();
+    let (lo, hi) = (a.lower, a.upper);
+    for end in [lo, hi] {
+        a.set_base_parameters(&end).unwrap();
+        assert_eq!(a.base_parameters(), end);
+    }
+    for i in 0..a.set.k() {
+        for (v, end) in [
+            (lo[i] - 1e-9 * lo[i].abs().max(1e-12), lo),
+            (hi[i] + 1e-9 * hi[i].abs().max(1e-12), hi),
+        ] {
+            let mut bad = end;
+            bad[i] = v;
+            assert!(
+                matches!(
+                    a.set_base_parameters(&bad),
+                    Err(Error::InvalidParameter {
+                        name: "estimate",
+                        ..
+                    })
+                ),
+                "{}: {v}",
+                a.set.names()[i]
+            );
         }
     }
 }

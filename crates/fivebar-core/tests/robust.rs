@@ -12,8 +12,8 @@ use common::{Rng, Worst, cases, check_output, rk4, sample_config, wild_angles, w
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
     AdaptiveComputedTorque, Assembly, Circle, ComputedTorque, ComputedTorqueIntegral, Controller,
-    Encoder, Error, FiveBar, JointPoint, JointState, JointTrajectory, Params, TaskTrajectory,
-    TrackingObserver, WorkingMode, wrap_angle,
+    Encoder, Error, FiveBar, JointPoint, JointState, JointTrajectory, Params, SingularityKind,
+    TaskTrajectory, TrackingObserver, WorkingMode, wrap_angle,
 };
 
 /// The paper's control period, s.
@@ -797,6 +797,20 @@ fn adaptive_law_degrades_to_the_model_at_the_desired_configuration() {
         assert!(out.degraded, "{name}: {out:?}");
         let err = (out.torque - want).amax() / want.amax();
         assert!(err < 1e-9, "{name}: {:?} against {want:?}", out.torque);
+        // A measured configuration that assembles, but closer to a singularity than the
+        // guard, degrades the same way.
+        let near = loop {
+            let q = common::sample_near(&mut rng, &rig, SingularityKind::TypeII, 0.0, 0.01);
+            if q.assembly() == asm {
+                break q;
+            }
+        };
+        let m = JointState {
+            theta: near.theta_a(),
+            ..m
+        };
+        let out = ctl.step(&m, &d).unwrap();
+        assert!(out.degraded, "{name}: {out:?}");
     }
 }
 

@@ -402,6 +402,7 @@ fn adaptive_law_computes_its_formula() {
                 ));
                 continue;
             }
+            let before = ctl.base_parameters();
             let out = ctl.step(&m, &d).unwrap();
             assert!(
                 !out.degraded && !out.saturated.iter().any(|s| *s),
@@ -410,6 +411,33 @@ fn adaptive_law_computes_its_formula() {
             w.record((out.torque - want).amax() / (1e-3 + want.amax()), || {
                 format!("{name}: case {k}")
             });
+            // The estimator's step, by its formula: dt Γ Yᵀ s (1 - dead zone / |s|),
+            // normalised by 1 + tr(Y Γ Yᵀ) / (λ_min(M_a⁰) bandwidth²), projected on the box;
+            // λ_min by nalgebra's symmetric eigensolver.
+            let y = rig.base_regressor(ctl.set, &qd, d.omega, d.alpha).unwrap();
+            let s = de + ctl.lambda().component_mul(&e);
+            let lmin = ma.symmetric_eigen().eigenvalues.min();
+            let mut w2 = 0.0;
+            for i in 0..ctl.set.k() {
+                w2 += y.column(i).norm_squared() * ctl.gamma[i];
+            }
+            let normal = 1.0 + w2 / (lmin * ctl.bandwidth * ctl.bandwidth);
+            let scale = (1.0 - ctl.dead_zone / s.norm()) * DT / normal;
+            let ys = y.transpose() * s;
+            let after = ctl.base_parameters();
+            for i in 0..ctl.set.k() {
+                let next = (before[i] + ctl.gamma[i] * ys[i] * scale)
+                    .max(ctl.lower[i])
+                    .min(ctl.upper[i]);
+                let tol = 1e-9 * (next - before[i]).abs().max(1e-12 * before[i].abs());
+                assert!(
+                    (after[i] - next).abs() <= tol,
+                    "{name}: case {k}, {}: {} against {next} (from {})",
+                    ctl.set.names()[i],
+                    after[i],
+                    before[i]
+                );
+            }
         }
     }
     w.finish();

@@ -20,7 +20,8 @@
 //! A metadata record `fivebar.run` holds the scenario (rig, plant errors, gains, rates), the
 //! crate version and `log_format`. Chunks are zstd compressed, CRC-checked on reading, and
 //! closed every simulated second, so a run killed part way leaves every earlier second
-//! readable. Logs of format 2 (the record as JSON) and format 1 (three channels
+//! readable. All the encoding runs on a writer thread of its own ([`RunLog`]): the control
+//! loop only hands its samples over. Logs of format 2 (the record as JSON) and format 1 (three channels
 //! `/joint_state`, `/end_effector`, `/controller_status`) still read.
 
 mod metadata;

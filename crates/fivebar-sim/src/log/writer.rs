@@ -1,9 +1,16 @@
-//! Writing a run's log as it goes.
+//! Writing a run's log as it goes, on a thread of its own.
+//!
+//! The control loop only hands its samples over: a batch of ticks at a time, through a
+//! bounded channel, to a writer thread that owns the MCAP writer and does all of the
+//! encoding (the record's protobuf, the scene's JSON, the MCAP records and zstd). The bytes
+//! are those the same writer would make on the loop's own thread.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, SyncSender, channel, sync_channel};
+use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
@@ -18,9 +25,144 @@ use crate::SimError;
 use crate::record::Sample;
 use crate::scenario::Scenario;
 
+/// Batches per simulated second (per chunk): a batch is an eighth of a second of ticks, so
+/// handing over costs one channel message per 50 ticks at 400 Hz, and a chunk is on disk
+/// one batch after its second ends.
+const BATCHES_PER_CHUNK: u32 = 8;
+
+/// Batches the channel holds before the loop waits for the writer.
+const QUEUED_BATCHES: usize = 4;
+
+fn log_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SimError {
+    SimError::Log {
+        path: path.to_path_buf(),
+        source: e.into(),
+    }
+}
+
 /// An open log, written tick by tick: what [`crate::run`] writes, for loops of your own (a
 /// processor-in-the-loop run, a real rig) that want the same file.
+///
+/// The encoding runs on a writer thread. An error there (a full disk, say) comes back from
+/// a later [`RunLog::write`] or from [`RunLog::finish`], as [`SimError::Log`]. Each chunk (a
+/// simulated second) is on disk once the loop is an eighth of a second into the next one,
+/// so a process killed part way leaves every second before that readable. Dropping a
+/// `RunLog` finishes the file with every tick written so far.
 pub struct RunLog {
+    path: PathBuf,
+    /// Ticks not yet handed to the writer.
+    batch: Vec<Sample>,
+    batch_len: usize,
+    per_chunk: u32,
+    /// Ticks written.
+    ticks: u32,
+    /// Chunks closed whose flush the writer has not yet confirmed.
+    unconfirmed: u32,
+    to_writer: Option<SyncSender<Vec<Sample>>>,
+    /// One message per chunk the writer has put on disk.
+    flushed: Receiver<()>,
+    writer: Option<JoinHandle<Result<(), SimError>>>,
+}
+
+impl RunLog {
+    /// Creates the file and writes schemas, channels and metadata; fails before any run.
+    pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
+        let encoder = Encoder::create(path, s)?;
+        let per_chunk = encoder.per_chunk;
+        let (to_writer, batches) = sync_channel(QUEUED_BATCHES);
+        let (confirm, flushed) = channel();
+        let writer = std::thread::Builder::new()
+            .name("fivebar-log".into())
+            .spawn(move || encoder.run(&batches, &confirm))
+            .map_err(|e| log_error(path, e))?;
+        let batch_len = per_chunk.div_ceil(BATCHES_PER_CHUNK) as usize;
+        Ok(Self {
+            path: path.to_path_buf(),
+            batch: Vec::with_capacity(batch_len),
+            batch_len,
+            per_chunk,
+            ticks: 0,
+            unconfirmed: 0,
+            to_writer: Some(to_writer),
+            flushed,
+            writer: Some(writer),
+        })
+    }
+
+    /// Writes one tick (and the scene when it is due); the writer closes the chunk once a
+    /// simulated second is full.
+    pub fn write(&mut self, x: &Sample) -> Result<(), SimError> {
+        self.batch.push(*x);
+        self.ticks += 1;
+        let closes_chunk = self.ticks.is_multiple_of(self.per_chunk);
+        if self.batch.len() >= self.batch_len || closes_chunk {
+            // The chunk closed a batch ago is on disk before the loop goes on.
+            while self.unconfirmed > 0 {
+                if self.flushed.recv().is_err() {
+                    return Err(self.stopped());
+                }
+                self.unconfirmed -= 1;
+            }
+            self.hand_over()?;
+            if closes_chunk {
+                self.unconfirmed += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the summary and footer.
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.hand_over()?;
+        self.close()
+    }
+
+    /// Sends the pending ticks to the writer.
+    fn hand_over(&mut self) -> Result<(), SimError> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(self.batch_len));
+        let sent = match &self.to_writer {
+            Some(w) => w.send(batch).is_ok(),
+            None => false,
+        };
+        if sent { Ok(()) } else { Err(self.stopped()) }
+    }
+
+    /// The writer's error, once it has stopped early.
+    fn stopped(&mut self) -> SimError {
+        match self.close() {
+            Err(e) => e,
+            Ok(()) => log_error(
+                &self.path,
+                "the log's writer stopped after an earlier error",
+            ),
+        }
+    }
+
+    /// Ends the writer (it finishes the file) and returns its result.
+    fn close(&mut self) -> Result<(), SimError> {
+        self.to_writer = None;
+        match self.writer.take().map(JoinHandle::join) {
+            None | Some(Ok(Ok(()))) => Ok(()),
+            Some(Ok(Err(e))) => Err(e),
+            Some(Err(_)) => Err(log_error(&self.path, "the log's writer thread panicked")),
+        }
+    }
+}
+
+impl Drop for RunLog {
+    fn drop(&mut self) {
+        // An early return of the loop: the file is finished with every tick so far.
+        if self.hand_over().is_ok() {
+            let _ = self.close();
+        }
+    }
+}
+
+/// The writer thread's side: the MCAP writer and what it encodes.
+struct Encoder {
     path: PathBuf,
     writer: Writer<BufWriter<File>>,
     buf: Vec<u8>,
@@ -35,18 +177,10 @@ pub struct RunLog {
     scene_every: u32,
 }
 
-impl RunLog {
-    fn err(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SimError {
-        SimError::Log {
-            path: path.to_path_buf(),
-            source: e.into(),
-        }
-    }
-
-    /// Creates the file and writes schemas, channels and metadata; fails before any run.
-    pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
-        let err = |e: mcap::McapError| Self::err(path, e);
-        let file = File::create(path).map_err(|e| Self::err(path, e))?;
+impl Encoder {
+    fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
+        let err = |e: mcap::McapError| log_error(path, e);
+        let file = File::create(path).map_err(|e| log_error(path, e))?;
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             // Chunks are closed every simulated second; this bound is only a backstop.
@@ -87,7 +221,6 @@ impl RunLog {
         // Closing the first chunk now puts the schemas and channels on disk, so that even a
         // run killed in its first second leaves a log whose later chunks can be decoded.
         writer.flush().map_err(err)?;
-        let per_chunk = (s.control_rate.round() as u32).max(1);
         Ok(Self {
             path: path.to_path_buf(),
             writer,
@@ -96,9 +229,31 @@ impl RunLog {
             scene,
             sequence: 0,
             scenes: 0,
-            per_chunk,
+            per_chunk: (s.control_rate.round() as u32).max(1),
             scene_every: (s.control_rate / s.scene_rate.max(1e-9)).round().max(1.0) as u32,
         })
+    }
+
+    /// Writes every batch until the loop hangs up, then the summary and footer; confirms
+    /// each chunk it closes. On an error the file is finished as far as it got (the mcap
+    /// writer's drop) and the error returned.
+    fn run(
+        mut self,
+        batches: &Receiver<Vec<Sample>>,
+        flushed: &Sender<()>,
+    ) -> Result<(), SimError> {
+        for batch in batches {
+            for x in &batch {
+                if self.write(x)? {
+                    // The loop may have stopped waiting (an error of its own): no matter.
+                    let _ = flushed.send(());
+                }
+            }
+        }
+        self.writer
+            .finish()
+            .map(drop)
+            .map_err(|e| log_error(&self.path, e))
     }
 
     fn put(&mut self, channel_id: u16, sequence: u32, log_time: u64) -> Result<(), SimError> {
@@ -109,17 +264,17 @@ impl RunLog {
             publish_time: log_time,
         };
         let result = self.writer.write_to_known_channel(&header, &self.buf);
-        result.map_err(|e| Self::err(&self.path, e))
+        result.map_err(|e| log_error(&self.path, e))
     }
 
     /// Writes one tick (and the scene when it is due), closing the chunk once a simulated
-    /// second is full.
-    pub fn write(&mut self, x: &Sample) -> Result<(), SimError> {
+    /// second is full; returns whether it closed one.
+    fn write(&mut self, x: &Sample) -> Result<bool, SimError> {
         let log_time = nanos(x.t);
         self.buf.clear();
         Record(*x)
             .encode(&mut self.buf)
-            .map_err(|e| Self::err(&self.path, e))?;
+            .map_err(|e| log_error(&self.path, e))?;
         self.put(self.record, self.sequence, log_time)?;
         if let Some((channel, scene)) = &self.scene
             && self.sequence.is_multiple_of(self.scene_every)
@@ -129,20 +284,15 @@ impl RunLog {
             let with_path = self.sequence % self.per_chunk < self.scene_every;
             scene
                 .write(&mut self.buf, x, with_path)
-                .map_err(|e| Self::err(&self.path, e))?;
+                .map_err(|e| log_error(&self.path, e))?;
             self.put(channel, self.scenes, log_time)?;
             self.scenes += 1;
         }
         self.sequence += 1;
-        if self.sequence.is_multiple_of(self.per_chunk) {
-            self.writer.flush().map_err(|e| Self::err(&self.path, e))?;
+        let closes = self.sequence.is_multiple_of(self.per_chunk);
+        if closes {
+            self.writer.flush().map_err(|e| log_error(&self.path, e))?;
         }
-        Ok(())
-    }
-
-    /// Writes the summary and footer.
-    pub fn finish(mut self) -> Result<(), SimError> {
-        self.writer.finish().map_err(|e| Self::err(&self.path, e))?;
-        Ok(())
+        Ok(closes)
     }
 }

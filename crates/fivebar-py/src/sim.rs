@@ -707,7 +707,7 @@ pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
             Kind::Bool => "bool",
         };
         let stored = match c.stored {
-            Stored::F64 => "float64",
+            Stored::F64 | Stored::LogTime => "float64",
             Stored::F32 => "float32",
             Stored::Bool => "bool",
         };

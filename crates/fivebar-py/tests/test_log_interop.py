@@ -47,20 +47,25 @@ def test_official_reader_validates_crcs_and_counts(run):
 
 def test_the_record_decodes_with_the_official_protobuf_support(run):
     """Every record message, decoded from the log's own descriptor, holds every column at
-    its tick: the time and the encoder readings exactly, other floats as float32, flags as
-    they were."""
+    its tick: the encoder readings exactly, other floats as float32, flags as they were; the
+    time is the message's log time, to the nanosecond."""
     rows = []
+    log_times = []
     with open(run.log, "rb") as f:
         reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         for schema, channel, message, decoded in reader.iter_decoded_messages(topics=["/record"]):
             assert schema.name == "fivebar.Record"
-            assert message.log_time == round(decoded.t * 1e9)
+            log_times.append(message.log_time)
             rows.append(decoded)
     assert len(rows) == len(run.series)
+    assert log_times == [round(t * 1e9) for t in run.series.t]
+    # Every column a field but the time, which the log time carries.
     fields = [f.name for f in rows[0].DESCRIPTOR.fields]
-    assert fields == list(fivebar.Series.names())
+    assert fields == [n for n in fivebar.Series.names() if n != "t"]
     logged = run.series.as_logged()
     for name, unit, doc, dtype in fivebar.Series.columns():
+        if name == "t":
+            continue
         field = rows[0].DESCRIPTOR.fields_by_name[name]
         column = np.array([getattr(r, name) for r in rows], dtype=dtype)
         ours = getattr(run.series, name)

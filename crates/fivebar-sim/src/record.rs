@@ -19,15 +19,20 @@ pub enum Kind {
 /// How the log stores a column's values (the in-memory [`Series`] is always f64 or bool).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stored {
-    /// Exactly, as a double: the time, whose ticks must stay exact over long runs, and the
-    /// encoder readings, which identification differentiates (f32 would add a 1/1600 of a
-    /// count of noise to them).
+    /// Exactly, as a double: the encoder readings, which identification differentiates (f32
+    /// would add a 1/1600 of a count of noise to them). (The time was stored so up to log
+    /// format 3.)
     F64,
     /// As a single-precision float (7 significant digits): every other value. The plant is
     /// itself single precision, so its states lose nothing; the log is half the size.
     F32,
     /// As a flag.
     Bool,
+    /// Not in the message: the message's MCAP log time (ns) carries it. The reader gives
+    /// back the tick's time `k / control_rate` exactly (the runner's own value) when the log
+    /// time is that time's, else the log time (a loop of one's own with irregular ticks gets
+    /// its times to the nanosecond). Only the time is stored so (log format 4 on).
+    LogTime,
 }
 
 /// One column of the record.
@@ -136,6 +141,13 @@ impl StoredAs for bool {
     const STORED: Stored = Stored::Bool;
 }
 
+/// The storage of a column carried by the message's log time ([`Stored::LogTime`]).
+struct LogTime;
+
+impl StoredAs for LogTime {
+    const STORED: Stored = Stored::LogTime;
+}
+
 macro_rules! record {
     ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty => $store:ty, $unit:literal; )+) => {
         /// One control tick's record, taken at the tick (before its torque is applied).
@@ -198,7 +210,7 @@ macro_rules! record {
 
 record! {
     /// Simulated time, s.
-    t: f64 => f64, "s";
+    t: f64 => LogTime, "s";
     /// θ1 (active, at A), unwrapped.
     theta1: f64 => f32, "rad";
     /// θ3 (active, at C), unwrapped.

@@ -125,21 +125,38 @@ fn check_descriptor(data: &[u8]) {
     assert_eq!(file.syntax(), "proto3");
     let full = format!("{}.{}", file.package(), file.message_type[0].name());
     assert_eq!(full, RECORD_SCHEMA_NAME);
-    let fields = &file.message_type[0].field;
-    assert_eq!(fields.len(), COLUMNS.len());
+    let message = &file.message_type[0];
+    let fields = &message.field;
+    // The time is no field (the log time carries it): its number and name are reserved.
+    let in_message: Vec<(usize, _)> = COLUMNS
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.stored != Stored::LogTime)
+        .collect();
+    assert_eq!(fields.len(), in_message.len());
+    assert_eq!(in_message.len(), COLUMNS.len() - 1);
+    assert_eq!(message.reserved_name, ["t"]);
+    assert_eq!(
+        (
+            message.reserved_range[0].start(),
+            message.reserved_range[0].end()
+        ),
+        (1, 2)
+    );
     let comments = &file.source_code_info.as_ref().expect("comments").location;
-    for (i, (f, c)) in fields.iter().zip(COLUMNS).enumerate() {
+    for (k, (f, (i, c))) in fields.iter().zip(in_message).enumerate() {
         assert_eq!(f.name(), c.name);
         assert_eq!(f.number(), i as i32 + 1);
         let want = match c.stored {
             Stored::F64 => Type::Double,
             Stored::F32 => Type::Float,
             Stored::Bool => Type::Bool,
+            Stored::LogTime => unreachable!("not in the message"),
         };
         assert_eq!(f.r#type(), want, "{}", c.name);
         let comment = comments
             .iter()
-            .find(|l| l.path == [4, 0, 2, i as i32])
+            .find(|l| l.path == [4, 0, 2, k as i32])
             .map(|l| l.leading_comments());
         assert!(
             comment
@@ -275,7 +292,9 @@ fn log_reads_back_equal_to_the_series() {
             .find(|(c, _)| c.name == column.name)
             .expect("column");
         match (&values, got, column.stored) {
-            (Values::F64(x), Values::F64(y), Stored::F64) => assert_eq!(x, y, "{}", column.name),
+            (Values::F64(x), Values::F64(y), Stored::F64 | Stored::LogTime) => {
+                assert_eq!(x, y, "{}", column.name)
+            }
             (Values::F64(x), Values::F64(y), Stored::F32) => {
                 for (k, (a, b)) in x.iter().zip(y).enumerate() {
                     let rel = (a - b).abs() / a.abs().max(f64::MIN_POSITIVE);
@@ -518,6 +537,37 @@ fn killed_run_leaves_its_complete_chunks() {
     }
 }
 
+/// The time travels as the log time (ns): a loop of its own whose ticks are not at
+/// `k / control_rate` gets each time back to the nanosecond, while the runner's ticks come
+/// back exactly (`log_reads_back_equal_to_the_series`).
+#[test]
+fn irregular_ticks_read_back_to_the_nanosecond() {
+    let path = temp("irregular.mcap");
+    let s = Scenario::paper(ControllerSpec::PD);
+    let mut log = fivebar_sim::log::RunLog::create(&path, &s).expect("log");
+    // Jittered ticks: 0.1 ms late, plus a fraction of a nanosecond that the log drops.
+    let times: Vec<f64> = (0..1000)
+        .map(|k| k as f64 / s.control_rate + 1e-4 + 0.3e-9 * f64::from(k % 2))
+        .collect();
+    for &t in &times {
+        let x = fivebar_sim::record::Sample {
+            t,
+            theta1: 1.0,
+            ..Default::default()
+        };
+        log.write(&x).expect("write");
+    }
+    log.finish().expect("finish");
+    let back = read_log(&std::fs::read(&path).expect("log")).expect("reads");
+    assert_eq!(back.series.len(), times.len());
+    for (got, t) in back.series.t.iter().zip(&times) {
+        let ns = (t * 1e9).round();
+        assert_eq!(*got, ns / 1e9, "{t}");
+        assert!((got - t).abs() <= 0.5e-9 + 1e-15, "{got} vs {t}");
+    }
+    assert!(back.series.theta1.iter().all(|x| *x == 1.0));
+}
+
 /// Bytes that are not an MCAP log are an error, not an empty run.
 #[test]
 fn foreign_bytes_are_refused() {
@@ -593,6 +643,13 @@ fn format_1_logs_still_read() {
 #[test]
 fn format_2_logs_still_read() {
     old_log_agrees_with_today(include_bytes!("data/format2.mcap"), 2);
+}
+
+/// A log of format 3 (the time a double in the record), written before the log time
+/// carried it, reads back and agrees with the same run made now.
+#[test]
+fn format_3_logs_still_read() {
+    old_log_agrees_with_today(include_bytes!("data/format3.mcap"), 3);
 }
 
 /// An old fixture (0.1 s of the paper's circle with computed torque, 41 ticks) reads as

@@ -143,8 +143,9 @@ class RunLog:
     complete: bool
     """Whether the file ended with its footer (False for a run cut short)."""
     format: int
-    """The log's format (3 today, the record as protobuf; 2 for logs whose record was JSON,
-    1 for logs with three data channels)."""
+    """The log's format (4 today, the record as protobuf with the time as the log time; 3
+    for logs whose record held the time, 2 for logs whose record was JSON, 1 for logs with
+    three data channels)."""
 
 
 def _series(arrays: Dict[str, np.ndarray]) -> Series:

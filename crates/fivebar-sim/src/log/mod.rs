@@ -1,10 +1,10 @@
 //! MCAP logs of runs: writing as the run goes, and reading back (also a log cut short).
 //!
-//! Log time and publish time are the simulated time in ns. Channels (format 3):
+//! Log time and publish time are the simulated time in ns. Channels (format 4):
 //!
 //! | topic | encoding | schema | rate | content |
 //! |---|---|---|---|---|
-//! | `/record` | protobuf | `fivebar.Record` ([`record_descriptor`]) | every control tick | the run record, one field per column of [`crate::record::COLUMNS`] |
+//! | `/record` | protobuf | `fivebar.Record` ([`record_descriptor`]) | every control tick | the run record, one field per column of [`crate::record::COLUMNS`] but the time, which the log time carries |
 //! | `/scene` | JSON | `foxglove.SceneUpdate` (Foxglove's JSON Schema) | [`crate::Scenario::scene_rate`] | the linkage, joints, desired and actual P, and the path |
 //!
 //! **Why protobuf for the record.** It is the channel that costs: every control tick, some
@@ -12,17 +12,20 @@
 //! per simulated second with the scene); as protobuf a float is five bytes, the schema
 //! travels in the file as a `FileDescriptorSet` generated from the column table (with each
 //! column's unit and meaning as its comment), and Foxglove, the official `mcap` readers
-//! (with `mcap-protobuf-support` in Python) and any protobuf library decode it. The time is
-//! stored as a double, every other value as a float ([`crate::record::Stored`]), flags as
-//! bools; zeros are left out, as proto3 does. [`as_logged`] says what a sample reads back
+//! (with `mcap-protobuf-support` in Python) and any protobuf library decode it. The encoder
+//! readings are stored as doubles, every other value as a float ([`crate::record::Stored`]),
+//! flags as bools; zeros are left out, as proto3 does. The time is no field: the message's
+//! log time is the tick's time to the nanosecond, and the reader gives back the runner's
+//! exact value from it (`Stored::LogTime`). [`as_logged`] says what a sample reads back
 //! as. The scene stays JSON against Foxglove's own schema: it is a few messages a second.
 //!
 //! A metadata record `fivebar.run` holds the scenario (rig, plant errors, gains, rates), the
 //! crate version and `log_format`. Chunks are zstd compressed, CRC-checked on reading, and
 //! closed every simulated second, so a run killed part way leaves every earlier second
 //! readable. All the encoding runs on a writer thread of its own ([`RunLog`]): the control
-//! loop only hands its samples over. Logs of format 2 (the record as JSON) and format 1 (three channels
-//! `/joint_state`, `/end_effector`, `/controller_status`) still read.
+//! loop only hands its samples over. Logs of format 3 (the time in the record), format 2
+//! (the record as JSON) and format 1 (three channels `/joint_state`, `/end_effector`,
+//! `/controller_status`) still read.
 
 mod metadata;
 mod proto;
@@ -46,8 +49,18 @@ pub const TOPICS: [&str; 2] = [RECORD, SCENE];
 /// Name of the run's metadata record.
 pub const METADATA_NAME: &str = "fivebar.run";
 /// The log format this crate writes (metadata entry `log_format`).
-pub const LOG_FORMAT: u32 = 3;
+pub const LOG_FORMAT: u32 = 4;
 
 fn nanos(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
+}
+
+/// The time of record message `sequence` logged at `log_time` (ns), the control period
+/// being `period`: the tick's own time `sequence * period` (exactly what the runner's tick
+/// was) when the log time is that time's, else the log time ([`crate::record::Stored::LogTime`]).
+fn tick_time(sequence: u32, log_time: u64, period: Option<f64>) -> f64 {
+    match period.map(|dt| f64::from(sequence) * dt) {
+        Some(t) if nanos(t) == log_time => t,
+        _ => log_time as f64 / 1e9,
+    }
 }

@@ -9,7 +9,8 @@ use super::schema::field_number;
 use crate::record::{COLUMNS, FieldMut, Sample, Scalar, Stored};
 
 /// A sample as a `fivebar.Record` message. Values equal to zero are left out, as proto3
-/// does; a float column holds the value rounded to f32.
+/// does; a float column holds the value rounded to f32; the time is not in it (the
+/// message's log time carries it, [`Stored::LogTime`]).
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
 pub(super) struct Record(pub Sample);
 
@@ -50,7 +51,10 @@ impl Message for Record {
             return skip_field(wire_type, tag, buf, ctx);
         };
         match (c.stored, field) {
-            (Stored::F64, FieldMut::F64(x)) => double::merge(wire_type, x, buf, ctx),
+            // The time was a double up to format 3.
+            (Stored::F64 | Stored::LogTime, FieldMut::F64(x)) => {
+                double::merge(wire_type, x, buf, ctx)
+            }
             (Stored::F32, FieldMut::F64(x)) => {
                 let mut y = 0f32;
                 float::merge(wire_type, &mut y, buf, ctx)?;

@@ -9,9 +9,9 @@ use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 use prost::Message;
 
 use super::proto::Record;
-use super::{LOG_FORMAT, METADATA_NAME, RECORD};
+use super::{LOG_FORMAT, METADATA_NAME, RECORD, tick_time};
 use crate::SimError;
-use crate::record::{Sample, Series};
+use crate::record::{COLUMNS, FieldMut, Sample, Series, Stored};
 
 /// What [`read_log`] found in a log.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,8 +25,8 @@ pub struct LogContents {
     pub metadata: BTreeMap<String, String>,
     /// Whether the file ended with its summary and footer (false for a run cut short).
     pub complete: bool,
-    /// The log's format: [`LOG_FORMAT`]; 2 for logs whose record was JSON, 1 for logs
-    /// written before the record channel.
+    /// The log's format: [`LOG_FORMAT`]; 3 for logs whose record held the time, 2 for logs
+    /// whose record was JSON, 1 for logs written before the record channel.
     pub format: u32,
 }
 
@@ -111,6 +111,12 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
         .with_skip_end_magic(true)
         .with_prevalidate_chunk_crcs(true)
         .with_record_length_limit(RECORD_LIMIT);
+    // The control period, as `Scenario::control_period` makes it from the rate.
+    let period = metadata
+        .get("control_rate")
+        .and_then(|r| r.parse::<f64>().ok())
+        .filter(|r| *r > 0.0)
+        .map(|r| 1.0 / r);
     let mut reader = MessageReader::new_with_options(options);
     let mut rest = bytes;
     let mut series = Series::default();
@@ -131,11 +137,19 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
                     let what = |e: &dyn std::fmt::Display| {
                         bad(format!("{RECORD} message {}: {e}", series.len()))
                     };
-                    let s: Sample = if format >= 3 {
+                    let mut s: Sample = if format >= 3 {
                         Record::decode(&m.data[..]).map_err(|e| what(&e))?.0
                     } else {
                         serde_json::from_slice(&m.data).map_err(|e| what(&e))?
                     };
+                    if format >= 4 {
+                        let t = tick_time(m.sequence, m.log_time, period);
+                        for (c, f) in COLUMNS.iter().zip(s.fields_mut()) {
+                            if let (Stored::LogTime, FieldMut::F64(x)) = (c.stored, f) {
+                                *x = t;
+                            }
+                        }
+                    }
                     series.push(&s);
                 } else if format == 1 {
                     legacy.take(topic, &m.data)?;

@@ -2,6 +2,7 @@
 //! and Foxglove's own JSON Schema of the scene.
 
 use prost::Message;
+use prost_types::descriptor_proto::ReservedRange;
 use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{
     DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet, SourceCodeInfo,
@@ -35,33 +36,38 @@ pub(super) fn field_number(i: usize) -> u32 {
 }
 
 /// The record's protobuf schema: a serialized `FileDescriptorSet` holding the message
-/// `fivebar.Record`, one field per column of [`COLUMNS`] (double for the time, float for the
-/// other values, bool for flags), with each column's unit and meaning as the field's comment.
-/// This is what an MCAP `protobuf` schema holds; Foxglove and the official readers decode the
-/// messages from it.
+/// `fivebar.Record`, one field per column of [`COLUMNS`] stored in the message (float for the
+/// values, double for the encoder readings, bool for flags), with each column's unit and
+/// meaning as the field's comment. The time, which the message's log time carries, has its
+/// number and name reserved. This is what an MCAP `protobuf` schema holds; Foxglove and the
+/// official readers decode the messages from it.
 pub fn record_descriptor() -> Vec<u8> {
-    let field = COLUMNS
-        .iter()
-        .enumerate()
-        .map(|(i, c)| FieldDescriptorProto {
+    let in_message = || {
+        COLUMNS.iter().enumerate().filter_map(|(i, c)| {
+            let ty = match c.stored {
+                Stored::F64 => Type::Double,
+                Stored::F32 => Type::Float,
+                Stored::Bool => Type::Bool,
+                Stored::LogTime => return None,
+            };
+            Some((i, c, ty))
+        })
+    };
+    let field = in_message()
+        .map(|(i, c, ty)| FieldDescriptorProto {
             name: Some(c.name.into()),
             json_name: Some(c.name.into()),
             number: Some(field_number(i) as i32),
             label: Some(Label::Optional as i32),
-            r#type: Some(match c.stored {
-                Stored::F64 => Type::Double,
-                Stored::F32 => Type::Float,
-                Stored::Bool => Type::Bool,
-            } as i32),
+            r#type: Some(ty as i32),
             ..Default::default()
         })
         .collect();
-    // Comments sit at path [4 (message_type), 0, 2 (field), i].
-    let location = COLUMNS
-        .iter()
+    // Comments sit at path [4 (message_type), 0, 2 (field), k], k the field's position.
+    let location = in_message()
         .enumerate()
-        .map(|(i, c)| Location {
-            path: vec![4, 0, 2, i as i32],
+        .map(|(k, (_, c, _))| Location {
+            path: vec![4, 0, 2, k as i32],
             leading_comments: Some(if c.unit.is_empty() {
                 format!(" {}\n", c.doc)
             } else {
@@ -70,6 +76,19 @@ pub fn record_descriptor() -> Vec<u8> {
             ..Default::default()
         })
         .collect();
+    let carried = || {
+        COLUMNS
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.stored == Stored::LogTime)
+    };
+    let reserved_range = carried()
+        .map(|(i, _)| ReservedRange {
+            start: Some(field_number(i) as i32),
+            end: Some(field_number(i) as i32 + 1),
+        })
+        .collect();
+    let reserved_name = carried().map(|(_, c)| c.name.to_string()).collect();
     let (package, name) = RECORD_SCHEMA_NAME.split_once('.').unwrap_or(("", ""));
     FileDescriptorSet {
         file: vec![FileDescriptorProto {
@@ -78,6 +97,8 @@ pub fn record_descriptor() -> Vec<u8> {
             message_type: vec![DescriptorProto {
                 name: Some(name.into()),
                 field,
+                reserved_range,
+                reserved_name,
                 ..Default::default()
             }],
             source_code_info: Some(SourceCodeInfo { location }),

@@ -189,9 +189,12 @@ impl Encoder {
             // a chunk holds one simulated second and its chunk index gives its time span, so
             // readers seek by chunk and decode it whole.
             .emit_message_indexes(false)
-            // zstd's fastest level: on these float-heavy records its chunks are 2-3 % larger
-            // than at the default level 3, and a logged run is a sixth faster.
-            .compression_level(1)
+            // zstd's default level: 1.3 % smaller chunks than level 1 for about the same
+            // time; level 9 saves 1.5 % more for six times the time (README, "MCAP logs").
+            .compression_level(3)
+            // On the writer thread itself: zstd's own workers (mcap's default) would add
+            // two threads and their hand-offs for chunks of 60 kB, for the same bytes.
+            .compression_threads(0)
             .library(concat!("fivebar-sim ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(err)?;

@@ -28,7 +28,7 @@ fn plain_number(item: &Bound<'_, PyAny>) -> Option<f64> {
 
 /// Two plain numbers from a tuple, a list or a float64 array of two: the single call's
 /// fast path, with no numpy conversion.
-fn two_numbers(obj: &Bound<'_, PyAny>) -> Option<[f64; 2]> {
+pub(crate) fn two_numbers(obj: &Bound<'_, PyAny>) -> Option<[f64; 2]> {
     let two = |a: Option<f64>, b: Option<f64>| Some([a?, b?]);
     if let Ok(t) = obj.cast::<PyTuple>() {
         if t.len() == 2 {
@@ -266,10 +266,70 @@ fn common_len(inputs: &[View<'_>]) -> PyResult<Option<usize>> {
     Ok(found.map(|(_, n)| n))
 }
 
+/// The output arrays of a single point: `row` split into parts of the given shapes.
+pub(crate) fn single_outputs<'py, const K: usize, const P: usize>(
+    py: Python<'py>,
+    parts: [&[usize]; P],
+    row: &[f64; K],
+) -> [Bound<'py, PyAny>; P] {
+    let mut start = 0;
+    std::array::from_fn(|k| {
+        let size = parts[k].iter().product::<usize>();
+        let head = row.get(start..start + size).unwrap_or(&[]);
+        start += size;
+        match parts[k] {
+            [_] => PyArray1::from_slice(py, head).into_any(),
+            shape => match ArrayViewD::from_shape(IxDyn(shape), head) {
+                Ok(v) => PyArrayDyn::from_array(py, &v).into_any(),
+                // Not reached: the part sizes add up to K.
+                Err(_) => PyArray1::from_slice(py, head).into_any(),
+            },
+        }
+    })
+}
+
+/// Batches of at least this many points are split over threads (below, a thread's start
+/// would cost more than it saves).
+const PARALLEL_MIN: usize = 1 << 14;
+
+/// Fills `outs` (one buffer per part, `sizes[k]` numbers a point) with `f` of points
+/// `first..`, stopping at the first failing point.
+fn fill<const K: usize, const P: usize, F>(
+    f: &F,
+    first: usize,
+    mut outs: [&mut [f64]; P],
+    sizes: [usize; P],
+) -> Result<(), (usize, Error)>
+where
+    F: Fn(usize) -> Result<[f64; K], Error>,
+{
+    if P == 1 && sizes[0] == K {
+        // One part: whole rows, copied at a size known to the compiler.
+        let (rows, _) = outs[0].as_chunks_mut::<K>();
+        for (j, out) in rows.iter_mut().enumerate() {
+            *out = f(first + j).map_err(|e| (first + j, e))?;
+        }
+        return Ok(());
+    }
+    let n = outs[0].len() / sizes[0].max(1);
+    for j in 0..n {
+        let row = f(first + j).map_err(|e| (first + j, e))?;
+        let mut rest: &[f64] = &row;
+        for (out, size) in outs.iter_mut().zip(sizes) {
+            let (head, tail) = rest.split_at(size.min(rest.len()));
+            out[j * size..(j + 1) * size].copy_from_slice(head);
+            rest = tail;
+        }
+    }
+    Ok(())
+}
+
 /// Runs `f` on every point of the inputs (with the GIL released for batches) and builds the
 /// `P` output arrays: `f` returns `K` numbers per point, split into parts of the given
 /// shapes, each with a leading N axis for a batch. The first failing point stops the loop
-/// and becomes an exception naming its index and inputs.
+/// and becomes an exception naming its index and inputs. Large batches are split over
+/// threads, each a contiguous run of points: the results are the serial loop's, and the
+/// failing point reported is still the first.
 pub(crate) fn run<'py, const K: usize, const P: usize, F>(
     py: Python<'py>,
     func: &'static str,
@@ -296,33 +356,40 @@ where
     let Some(n) = common_len(inputs)? else {
         // A single call: the outputs straight from the one row, with no intermediate copy.
         let row = f(0).map_err(|e| fail(None, e))?;
-        let mut start = 0;
-        return Ok(std::array::from_fn(|k| {
-            let head = row.get(start..start + sizes[k]).unwrap_or(&[]);
-            start += sizes[k];
-            match parts[k] {
-                [_] => PyArray1::from_slice(py, head).into_any(),
-                shape => match ArrayViewD::from_shape(IxDyn(shape), head) {
-                    Ok(v) => PyArrayDyn::from_array(py, &v).into_any(),
-                    // Not reached: the part sizes add up to K.
-                    Err(_) => PyArray1::from_slice(py, head).into_any(),
-                },
-            }
-        }));
+        return Ok(single_outputs(py, parts, &row));
     };
     // A batch: each point's numbers go straight into one buffer per part, no GIL.
     let bufs = py
         .detach(|| {
-            let mut bufs = sizes.map(|s| Vec::with_capacity(n * s));
-            for i in 0..n {
-                let row = f(i).map_err(|e| (i, e))?;
-                let mut rest: &[f64] = &row;
-                for (buf, size) in bufs.iter_mut().zip(sizes) {
-                    let (head, tail) = rest.split_at(size.min(rest.len()));
-                    buf.extend_from_slice(head);
-                    rest = tail;
-                }
+            let mut bufs = sizes.map(|s| vec![0.0; n * s]);
+            let threads = std::thread::available_parallelism().map_or(1, usize::from);
+            if n < PARALLEL_MIN || threads < 2 {
+                fill(&f, 0, bufs.each_mut().map(|b| &mut b[..]), sizes)?;
+                return Ok(bufs);
             }
+            let per = n.div_ceil(threads);
+            let f = &f;
+            std::thread::scope(|scope| {
+                let mut rest = bufs.each_mut().map(|b| &mut b[..]);
+                let handles: Vec<_> = (0..threads)
+                    .map(|t| {
+                        let count = per.min(n.saturating_sub(t * per));
+                        let mut k = 0;
+                        let outs = rest.each_mut().map(|r| {
+                            let (head, tail) = std::mem::take(r).split_at_mut(count * sizes[k]);
+                            *r = tail;
+                            k += 1;
+                            head
+                        });
+                        scope.spawn(move || fill(f, t * per, outs, sizes))
+                    })
+                    .collect();
+                // In order: the first failing thread holds the first failing point, as
+                // every thread before it ran to its end.
+                handles
+                    .into_iter()
+                    .try_for_each(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            })?;
             Ok(bufs)
         })
         .map_err(|(i, e)| fail(Some(i), e))?;

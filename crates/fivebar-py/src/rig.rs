@@ -6,8 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{
-    Ctx, Input, assembly as parse_assembly, item_if, mode as parse_mode, numbers, run, to_int,
-    tuple2,
+    Ctx, Input, assembly as parse_assembly, item_if, mode as parse_mode, numbers, run,
+    single_outputs, to_int, tuple2, two_numbers,
 };
 use crate::errors::simple;
 use crate::traj::hash_floats;
@@ -88,6 +88,23 @@ impl PyFiveBar {
             + Sync,
     {
         let (asm, a) = parse_assembly(assembly)?;
+        let rig = &self.inner;
+        // One point of plain pairs, the call's commonest form: computed straight. Anything
+        // else, and a point that fails (whose message the general path words), goes on below.
+        if let Some(th) = two_numbers(theta_a) {
+            let mut pairs = [Vector2::zeros(); M];
+            let all = pairs
+                .iter_mut()
+                .zip(&more)
+                .all(|(v, (_, obj))| two_numbers(obj).map(|x| *v = Vector2::from(x)).is_some());
+            if all
+                && let Ok(row) = rig
+                    .forward_kinematics(Vector2::from(th), asm)
+                    .and_then(|q| f(rig, &q, pairs))
+            {
+                return Ok(single_outputs(py, parts, &row));
+            }
+        }
         let th = Input::pairs(theta_a, "theta_a")?;
         // No Vec: a single call allocates nothing but its output array.
         let mut error = None;
@@ -106,7 +123,6 @@ impl PyFiveBar {
             *v = i.view();
         }
         let views = &views[..=M];
-        let rig = &self.inner;
         run(py, func, views, Ctx::Assembly(a), parts, |i| {
             let q = rig.forward_kinematics(views[0].pair(i), asm)?;
             f(rig, &q, std::array::from_fn(|k| views[k + 1].pair(i)))
@@ -127,9 +143,16 @@ impl PyFiveBar {
         F: Fn(&FiveBar<f64>, Vector2<f64>, WorkingMode) -> Result<[f64; K], Error> + Sync,
     {
         let wm = parse_mode(mode)?;
+        let rig = &self.inner;
+        // One point as a plain pair: computed straight (as in `at_q`).
+        if let Some(p) = two_numbers(p)
+            && let Ok(row) = f(rig, Vector2::from(p), wm)
+        {
+            let [out] = single_outputs(py, [shape], &row);
+            return Ok((out, true));
+        }
         let pts = Input::pairs(p, "p")?;
         let v = [pts.view()];
-        let rig = &self.inner;
         let [out] = run(py, func, &v, Ctx::Mode(wm), [shape], |i| {
             f(rig, v[0].pair(i), wm)
         })?;

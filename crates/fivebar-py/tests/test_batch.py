@@ -150,3 +150,41 @@ def test_trajectory_sampling_batch_equals_loop(rig):
     p, v, a = jt.task(t)
     np.testing.assert_array_equal(p[7], jt.task(t[7])[0])
     np.testing.assert_array_equal(v[7], fivebar.Circle.paper(2.0).sample(t[7])[1])
+
+
+def test_large_batches_equal_small_ones_and_name_the_first_bad_point(rig):
+    """Batches large enough to be split over threads give exactly what the same points give
+    in batches small enough to run on one thread, for one or several outputs and single
+    inputs standing for every point; a batch with bad points names the first of them."""
+    n, small = 70_001, 1_000
+    rng = np.random.default_rng(11)
+    p = np.column_stack([rng.uniform(-0.03, 0.03, n), rng.uniform(0.24, 0.28, n)])
+    theta = rig.inverse_kinematics(p)
+    w = rng.uniform(-3, 3, (n, 2))
+    a = rng.uniform(-20, 20, (n, 2))
+
+    def in_pieces(f, *arrays):
+        parts = [f(*(x[i:i + small] for x in arrays)) for i in range(0, n, small)]
+        if isinstance(parts[0], tuple):
+            return tuple(np.concatenate(c) for c in zip(*parts))
+        return np.concatenate(parts)
+
+    for name, f, args in [
+        ("inverse_kinematics", rig.inverse_kinematics, (p,)),
+        ("inverse_dynamics", rig.inverse_dynamics, (theta, w, a)),
+        ("inverse_dynamics, one rate for all", lambda t, b: rig.inverse_dynamics(t, (0.5, -1.0), b), (theta, a)),
+        ("forward_kinematics", rig.forward_kinematics, (theta,)),
+        ("reduced_model", rig.reduced_model, (theta, w)),
+    ]:
+        whole, pieces = f(*args), in_pieces(f, *args)
+        for x, y in zip(*(r if isinstance(r, tuple) else (r,) for r in (whole, pieces))):
+            assert x.shape == y.shape, name
+            np.testing.assert_array_equal(x, y, err_msg=name)
+
+    bad = p.copy()
+    # Two points outside the workspace, the first far into the batch: it is the one named.
+    bad[[n - 5, 50_000]] = (0.0, 5.0)
+    with pytest.raises(fivebar.UnreachableError) as e:
+        rig.inverse_kinematics(bad)
+    assert e.value.index == 50_000
+    assert "50000" in str(e.value)

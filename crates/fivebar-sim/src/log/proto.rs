@@ -14,6 +14,14 @@ use crate::record::{COLUMNS, FieldMut, Sample, Scalar, Stored};
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
 pub(super) struct Record(pub Sample);
 
+impl Record {
+    /// Appends the encoded message to `buf`. (`Message::encode` would first add up the
+    /// fields' lengths to check the buffer's room; a `Vec` grows, so that pass is saved.)
+    pub(super) fn append_to(&self, buf: &mut Vec<u8>) {
+        self.encode_raw(buf);
+    }
+}
+
 /// The value column `c` takes in the log, if it is not the default.
 fn stored(c: Stored, v: Scalar) -> Option<Scalar> {
     match (c, v) {

@@ -14,7 +14,6 @@ use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
-use prost::Message;
 
 use super::metadata::metadata;
 use super::proto::Record;
@@ -65,15 +64,18 @@ pub struct RunLog {
 }
 
 impl RunLog {
-    /// Creates the file and writes schemas, channels and metadata; fails before any run.
+    /// Creates the file, failing before any run if it cannot be; the writer thread then
+    /// writes the schemas, channels and metadata (an error there comes back as any other
+    /// writer error).
     pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
-        let encoder = Encoder::create(path, s)?;
-        let per_chunk = encoder.per_chunk;
+        let file = File::create(path).map_err(|e| log_error(path, e))?;
+        let per_chunk = ticks_per_chunk(s);
         let (to_writer, batches) = sync_channel(QUEUED_BATCHES);
         let (confirm, flushed) = channel();
+        let (s, owned) = (*s, path.to_path_buf());
         let writer = std::thread::Builder::new()
             .name("fivebar-log".into())
-            .spawn(move || encoder.run(&batches, &confirm))
+            .spawn(move || Encoder::create(owned, file, &s)?.run(&batches, &confirm))
             .map_err(|e| log_error(path, e))?;
         let batch_len = per_chunk.div_ceil(BATCHES_PER_CHUNK) as usize;
         Ok(Self {
@@ -177,10 +179,14 @@ struct Encoder {
     scene_every: u32,
 }
 
+/// Control ticks per chunk: a simulated second's.
+fn ticks_per_chunk(s: &Scenario) -> u32 {
+    (s.control_rate.round() as u32).max(1)
+}
+
 impl Encoder {
-    fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
-        let err = |e: mcap::McapError| log_error(path, e);
-        let file = File::create(path).map_err(|e| log_error(path, e))?;
+    fn create(path: PathBuf, file: File, s: &Scenario) -> Result<Self, SimError> {
+        let err = |e: mcap::McapError| log_error(&path, e);
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             // Chunks are closed every simulated second; this bound is only a backstop.
@@ -225,14 +231,14 @@ impl Encoder {
         // run killed in its first second leaves a log whose later chunks can be decoded.
         writer.flush().map_err(err)?;
         Ok(Self {
-            path: path.to_path_buf(),
+            path,
             writer,
             buf: Vec::with_capacity(4096),
             record,
             scene,
             sequence: 0,
             scenes: 0,
-            per_chunk: (s.control_rate.round() as u32).max(1),
+            per_chunk: ticks_per_chunk(s),
             scene_every: (s.control_rate / s.scene_rate.max(1e-9)).round().max(1.0) as u32,
         })
     }
@@ -275,9 +281,7 @@ impl Encoder {
     fn write(&mut self, x: &Sample) -> Result<bool, SimError> {
         let log_time = nanos(x.t);
         self.buf.clear();
-        Record(*x)
-            .encode(&mut self.buf)
-            .map_err(|e| log_error(&self.path, e))?;
+        Record(*x).append_to(&mut self.buf);
         self.put(self.record, self.sequence, log_time)?;
         if let Some((channel, scene)) = &self.scene
             && self.sequence.is_multiple_of(self.scene_every)

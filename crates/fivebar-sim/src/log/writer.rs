@@ -24,13 +24,14 @@ use crate::SimError;
 use crate::record::Sample;
 use crate::scenario::Scenario;
 
-/// Batches per simulated second (per chunk): a batch is an eighth of a second of ticks, so
-/// handing over costs one channel message per 50 ticks at 400 Hz, and a chunk is on disk
-/// one batch after its second ends.
-const BATCHES_PER_CHUNK: u32 = 8;
+/// Batches per simulated second (per chunk): a batch is a quarter of a second of ticks, so
+/// handing over costs one channel message (and one wake-up of the writer) per 100 ticks at
+/// 400 Hz, and a chunk is on disk one batch after its second ends.
+const BATCHES_PER_CHUNK: u32 = 4;
 
-/// Batches the channel holds before the loop waits for the writer.
-const QUEUED_BATCHES: usize = 4;
+/// Batches the channel holds before the loop waits for the writer: two seconds, so that a
+/// writer held up for a moment (a busy machine) does not stop the loop.
+const QUEUED_BATCHES: usize = 8;
 
 fn log_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SimError {
     SimError::Log {
@@ -44,7 +45,7 @@ fn log_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>
 ///
 /// The encoding runs on a writer thread. An error there (a full disk, say) comes back from
 /// a later [`RunLog::write`] or from [`RunLog::finish`], as [`SimError::Log`]. Each chunk (a
-/// simulated second) is on disk once the loop is an eighth of a second into the next one,
+/// simulated second) is on disk once the loop is a quarter of a second into the next one,
 /// so a process killed part way leaves every second before that readable. Dropping a
 /// `RunLog` finishes the file with every tick written so far.
 pub struct RunLog {

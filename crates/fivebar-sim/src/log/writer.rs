@@ -26,8 +26,13 @@ use crate::scenario::Scenario;
 
 /// Batches per simulated second (per chunk): a batch is a quarter of a second of ticks, so
 /// handing over costs one channel message (and one wake-up of the writer) per 100 ticks at
-/// 400 Hz, and a chunk is on disk one batch after its second ends.
+/// 400 Hz.
 const BATCHES_PER_CHUNK: u32 = 4;
+
+/// The loop waits for a closed chunk to be on disk only once it is this many batches into
+/// the next second (half a second): a writer a little behind (a busy machine) has caught up
+/// by then, so the loop rarely waits at all.
+const FLUSH_WITHIN_BATCHES: u32 = 2;
 
 /// Batches the channel holds before the loop waits for the writer: two seconds, so that a
 /// writer held up for a moment (a busy machine) does not stop the loop.
@@ -45,7 +50,7 @@ fn log_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>
 ///
 /// The encoding runs on a writer thread. An error there (a full disk, say) comes back from
 /// a later [`RunLog::write`] or from [`RunLog::finish`], as [`SimError::Log`]. Each chunk (a
-/// simulated second) is on disk once the loop is a quarter of a second into the next one,
+/// simulated second) is on disk once the loop is half a second into the next one,
 /// so a process killed part way leaves every second before that readable. Dropping a
 /// `RunLog` finishes the file with every tick written so far.
 pub struct RunLog {
@@ -99,8 +104,14 @@ impl RunLog {
         self.ticks += 1;
         let closes_chunk = self.ticks.is_multiple_of(self.per_chunk);
         if self.batch.len() >= self.batch_len || closes_chunk {
-            // The chunk closed a batch ago is on disk before the loop goes on.
-            while self.unconfirmed > 0 {
+            while self.unconfirmed > 0 && self.flushed.try_recv().is_ok() {
+                self.unconfirmed -= 1;
+            }
+            // Half a second on, the chunk closed last is on disk before the loop goes on.
+            let into_second = self.ticks % self.per_chunk;
+            let due =
+                self.unconfirmed > 1 || into_second >= FLUSH_WITHIN_BATCHES * self.batch_len as u32;
+            while self.unconfirmed > 0 && due {
                 if self.flushed.recv().is_err() {
                     return Err(self.stopped());
                 }

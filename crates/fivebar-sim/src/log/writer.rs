@@ -1,13 +1,19 @@
-//! Writing a run's log as it goes.
+//! Writing a run's log as it goes, on a thread of its own.
+//!
+//! The control loop only hands its samples over: a batch of ticks at a time, through a
+//! bounded channel, to a writer thread that owns the MCAP writer and does all of the
+//! encoding (the record's protobuf, the scene's JSON, the MCAP records and zstd). The bytes
+//! are those the same writer would make on the loop's own thread.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, SyncSender, channel, sync_channel};
+use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
-use prost::Message;
 
 use super::metadata::metadata;
 use super::proto::Record;
@@ -18,9 +24,159 @@ use crate::SimError;
 use crate::record::Sample;
 use crate::scenario::Scenario;
 
+/// Batches per simulated second (per chunk): a batch is a quarter of a second of ticks, so
+/// handing over costs one channel message (and one wake-up of the writer) per 100 ticks at
+/// 400 Hz.
+const BATCHES_PER_CHUNK: u32 = 4;
+
+/// The loop waits for a closed chunk to be on disk only once it is this many batches into
+/// the next second (half a second): a writer a little behind (a busy machine) has caught up
+/// by then, so the loop rarely waits at all.
+const FLUSH_WITHIN_BATCHES: u32 = 2;
+
+/// Batches the channel holds before the loop waits for the writer: two seconds, so that a
+/// writer held up for a moment (a busy machine) does not stop the loop.
+const QUEUED_BATCHES: usize = 8;
+
+fn log_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SimError {
+    SimError::Log {
+        path: path.to_path_buf(),
+        source: e.into(),
+    }
+}
+
 /// An open log, written tick by tick: what [`crate::run`] writes, for loops of your own (a
 /// processor-in-the-loop run, a real rig) that want the same file.
+///
+/// The encoding runs on a writer thread. An error there (a full disk, say) comes back from
+/// a later [`RunLog::write`] or from [`RunLog::finish`], as [`SimError::Log`]. Each chunk (a
+/// simulated second) is on disk once the loop is half a second into the next one,
+/// so a process killed part way leaves every second before that readable. Dropping a
+/// `RunLog` finishes the file with every tick written so far.
 pub struct RunLog {
+    path: PathBuf,
+    /// Ticks not yet handed to the writer.
+    batch: Vec<Sample>,
+    batch_len: usize,
+    per_chunk: u32,
+    /// Ticks written.
+    ticks: u32,
+    /// Chunks closed whose flush the writer has not yet confirmed.
+    unconfirmed: u32,
+    to_writer: Option<SyncSender<Vec<Sample>>>,
+    /// One message per chunk the writer has put on disk.
+    flushed: Receiver<()>,
+    writer: Option<JoinHandle<Result<(), SimError>>>,
+}
+
+impl RunLog {
+    /// Creates the file, failing before any run if it cannot be; the writer thread then
+    /// writes the schemas, channels and metadata (an error there comes back as any other
+    /// writer error).
+    pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
+        let file = File::create(path).map_err(|e| log_error(path, e))?;
+        let per_chunk = ticks_per_chunk(s);
+        let (to_writer, batches) = sync_channel(QUEUED_BATCHES);
+        let (confirm, flushed) = channel();
+        let (s, owned) = (*s, path.to_path_buf());
+        let writer = std::thread::Builder::new()
+            .name("fivebar-log".into())
+            .spawn(move || Encoder::create(owned, file, &s)?.run(&batches, &confirm))
+            .map_err(|e| log_error(path, e))?;
+        let batch_len = per_chunk.div_ceil(BATCHES_PER_CHUNK) as usize;
+        Ok(Self {
+            path: path.to_path_buf(),
+            batch: Vec::with_capacity(batch_len),
+            batch_len,
+            per_chunk,
+            ticks: 0,
+            unconfirmed: 0,
+            to_writer: Some(to_writer),
+            flushed,
+            writer: Some(writer),
+        })
+    }
+
+    /// Writes one tick (and the scene when it is due); the writer closes the chunk once a
+    /// simulated second is full.
+    pub fn write(&mut self, x: &Sample) -> Result<(), SimError> {
+        self.batch.push(*x);
+        self.ticks += 1;
+        let closes_chunk = self.ticks.is_multiple_of(self.per_chunk);
+        if self.batch.len() >= self.batch_len || closes_chunk {
+            while self.unconfirmed > 0 && self.flushed.try_recv().is_ok() {
+                self.unconfirmed -= 1;
+            }
+            // Half a second on, the chunk closed last is on disk before the loop goes on.
+            let into_second = self.ticks % self.per_chunk;
+            let due =
+                self.unconfirmed > 1 || into_second >= FLUSH_WITHIN_BATCHES * self.batch_len as u32;
+            while self.unconfirmed > 0 && due {
+                if self.flushed.recv().is_err() {
+                    return Err(self.stopped());
+                }
+                self.unconfirmed -= 1;
+            }
+            self.hand_over()?;
+            if closes_chunk {
+                self.unconfirmed += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the summary and footer.
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.hand_over()?;
+        self.close()
+    }
+
+    /// Sends the pending ticks to the writer.
+    fn hand_over(&mut self) -> Result<(), SimError> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(self.batch_len));
+        let sent = match &self.to_writer {
+            Some(w) => w.send(batch).is_ok(),
+            None => false,
+        };
+        if sent { Ok(()) } else { Err(self.stopped()) }
+    }
+
+    /// The writer's error, once it has stopped early.
+    fn stopped(&mut self) -> SimError {
+        match self.close() {
+            Err(e) => e,
+            Ok(()) => log_error(
+                &self.path,
+                "the log's writer stopped after an earlier error",
+            ),
+        }
+    }
+
+    /// Ends the writer (it finishes the file) and returns its result.
+    fn close(&mut self) -> Result<(), SimError> {
+        self.to_writer = None;
+        match self.writer.take().map(JoinHandle::join) {
+            None | Some(Ok(Ok(()))) => Ok(()),
+            Some(Ok(Err(e))) => Err(e),
+            Some(Err(_)) => Err(log_error(&self.path, "the log's writer thread panicked")),
+        }
+    }
+}
+
+impl Drop for RunLog {
+    fn drop(&mut self) {
+        // An early return of the loop: the file is finished with every tick so far.
+        if self.hand_over().is_ok() {
+            let _ = self.close();
+        }
+    }
+}
+
+/// The writer thread's side: the MCAP writer and what it encodes.
+struct Encoder {
     path: PathBuf,
     writer: Writer<BufWriter<File>>,
     buf: Vec<u8>,
@@ -35,18 +191,14 @@ pub struct RunLog {
     scene_every: u32,
 }
 
-impl RunLog {
-    fn err(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> SimError {
-        SimError::Log {
-            path: path.to_path_buf(),
-            source: e.into(),
-        }
-    }
+/// Control ticks per chunk: a simulated second's.
+fn ticks_per_chunk(s: &Scenario) -> u32 {
+    (s.control_rate.round() as u32).max(1)
+}
 
-    /// Creates the file and writes schemas, channels and metadata; fails before any run.
-    pub fn create(path: &Path, s: &Scenario) -> Result<Self, SimError> {
-        let err = |e: mcap::McapError| Self::err(path, e);
-        let file = File::create(path).map_err(|e| Self::err(path, e))?;
+impl Encoder {
+    fn create(path: PathBuf, file: File, s: &Scenario) -> Result<Self, SimError> {
+        let err = |e: mcap::McapError| log_error(&path, e);
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             // Chunks are closed every simulated second; this bound is only a backstop.
@@ -55,9 +207,12 @@ impl RunLog {
             // a chunk holds one simulated second and its chunk index gives its time span, so
             // readers seek by chunk and decode it whole.
             .emit_message_indexes(false)
-            // zstd's fastest level: on these float-heavy records its chunks are 2-3 % larger
-            // than at the default level 3, and a logged run is a sixth faster.
-            .compression_level(1)
+            // zstd's default level: 1.3 % smaller chunks than level 1 for about the same
+            // time; level 9 saves 1.5 % more for six times the time (README, "MCAP logs").
+            .compression_level(3)
+            // On the writer thread itself: zstd's own workers (mcap's default) would add
+            // two threads and their hand-offs for chunks of 60 kB, for the same bytes.
+            .compression_threads(0)
             .library(concat!("fivebar-sim ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(err)?;
@@ -87,18 +242,39 @@ impl RunLog {
         // Closing the first chunk now puts the schemas and channels on disk, so that even a
         // run killed in its first second leaves a log whose later chunks can be decoded.
         writer.flush().map_err(err)?;
-        let per_chunk = (s.control_rate.round() as u32).max(1);
         Ok(Self {
-            path: path.to_path_buf(),
+            path,
             writer,
             buf: Vec::with_capacity(4096),
             record,
             scene,
             sequence: 0,
             scenes: 0,
-            per_chunk,
+            per_chunk: ticks_per_chunk(s),
             scene_every: (s.control_rate / s.scene_rate.max(1e-9)).round().max(1.0) as u32,
         })
+    }
+
+    /// Writes every batch until the loop hangs up, then the summary and footer; confirms
+    /// each chunk it closes. On an error the file is finished as far as it got (the mcap
+    /// writer's drop) and the error returned.
+    fn run(
+        mut self,
+        batches: &Receiver<Vec<Sample>>,
+        flushed: &Sender<()>,
+    ) -> Result<(), SimError> {
+        for batch in batches {
+            for x in &batch {
+                if self.write(x)? {
+                    // The loop may have stopped waiting (an error of its own): no matter.
+                    let _ = flushed.send(());
+                }
+            }
+        }
+        self.writer
+            .finish()
+            .map(drop)
+            .map_err(|e| log_error(&self.path, e))
     }
 
     fn put(&mut self, channel_id: u16, sequence: u32, log_time: u64) -> Result<(), SimError> {
@@ -109,17 +285,15 @@ impl RunLog {
             publish_time: log_time,
         };
         let result = self.writer.write_to_known_channel(&header, &self.buf);
-        result.map_err(|e| Self::err(&self.path, e))
+        result.map_err(|e| log_error(&self.path, e))
     }
 
     /// Writes one tick (and the scene when it is due), closing the chunk once a simulated
-    /// second is full.
-    pub fn write(&mut self, x: &Sample) -> Result<(), SimError> {
+    /// second is full; returns whether it closed one.
+    fn write(&mut self, x: &Sample) -> Result<bool, SimError> {
         let log_time = nanos(x.t);
         self.buf.clear();
-        Record(*x)
-            .encode(&mut self.buf)
-            .map_err(|e| Self::err(&self.path, e))?;
+        Record(*x).append_to(&mut self.buf);
         self.put(self.record, self.sequence, log_time)?;
         if let Some((channel, scene)) = &self.scene
             && self.sequence.is_multiple_of(self.scene_every)
@@ -129,20 +303,15 @@ impl RunLog {
             let with_path = self.sequence % self.per_chunk < self.scene_every;
             scene
                 .write(&mut self.buf, x, with_path)
-                .map_err(|e| Self::err(&self.path, e))?;
+                .map_err(|e| log_error(&self.path, e))?;
             self.put(channel, self.scenes, log_time)?;
             self.scenes += 1;
         }
         self.sequence += 1;
-        if self.sequence.is_multiple_of(self.per_chunk) {
-            self.writer.flush().map_err(|e| Self::err(&self.path, e))?;
+        let closes = self.sequence.is_multiple_of(self.per_chunk);
+        if closes {
+            self.writer.flush().map_err(|e| log_error(&self.path, e))?;
         }
-        Ok(())
-    }
-
-    /// Writes the summary and footer.
-    pub fn finish(mut self) -> Result<(), SimError> {
-        self.writer.finish().map_err(|e| Self::err(&self.path, e))?;
-        Ok(())
+        Ok(closes)
     }
 }

@@ -482,9 +482,10 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
 /// desktop rig's parameters of that kind are, so that a parameter the prior puts at zero
 /// still gets a box and an adaptation rate.
 fn scale_floor<T: RealField + Copy>(name: &str) -> T {
+    // Inertias (kg m²) 1e-3; first moments (kg m), viscous (N m s/rad) and Coulomb (N m)
+    // friction 1e-2.
     c(match name.get(..2) {
         Some("ZZ") => 1e-3,
-        Some("MX") => 1e-2,
         _ => 1e-2,
     })
 }

@@ -875,3 +875,30 @@ fn adaptive_estimate_box_ends_are_inside() {
         }
     }
 }
+
+/// A desired motion whose model torque overflows (rates of 1e200 rad/s) leaves the adaptive
+/// law nothing to evaluate: it degrades to the outer loop on its inertia bound, finite and
+/// within the limit, and does not adapt on it.
+#[test]
+fn adaptive_law_degrades_on_an_overflowing_desired_motion() {
+    let rig = FiveBar::default_rig();
+    let asm = Assembly::Negative;
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let mut a = AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1.0, DT).unwrap();
+    let before = a.base_parameters();
+    let m = JointState {
+        theta: q.theta_a(),
+        omega: Vector2::zeros(),
+    };
+    let d = JointPoint {
+        theta: q.theta_a() + Vector2::new(1e-3, -1e-3),
+        omega: Vector2::new(1e200, -1e200),
+        alpha: Vector2::zeros(),
+    };
+    let out = a.step(&m, &d).unwrap();
+    assert!(out.degraded, "{out:?}");
+    check_output(&out, Vector2::repeat(1.0));
+    assert_eq!(a.base_parameters(), before);
+}

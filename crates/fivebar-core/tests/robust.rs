@@ -902,3 +902,44 @@ fn adaptive_law_degrades_on_an_overflowing_desired_motion() {
     check_output(&out, Vector2::repeat(1.0));
     assert_eq!(a.base_parameters(), before);
 }
+
+/// The adaptive law's motion gate: it learns only while `|θ̇_d| + |θ̈_d| / Λ` reaches
+/// `motion_gate`, and never while a motor saturates. At rest with `|θ̈_d| = 1` (0.02 against
+/// the default 0.05 at Λ = 50) the estimate holds; at 3 (0.06) it moves; with `kd = 0`
+/// (Λ = 0) the acceleration does not count; saturated, it holds whatever the motion.
+#[test]
+fn adaptive_law_learns_only_past_its_motion_gate() {
+    let rig = FiveBar::default_rig();
+    let asm = Assembly::Negative;
+    let q = rig
+        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap();
+    let m = JointState {
+        theta: q.theta_a(),
+        omega: Vector2::zeros(),
+    };
+    let moved = |kd: f64, limit: f64, omega: Vector2<f64>, alpha: f64| {
+        let mut a = AdaptiveComputedTorque::new(rig, asm, 2500.0, kd, limit, DT).unwrap();
+        let d = JointPoint {
+            theta: q.theta_a() + Vector2::new(1e-3, -1e-3),
+            omega,
+            alpha: Vector2::new(alpha, 0.0),
+        };
+        let before = a.base_parameters();
+        let out = a.step(&m, &d).unwrap();
+        assert!(!out.degraded, "{out:?}");
+        (
+            a.base_parameters() != before,
+            out.saturated[0] || out.saturated[1],
+        )
+    };
+    let rest = Vector2::zeros();
+    assert_eq!(AdaptiveComputedTorque::<f64>::DEFAULT_MOTION_GATE, 0.05);
+    assert_eq!(moved(100.0, 1.0, rest, 1.0), (false, false));
+    assert_eq!(moved(100.0, 1.0, rest, 3.0), (true, false));
+    assert_eq!(moved(0.0, 1.0, rest, 3.0), (false, false));
+    assert_eq!(
+        moved(100.0, 1e-6, Vector2::new(1.0, 1.0), 3.0),
+        (false, true)
+    );
+}

@@ -918,10 +918,11 @@ fn adaptive_law_learns_only_past_its_motion_gate() {
         theta: q.theta_a(),
         omega: Vector2::zeros(),
     };
-    let moved = |kd: f64, limit: f64, omega: Vector2<f64>, alpha: f64| {
-        let mut a = AdaptiveComputedTorque::new(rig, asm, 2500.0, kd, limit, DT).unwrap();
+    let moved_by = |kd: f64, limit: Vector2<f64>, omega: Vector2<f64>, alpha: f64, e: f64| {
+        let (kp, kd) = (Vector2::repeat(2500.0), Vector2::repeat(kd));
+        let mut a = AdaptiveComputedTorque::with_gains(rig, asm, kp, kd, limit, DT, false).unwrap();
         let d = JointPoint {
-            theta: q.theta_a() + Vector2::new(1e-3, -1e-3),
+            theta: q.theta_a() + Vector2::new(e, -e),
             omega,
             alpha: Vector2::new(alpha, 0.0),
         };
@@ -933,6 +934,9 @@ fn adaptive_law_learns_only_past_its_motion_gate() {
             out.saturated[0] || out.saturated[1],
         )
     };
+    let moved = |kd: f64, limit: f64, omega: Vector2<f64>, alpha: f64| {
+        moved_by(kd, Vector2::repeat(limit), omega, alpha, 1e-3)
+    };
     let rest = Vector2::zeros();
     assert_eq!(AdaptiveComputedTorque::<f64>::DEFAULT_MOTION_GATE, 0.05);
     assert_eq!(moved(100.0, 1.0, rest, 1.0), (false, false));
@@ -941,5 +945,16 @@ fn adaptive_law_learns_only_past_its_motion_gate() {
     assert_eq!(
         moved(100.0, 1e-6, Vector2::new(1.0, 1.0), 3.0),
         (false, true)
+    );
+    // One motor saturating is enough to hold it (either one).
+    let fast = Vector2::new(1.0, 1.0);
+    for limit in [Vector2::new(1e-6, 1e3), Vector2::new(1e3, 1e-6)] {
+        assert_eq!(moved_by(100.0, limit, fast, 3.0, 1e-3), (false, true));
+    }
+    // Inside the dead zone (|s| = Λ |e| ~ 7e-5 rad/s against 5e-4) it holds too.
+    assert_eq!(AdaptiveComputedTorque::<f64>::DEFAULT_DEAD_ZONE, 5e-4);
+    assert_eq!(
+        moved_by(100.0, Vector2::repeat(1.0), rest, 3.0, 1e-6),
+        (false, false)
     );
 }

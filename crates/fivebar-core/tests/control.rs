@@ -486,3 +486,30 @@ fn computed_torque_tracks_the_paper_circle() {
         40e-6,
     );
 }
+
+/// A demand exactly at the limit is delivered as asked and not flagged: saturation means
+/// clamped (a demand past the limit), on either side and either motor.
+#[test]
+fn a_demand_at_the_limit_is_not_saturated() {
+    // Kp = 1, no damping: the torque is the angle error itself, exactly.
+    let mut pd = Pd::new(1.0, 0.0, 0.5, 1.0 / 400.0).unwrap();
+    let at = |e: Vector2<f64>| JointPoint {
+        theta: e,
+        omega: Vector2::zeros(),
+        alpha: Vector2::zeros(),
+    };
+    let rest = JointState {
+        theta: Vector2::zeros(),
+        omega: Vector2::zeros(),
+    };
+    for e in [Vector2::new(0.5, -0.5), Vector2::new(-0.5, 0.5)] {
+        let out = pd.step(&rest, &at(e)).unwrap();
+        assert_eq!(out.torque, e);
+        assert_eq!(out.saturated, [false, false], "{out:?}");
+    }
+    let past = pd
+        .step(&rest, &at(Vector2::new(0.5 + 1e-12, -0.5 - 1e-12)))
+        .unwrap();
+    assert_eq!(past.torque, Vector2::new(0.5, -0.5));
+    assert_eq!(past.saturated, [true, true]);
+}

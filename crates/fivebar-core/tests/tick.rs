@@ -178,6 +178,7 @@ fn a_failing_path_gives_zero_torque_and_the_error() {
         assert!(out.torque.iter().all(|x| x.is_finite() && x.abs() <= 1.0));
         let t = k as f64 * DT;
         let ahead = t + LEAD * DT;
+        assert_eq!(out.status.is_ok(), out.status.error.is_none(), "k = {k}");
         match out.status.error {
             Some(Error::Unreachable) => {
                 unreachable += 1;
@@ -306,4 +307,40 @@ fn non_finite_angles_and_bad_settings_are_refused() {
             "{dt} {lead}"
         );
     }
+}
+
+/// Tick 0 starts the rate estimate at rest whatever came before (a restart without
+/// `reset`), and `reset` forgets the last reading so that the next tick, whatever its
+/// number, starts at rest too; the law's own state goes with it (an integral term here).
+#[test]
+fn tick_zero_and_reset_start_the_rates_at_rest() {
+    let path = paper_path();
+    let enc = Encoder::default();
+    let pid = Pd::with_gains(
+        Vector2::repeat(900.0),
+        Vector2::repeat(3.5),
+        Vector2::repeat(20_000.0),
+        Vector2::repeat(1.0),
+        DT,
+    )
+    .unwrap();
+    let mut tick = Tick::new(enc, Rates::Difference, path, pid, DT, LEAD).unwrap();
+    let mut rng = Rng::new(4005);
+    let mut run = |tick: &mut Tick<f64, _, Pd<f64>>, ks: std::ops::Range<u64>| {
+        for k in ks {
+            let out = tick.step(k, counts_at(&path, &enc, k, &mut rng));
+            assert!(out.status.is_ok(), "k = {k}: {:?}", out.status);
+        }
+    };
+    run(&mut tick, 0..200);
+    // A restart at tick 0 from a point far along the path: rates at rest.
+    let far = counts_at(&path, &enc, 300, &mut Rng::new(1));
+    assert_eq!(tick.step(0, far).measured.omega, Vector2::zeros());
+    run(&mut tick, 1..200);
+    tick.reset();
+    let out = tick.step(250, far);
+    assert_eq!(out.measured.omega, Vector2::zeros());
+    // With the integral cleared too, the torque is that of a fresh law at that point.
+    let mut fresh = Tick::new(enc, Rates::Difference, path, pid, DT, LEAD).unwrap();
+    assert_eq!(out.torque, fresh.step(250, far).torque);
 }

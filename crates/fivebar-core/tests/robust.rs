@@ -941,7 +941,11 @@ fn adaptive_law_learns_only_past_its_motion_gate() {
     assert_eq!(AdaptiveComputedTorque::<f64>::DEFAULT_MOTION_GATE, 0.05);
     assert_eq!(moved(100.0, 1.0, rest, 1.0), (false, false));
     assert_eq!(moved(100.0, 1.0, rest, 3.0), (true, false));
-    assert_eq!(moved(0.0, 1.0, rest, 3.0), (false, false));
+    // With Λ = 0 the acceleration does not count, even with |s| = |ė| = 0.01 past the dead
+    // zone and a rate (0.01) below the gate.
+    let slow = Vector2::new(0.01, 0.0);
+    assert_eq!(moved(0.0, 1.0, slow, 3.0), (false, false));
+    assert_eq!(moved(0.0, 1.0, slow * 10.0, 3.0), (true, false));
     assert_eq!(
         moved(100.0, 1e-6, Vector2::new(1.0, 1.0), 3.0),
         (false, true)

@@ -19,6 +19,26 @@ use fivebar_core::{
 /// The paper's control period, s.
 const DT: f64 = 1.0 / 400.0;
 
+/// The configuration with P at the paper circle's centre (0, 0.25) m, outward mode.
+fn centre(rig: &FiveBar<f64>) -> fivebar_core::Configuration<f64> {
+    rig.ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+        .unwrap()
+}
+
+/// Motor angles with the elbows pointing apart, which do not assemble in `asm` (for
+/// `margin` rad around them too), if either of the two tried does not.
+fn apart(rig: &FiveBar<f64>, asm: Assembly, margin: f64) -> Option<Vector2<f64>> {
+    [(0.0, PI), (PI, 0.0)]
+        .map(|(a, b)| Vector2::new(a, b))
+        .into_iter()
+        .find(|t| {
+            rig.forward_kinematics(*t, asm).is_err()
+                && rig
+                    .forward_kinematics(t + Vector2::repeat(margin), asm)
+                    .is_err()
+        })
+}
+
 /// The default rig with 0.2 kg at P and the distal links 20 % heavier (mass and inertia):
 /// the plant the nominal model gets wrong.
 fn heavy_plant() -> FiveBar<f64> {
@@ -191,9 +211,7 @@ fn integral_law_computes_its_formula() {
 fn integral_does_not_wind_up() {
     let rig = FiveBar::<f64>::default_rig();
     let asm = Assembly::Negative;
-    let q = rig
-        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
-        .unwrap();
+    let q = centre(&rig);
     let m = JointState {
         theta: q.theta_a(),
         omega: Vector2::zeros(),
@@ -229,14 +247,10 @@ fn integral_does_not_wind_up() {
         }
     }
     // So is the degraded law (a measured configuration that does not assemble), unsaturated.
-    let apart = [(0.0, PI), (PI, 0.0)]
-        .map(|(a, b)| Vector2::new(a, b))
-        .into_iter()
-        .find(|t| rig.forward_kinematics(*t, asm).is_err())
-        .expect("the elbows pointing apart do not assemble");
+    let lost = apart(&rig, asm, 0.0).expect("the elbows pointing apart do not assemble");
     let mut ctl = ComputedTorqueIntegral::new(rig, asm, 50.0, 1e6, DT).unwrap();
     let lost = JointState {
-        theta: apart,
+        theta: lost,
         omega: Vector2::zeros(),
     };
     for _ in 0..100 {
@@ -720,14 +734,7 @@ fn laws_check_their_period_and_default_their_clamp() {
     let limit = 2.0;
     let mut ctl = ComputedTorqueIntegral::new(rig, asm, 10.0, limit, DT).unwrap();
     let (kp, e) = (ctl.ct.kp.x, 1e-4);
-    let far = [(0.0, PI), (PI, 0.0)]
-        .map(|(a, b)| Vector2::new(a, b))
-        .into_iter()
-        .find(|t| {
-            let d = t + Vector2::repeat(e);
-            rig.forward_kinematics(*t, asm).is_err() && rig.forward_kinematics(d, asm).is_err()
-        })
-        .expect("the elbows pointing apart do not assemble");
+    let far = apart(&rig, asm, e).expect("the elbows pointing apart do not assemble");
     let m = JointState {
         theta: far,
         omega: Vector2::zeros(),
@@ -794,11 +801,7 @@ fn adaptive_law_degrades_to_the_model_at_the_desired_configuration() {
             ..*rig.params()
         })
         .unwrap();
-        let Some(lost) = [(0.0, PI), (PI, 0.0)]
-            .map(|(a, b)| Vector2::new(a, b))
-            .into_iter()
-            .find(|t| rig.forward_kinematics(*t, asm).is_err())
-        else {
+        let Some(lost) = apart(&rig, asm, 0.0) else {
             continue;
         };
         let mut rng = Rng::new(0xde9a);
@@ -883,9 +886,7 @@ fn adaptive_estimate_box_ends_are_inside() {
 fn adaptive_law_degrades_on_an_overflowing_desired_motion() {
     let rig = FiveBar::default_rig();
     let asm = Assembly::Negative;
-    let q = rig
-        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
-        .unwrap();
+    let q = centre(&rig);
     let mut a = AdaptiveComputedTorque::new(rig, asm, 2500.0, 100.0, 1.0, DT).unwrap();
     let before = a.base_parameters();
     let m = JointState {
@@ -911,9 +912,7 @@ fn adaptive_law_degrades_on_an_overflowing_desired_motion() {
 fn adaptive_law_learns_only_past_its_motion_gate() {
     let rig = FiveBar::default_rig();
     let asm = Assembly::Negative;
-    let q = rig
-        .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
-        .unwrap();
+    let q = centre(&rig);
     let m = JointState {
         theta: q.theta_a(),
         omega: Vector2::zeros(),

@@ -732,6 +732,7 @@ pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
         };
         let stored = match c.stored {
             Stored::F64 | Stored::LogTime => "float64",
+            Stored::Counts => "counts",
             Stored::F32 => "float32",
             Stored::Bool => "bool",
         };

@@ -59,19 +59,36 @@ def test_the_record_decodes_with_the_official_protobuf_support(run):
             rows.append(decoded)
     assert len(rows) == len(run.series)
     assert log_times == [round(t * 1e9) for t in run.series.t]
-    # Every column a field but the time, which the log time carries.
+    # Every column a field but the time, which the log time carries; an encoder reading
+    # also its count, just before it.
+    stored = fivebar.Series.logged_dtypes()
     fields = [f.name for f in rows[0].DESCRIPTOR.fields]
-    assert fields == [n for n in fivebar.Series.names() if n != "t"]
+    expected = []
+    for n in fivebar.Series.names():
+        expected += [n + "_count", n] if stored[n] == "counts" else [] if n == "t" else [n]
+    assert fields == expected
+    assert sum(s == "counts" for s in stored.values()) == 2
     logged = run.series.as_logged()
+    # The encoder's count, in rad, from the run's own metadata.
+    with open(run.log, "rb") as f:
+        metadata = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    step = 2 * np.pi / int(metadata["fivebar.run"]["encoder_counts"])
     for name, unit, doc, dtype in fivebar.Series.columns():
         if name == "t":
             continue
         field = rows[0].DESCRIPTOR.fields_by_name[name]
         column = np.array([getattr(r, name) for r in rows], dtype=dtype)
         ours = getattr(run.series, name)
-        if fivebar.Series.logged_dtypes()[name] == "float64":
+        if stored[name] == "counts":
+            count = rows[0].DESCRIPTOR.fields_by_name[name + "_count"]
+            assert count.type == count.TYPE_SINT64, name
             assert field.type == field.TYPE_DOUBLE, name
-            np.testing.assert_array_equal(column, ours)
+            # On the grid every reading is a count (its double unset), and exact.
+            assert not column.any(), name
+            counts = np.array([getattr(r, name + "_count") for r in rows], dtype=np.int64)
+            assert np.abs(counts).max() > 0
+            column = counts * step
+            np.testing.assert_array_equal(column, ours, err_msg=name)
         elif dtype == "float64":
             assert field.type == field.TYPE_FLOAT, name
             # Rounded to float32 (numpy's own rounding as the reference), and so within half

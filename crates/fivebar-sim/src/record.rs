@@ -19,10 +19,16 @@ pub enum Kind {
 /// How the log stores a column's values (the in-memory [`Series`] is always f64 or bool).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stored {
-    /// Exactly, as a double: the encoder readings, which identification differentiates (f32
-    /// would add a 1/1600 of a count of noise to them). (The time was stored so up to log
-    /// format 3.)
+    /// Exactly, as a double. (The time was stored so up to log format 3, the encoder
+    /// readings up to format 4.)
     F64,
+    /// Exactly, as the encoder's whole count (a protobuf `sint64` field of its own, named
+    /// `<column>_count`), the angle being `count * 2 pi / encoder_counts` with the run's
+    /// `encoder_counts` (in the log's metadata): the encoder readings, which identification
+    /// differentiates (f32 would add 1/1600 of a count of noise to them). A reading off the
+    /// encoder's grid (a fault's NaN, a run without an encoder) is stored as a double in the
+    /// column's own field. A count takes 2 to 4 bytes where a double takes 8.
+    Counts,
     /// As a single-precision float (7 significant digits): every other value. The plant is
     /// itself single precision, so its states lose nothing; the log is half the size.
     F32,
@@ -144,6 +150,13 @@ impl StoredAs for bool {
 /// The storage of a column carried by the message's log time ([`Stored::LogTime`]).
 struct LogTime;
 
+/// The storage of an encoder reading ([`Stored::Counts`]).
+struct Counts;
+
+impl StoredAs for Counts {
+    const STORED: Stored = Stored::Counts;
+}
+
 impl StoredAs for LogTime {
     const STORED: Stored = Stored::LogTime;
 }
@@ -220,9 +233,9 @@ record! {
     /// θ4 (passive, link 4 relative to link 3), wrapped to (-π, π].
     theta4: f64 => f32, "rad";
     /// θ1 as the controller read it (the encoder's reading: quantized, less its zero offset).
-    theta1_meas: f64 => f64, "rad";
+    theta1_meas: f64 => Counts, "rad";
     /// θ3 as the controller read it.
-    theta3_meas: f64 => f64, "rad";
+    theta3_meas: f64 => Counts, "rad";
     /// True θ̇1.
     omega1: f64 => f32, "rad/s";
     /// True θ̇3.

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use fivebar_sim::log::{
     LOG_FORMAT, METADATA_NAME, RECORD, RECORD_SCHEMA_NAME, SCENE, TOPICS, as_logged, read_log,
 };
-use fivebar_sim::record::{COLUMNS, Series, Stored, Values};
+use fivebar_sim::record::{COLUMNS, Column, Series, Stored, Values};
 use fivebar_sim::{ControllerSpec, RunResult, Scenario, SimError, run};
 use mcap::read::{MessageStream, Options};
 use serde_json::Value;
@@ -127,14 +127,37 @@ fn check_descriptor(data: &[u8]) {
     assert_eq!(full, RECORD_SCHEMA_NAME);
     let message = &file.message_type[0];
     let fields = &message.field;
-    // The time is no field (the log time carries it): its number and name are reserved.
-    let in_message: Vec<(usize, _)> = COLUMNS
+    // The time is no field (the log time carries it): its number and name are reserved. An
+    // encoder reading has two fields: its count (number 1000 past its own), then its own.
+    let expected: Vec<(String, i32, Type, &Column)> = COLUMNS
         .iter()
         .enumerate()
-        .filter(|(_, c)| c.stored != Stored::LogTime)
+        .flat_map(|(i, c)| {
+            let own = |ty| (c.name.to_string(), i as i32 + 1, ty, c);
+            match c.stored {
+                Stored::F64 => vec![own(Type::Double)],
+                Stored::F32 => vec![own(Type::Float)],
+                Stored::Bool => vec![own(Type::Bool)],
+                Stored::Counts => vec![
+                    (
+                        format!("{}_count", c.name),
+                        i as i32 + 1001,
+                        Type::Sint64,
+                        c,
+                    ),
+                    own(Type::Double),
+                ],
+                Stored::LogTime => vec![],
+            }
+        })
         .collect();
-    assert_eq!(fields.len(), in_message.len());
-    assert_eq!(in_message.len(), COLUMNS.len() - 1);
+    let counted = COLUMNS
+        .iter()
+        .filter(|c| c.stored == Stored::Counts)
+        .count();
+    assert_eq!(counted, 2);
+    assert_eq!(fields.len(), COLUMNS.len() - 1 + counted);
+    assert_eq!(fields.len(), expected.len());
     assert_eq!(message.reserved_name, ["t"]);
     assert_eq!(
         (
@@ -144,16 +167,10 @@ fn check_descriptor(data: &[u8]) {
         (1, 2)
     );
     let comments = &file.source_code_info.as_ref().expect("comments").location;
-    for (k, (f, (i, c))) in fields.iter().zip(in_message).enumerate() {
-        assert_eq!(f.name(), c.name);
-        assert_eq!(f.number(), i as i32 + 1);
-        let want = match c.stored {
-            Stored::F64 => Type::Double,
-            Stored::F32 => Type::Float,
-            Stored::Bool => Type::Bool,
-            Stored::LogTime => unreachable!("not in the message"),
-        };
-        assert_eq!(f.r#type(), want, "{}", c.name);
+    for (k, (f, (name, number, ty, c))) in fields.iter().zip(&expected).enumerate() {
+        assert_eq!(f.name(), name);
+        assert_eq!(f.number(), *number, "{name}");
+        assert_eq!(f.r#type(), *ty, "{name}");
         let comment = comments
             .iter()
             .find(|l| l.path == [4, 0, 2, k as i32])
@@ -161,8 +178,7 @@ fn check_descriptor(data: &[u8]) {
         assert!(
             comment
                 .is_some_and(|t| t.contains(c.unit) && t.contains(&c.doc[..10.min(c.doc.len())])),
-            "{}",
-            c.name
+            "{name}"
         );
     }
 }
@@ -292,7 +308,7 @@ fn log_reads_back_equal_to_the_series() {
             .find(|(c, _)| c.name == column.name)
             .expect("column");
         match (&values, got, column.stored) {
-            (Values::F64(x), Values::F64(y), Stored::F64 | Stored::LogTime) => {
+            (Values::F64(x), Values::F64(y), Stored::F64 | Stored::LogTime | Stored::Counts) => {
                 assert_eq!(x, y, "{}", column.name)
             }
             (Values::F64(x), Values::F64(y), Stored::F32) => {
@@ -330,6 +346,21 @@ fn log_reads_back_equal_to_the_series() {
     assert_eq!(drawn(31), Some(2));
     assert_eq!(drawn(32), Some(1));
     assert_eq!(drawn(62), Some(2));
+    // Scene k draws tick 13 k: its actual P (the fifth sphere) is the record's P to the
+    // drawing's micrometre, each coordinate a whole number of micrometres.
+    for (k, msg) in scene.iter().enumerate() {
+        let at = &msg["entities"][0]["spheres"][4]["pose"]["position"];
+        for (axis, logged) in [("x", &r.series.p_x), ("y", &r.series.p_y)] {
+            let v = at[axis].as_f64().expect("coordinate");
+            let exact = logged[13 * k];
+            assert!(
+                (v - exact).abs() <= 0.5e-6 + 1e-15,
+                "scene {k} {axis}: {v} vs {exact}"
+            );
+            let um = v * 1e6;
+            assert!((um - um.round()).abs() < 1e-6, "scene {k} {axis}: {v}");
+        }
+    }
 
     // The metadata.
     assert!(back.complete);
@@ -696,6 +727,163 @@ fn newer_formats_are_refused_by_name() {
                 "{message}"
             );
             assert!(message.contains("newer"), "{message}");
+        }
+        other => panic!("expected a format error, got {other:?}"),
+    }
+}
+
+/// The numbers and wire types of a protobuf message's fields, read with protobuf's own key
+/// decoding (independent of the record's decoder).
+fn wire_fields(mut data: &[u8]) -> Vec<(u32, prost::encoding::WireType)> {
+    use prost::encoding::{DecodeContext, decode_key, skip_field};
+    let mut out = Vec::new();
+    while !data.is_empty() {
+        let (tag, wt) = decode_key(&mut data).expect("a key");
+        skip_field(wt, tag, &mut data, DecodeContext::default()).expect("a field");
+        out.push((tag, wt));
+    }
+    out
+}
+
+/// The record messages of a log, raw.
+fn record_messages(bytes: &[u8]) -> Vec<Vec<u8>> {
+    MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .expect("stream")
+        .map(|m| m.expect("message"))
+        .filter(|m| m.channel.topic == RECORD)
+        .map(|m| m.data.to_vec())
+        .collect()
+}
+
+/// The encoder readings are stored as whole counts (a varint in field 1000 past the
+/// column's), which read back as exactly the angles the controller saw; a reading off the
+/// encoder's grid (a NaN reading fault, a run with no encoder) keeps its double, exactly.
+#[test]
+fn encoder_readings_are_stored_as_counts_and_off_grid_readings_as_doubles() {
+    use prost::encoding::WireType;
+    let number = |name: &str| COLUMNS.iter().position(|c| c.name == name).unwrap() as u32 + 1;
+    let (n1, n3) = (number("theta1_meas"), number("theta3_meas"));
+
+    // The paper's 32,000 counts: counts only, and the readings come back bit for bit.
+    let (_, r, bytes) = logged_run("counts.mcap");
+    let encoder = fivebar_sim::fivebar_core::Encoder::default();
+    for (k, m) in record_messages(&bytes).iter().enumerate() {
+        let f = wire_fields(m);
+        assert!(
+            !f.iter().any(|(t, _)| *t == n1 || *t == n3),
+            "tick {k}: a double"
+        );
+        for (n, x) in [(n1, r.series.theta1_meas[k]), (n3, r.series.theta3_meas[k])] {
+            // A zero count is left out, as proto3 does.
+            let count = encoder.counts(x).unwrap();
+            let present = f.contains(&(n + 1000, WireType::Varint));
+            assert_eq!(present, count != 0, "tick {k}: {x}");
+        }
+    }
+    let back = read_log(&bytes).expect("reads");
+    assert!(back.series.theta1_meas == r.series.theta1_meas);
+    assert!(back.series.theta3_meas == r.series.theta3_meas);
+
+    // Readings of a loop of one's own, off the grid (and NaN, and -0.0, whose count 0 would
+    // read back as +0.0) among counts: each off-grid one a double, every one back bit for
+    // bit.
+    let path = temp("off-grid.mcap");
+    let s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    let mut log = fivebar_sim::log::RunLog::create(&path, &s).expect("log");
+    let step: f64 = encoder.resolution();
+    let readings = [0.0, 5.0 * step, 0.1, f64::NAN, -3.0 * step, 1e-300, -0.0];
+    for (k, &x) in readings.iter().enumerate() {
+        let sample = fivebar_sim::record::Sample {
+            t: k as f64 / s.control_rate,
+            theta1_meas: x,
+            ..Default::default()
+        };
+        log.write(&sample).expect("write");
+    }
+    log.finish().expect("finish");
+    let bytes = std::fs::read(&path).expect("log");
+    let off_grid = [false, false, true, true, false, true, true];
+    for ((m, x), off) in record_messages(&bytes).iter().zip(readings).zip(off_grid) {
+        let f = wire_fields(m);
+        assert_eq!(f.contains(&(n1, WireType::SixtyFourBit)), off, "{x}");
+        assert_eq!(
+            f.contains(&(n1 + 1000, WireType::Varint)),
+            !off && x != 0.0,
+            "{x}"
+        );
+    }
+    let back = read_log(&bytes).expect("reads");
+    for (a, b) in back.series.theta1_meas.iter().zip(readings) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{b}");
+    }
+
+    // No encoder: the exact angles, as doubles.
+    let path = temp("no-encoder.mcap");
+    let mut s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    s.duration = 0.25;
+    s.encoder_counts = 0;
+    let r = run(&s, Some(&path)).expect("run");
+    let bytes = std::fs::read(&path).expect("log");
+    assert!(
+        record_messages(&bytes)
+            .iter()
+            .all(|m| wire_fields(m).iter().all(|(t, _)| *t < 1000))
+    );
+    assert!(read_log(&bytes).expect("reads").series.theta1_meas == r.series.theta1_meas);
+}
+
+/// A log of format 4 (the readings as doubles), written before they became counts, reads
+/// back and agrees with the same run made now.
+#[test]
+fn format_4_logs_still_read() {
+    old_log_agrees_with_today(include_bytes!("data/format4.mcap"), 4);
+}
+
+/// A count in a log whose metadata gives no encoder cannot become an angle: a format error
+/// naming the message, not a reading of 0.
+#[test]
+fn a_count_without_an_encoder_is_refused() {
+    let path = temp("uncounted.mcap");
+    {
+        let file = std::fs::File::create(&path).expect("file");
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).expect("writer");
+        let mut md = BTreeMap::new();
+        md.insert("log_format".to_string(), LOG_FORMAT.to_string());
+        w.write_metadata(&mcap::records::Metadata {
+            name: METADATA_NAME.into(),
+            metadata: md,
+        })
+        .expect("metadata");
+        let schema = w
+            .add_schema(
+                RECORD_SCHEMA_NAME,
+                "protobuf",
+                &fivebar_sim::log::record_descriptor(),
+            )
+            .expect("schema");
+        let channel = w
+            .add_channel(schema, RECORD, "protobuf", &BTreeMap::new())
+            .expect("channel");
+        let number = COLUMNS
+            .iter()
+            .position(|c| c.name == "theta1_meas")
+            .unwrap() as u32
+            + 1;
+        let mut data = Vec::new();
+        prost::encoding::sint64::encode(number + 1000, &7, &mut data);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: 0,
+            log_time: 0,
+            publish_time: 0,
+        };
+        w.write_to_known_channel(&header, &data).expect("message");
+        w.finish().expect("finish");
+    }
+    match read_log(&std::fs::read(&path).expect("log")) {
+        Err(SimError::LogFormat { message }) => {
+            assert!(message.contains("encoder_counts"), "{message}");
+            assert!(message.contains("message 0"), "{message}");
         }
         other => panic!("expected a format error, got {other:?}"),
     }

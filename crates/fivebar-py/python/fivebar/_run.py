@@ -62,8 +62,9 @@ class Series:
 
     @staticmethod
     def logged_dtypes() -> Dict[str, str]:
-        """How an MCAP log stores each column: ``float64`` (the time), ``float32`` (every
-        other value) or ``bool``."""
+        """How an MCAP log stores each column: ``counts`` (the encoder readings, as whole
+        counts in a field ``<name>_count``: exact), ``float32`` (every other value) or
+        ``bool`` (flags); ``float64`` for the time, which the message's log time carries."""
         return {c[0]: c[4] for c in _native.SERIES_COLUMNS}
 
     def as_logged(self) -> "Series":

@@ -1,11 +1,11 @@
 //! MCAP logs of runs: writing as the run goes, and reading back (also a log cut short).
 //!
-//! Log time and publish time are the simulated time in ns. Channels (format 4):
+//! Log time and publish time are the simulated time in ns. Channels (format 5):
 //!
 //! | topic | encoding | schema | rate | content |
 //! |---|---|---|---|---|
 //! | `/record` | protobuf | `fivebar.Record` ([`record_descriptor`]) | every control tick | the run record, one field per column of [`crate::record::COLUMNS`] but the time, which the log time carries |
-//! | `/scene` | JSON | `foxglove.SceneUpdate` (Foxglove's JSON Schema) | [`crate::Scenario::scene_rate`] | the linkage, joints, desired and actual P, and the path |
+//! | `/scene` | JSON | `foxglove.SceneUpdate` (Foxglove's JSON Schema) | [`crate::Scenario::scene_rate`] | the linkage, joints, desired and actual P, and the path, to the micrometre |
 //!
 //! **Why protobuf for the record.** It is the channel that costs: every control tick, some
 //! 26 varying numbers. As JSON each number is 10-20 characters that compress poorly (125 kB
@@ -13,7 +13,8 @@
 //! travels in the file as a `FileDescriptorSet` generated from the column table (with each
 //! column's unit and meaning as its comment), and Foxglove, the official `mcap` readers
 //! (with `mcap-protobuf-support` in Python) and any protobuf library decode it. The encoder
-//! readings are stored as doubles, every other value as a float ([`crate::record::Stored`]),
+//! readings are stored as the encoder's whole counts (`theta1_meas_count`: exact, and 2-4
+//! bytes where a double takes 8), every other value as a float ([`crate::record::Stored`]),
 //! flags as bools; zeros are left out, as proto3 does. The time is no field: the message's
 //! log time is the tick's time to the nanosecond, and the reader gives back the runner's
 //! exact value from it (`Stored::LogTime`). [`as_logged`] says what a sample reads back
@@ -25,7 +26,7 @@
 //! readable. All the encoding runs on a writer thread of its own ([`RunLog`]): the control
 //! loop only hands its samples over. Logs of format 3 (the time in the record), format 2
 //! (the record as JSON) and format 1 (three channels `/joint_state`, `/end_effector`,
-//! `/controller_status`) still read.
+//! `/controller_status`) still read, and so do those of format 4 (the readings as doubles).
 
 mod metadata;
 mod proto;
@@ -37,7 +38,7 @@ mod writer;
 pub use metadata::{params_json, scenario_json};
 pub use proto::as_logged;
 pub use reader::{LogContents, read_log};
-pub use schema::{RECORD_SCHEMA_NAME, record_descriptor};
+pub use schema::{RECORD_SCHEMA_NAME, count_field_name, record_descriptor};
 pub use writer::RunLog;
 
 /// Topic of the run record channel.
@@ -49,7 +50,7 @@ pub const TOPICS: [&str; 2] = [RECORD, SCENE];
 /// Name of the run's metadata record.
 pub const METADATA_NAME: &str = "fivebar.run";
 /// The log format this crate writes (metadata entry `log_format`).
-pub const LOG_FORMAT: u32 = 4;
+pub const LOG_FORMAT: u32 = 5;
 
 fn nanos(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64

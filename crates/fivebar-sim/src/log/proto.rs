@@ -1,18 +1,33 @@
 //! The record's protobuf wire format, read and written field by field from the column
 //! table (prost's encoders; no generated code, so the column table stays the only list).
 
+use fivebar_core::Encoder;
 use prost::bytes::{Buf, BufMut};
-use prost::encoding::{DecodeContext, WireType, bool as pbool, double, float, skip_field};
+use prost::encoding::{DecodeContext, WireType, bool as pbool, double, float, sint64, skip_field};
 use prost::{DecodeError, Message};
 
-use super::schema::field_number;
-use crate::record::{COLUMNS, FieldMut, Sample, Scalar, Stored};
+use super::schema::{column_of, count_field_number, field_number};
+use crate::record::{COLUMNS, Column, FieldMut, Sample, Scalar, Stored};
 
 /// A sample as a `fivebar.Record` message. Values equal to zero are left out, as proto3
-/// does; a float column holds the value rounded to f32; the time is not in it (the
-/// message's log time carries it, [`Stored::LogTime`]).
+/// does; a float column holds the value rounded to f32; an encoder reading on the run's
+/// encoder grid is its whole count ([`Stored::Counts`]); the time is not in it (the message's
+/// log time carries it, [`Stored::LogTime`]).
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
-pub(super) struct Record(pub Sample);
+pub(super) struct Record {
+    pub sample: Sample,
+    /// The run's encoder (none: every reading is stored as a double).
+    pub encoder: Option<Encoder>,
+    /// Decoding met a count with no encoder to make it an angle (the reader reports it).
+    pub uncounted: bool,
+}
+
+/// The whole count that reads back as exactly `x`, if there is one.
+fn count_of(encoder: Option<Encoder>, x: f64) -> Option<i64> {
+    let e = encoder?;
+    let n = e.counts(x).ok()?;
+    (e.angle::<f64>(n).to_bits() == x.to_bits()).then_some(n)
+}
 
 impl Record {
     /// Appends the encoded message to `buf`. (`Message::encode` would first add up the
@@ -22,25 +37,54 @@ impl Record {
     }
 }
 
-/// The value column `c` takes in the log, if it is not the default.
-fn stored(c: Stored, v: Scalar) -> Option<Scalar> {
-    match (c, v) {
-        (Stored::F32, Scalar::F64(x)) if (x as f32) != 0.0 => Some(Scalar::F64(x)),
-        (Stored::F64, Scalar::F64(x)) if x != 0.0 => Some(v),
-        (Stored::Bool, Scalar::Bool(true)) => Some(v),
-        _ => None,
+/// A column's value as the log holds it, when it is not the default (proto3 leaves those
+/// out).
+enum Field {
+    Double(f64),
+    Float(f32),
+    Count(i64),
+    Flag,
+}
+
+impl Record {
+    /// Column `c`'s field holding `v`, if it is written.
+    fn field(&self, c: &Column, v: Scalar) -> Option<Field> {
+        match (c.stored, v) {
+            (Stored::F32, Scalar::F64(x)) if x as f32 != 0.0 => Some(Field::Float(x as f32)),
+            (Stored::Counts, Scalar::F64(x)) => match count_of(self.encoder, x) {
+                Some(0) => None,
+                Some(n) => Some(Field::Count(n)),
+                None => Some(Field::Double(x)),
+            },
+            (Stored::F64, Scalar::F64(x)) if x != 0.0 => Some(Field::Double(x)),
+            (Stored::Bool, Scalar::Bool(true)) => Some(Field::Flag),
+            _ => None,
+        }
+    }
+
+    /// Each written field with its number.
+    fn fields(&self) -> impl Iterator<Item = (u32, Field)> + '_ {
+        COLUMNS
+            .iter()
+            .zip(self.sample.values())
+            .enumerate()
+            .filter_map(|(i, (c, v))| {
+                self.field(c, v).map(|f| match f {
+                    Field::Count(_) => (count_field_number(i), f),
+                    _ => (field_number(i), f),
+                })
+            })
     }
 }
 
 impl Message for Record {
     fn encode_raw(&self, buf: &mut impl BufMut) {
-        for (i, (c, v)) in COLUMNS.iter().zip(self.0.values()).enumerate() {
-            let tag = field_number(i);
-            match (c.stored, stored(c.stored, v)) {
-                (Stored::F64, Some(Scalar::F64(x))) => double::encode(tag, &x, buf),
-                (Stored::F32, Some(Scalar::F64(x))) => float::encode(tag, &(x as f32), buf),
-                (Stored::Bool, Some(Scalar::Bool(b))) => pbool::encode(tag, &b, buf),
-                _ => {}
+        for (tag, f) in self.fields() {
+            match f {
+                Field::Double(x) => double::encode(tag, &x, buf),
+                Field::Float(x) => float::encode(tag, &x, buf),
+                Field::Count(n) => sint64::encode(tag, &n, buf),
+                Field::Flag => pbool::encode(tag, &true, buf),
             }
         }
     }
@@ -52,15 +96,26 @@ impl Message for Record {
         buf: &mut impl Buf,
         ctx: DecodeContext,
     ) -> Result<(), DecodeError> {
-        let i = (tag as usize).wrapping_sub(1);
-        let (Some(c), Some(field)) = (COLUMNS.get(i), self.0.fields_mut().into_iter().nth(i))
+        let (i, counted) = column_of(tag);
+        let encoder = self.encoder;
+        let (Some(c), Some(field)) = (COLUMNS.get(i), self.sample.fields_mut().into_iter().nth(i))
         else {
             // A column of a newer writer: skipped, as protobuf readers do.
             return skip_field(wire_type, tag, buf, ctx);
         };
         match (c.stored, field) {
-            // The time was a double up to format 3.
-            (Stored::F64 | Stored::LogTime, FieldMut::F64(x)) => {
+            (Stored::Counts, FieldMut::F64(x)) if counted => {
+                let mut n = 0i64;
+                sint64::merge(wire_type, &mut n, buf, ctx)?;
+                match encoder {
+                    Some(e) => *x = e.angle(n),
+                    None => self.uncounted = true,
+                }
+                Ok(())
+            }
+            // The time was a double up to format 3, the readings up to format 4; a reading
+            // off the encoder's grid still is one.
+            (Stored::F64 | Stored::LogTime | Stored::Counts, FieldMut::F64(x)) => {
                 double::merge(wire_type, x, buf, ctx)
             }
             (Stored::F32, FieldMut::F64(x)) => {
@@ -75,24 +130,18 @@ impl Message for Record {
     }
 
     fn encoded_len(&self) -> usize {
-        COLUMNS
-            .iter()
-            .zip(self.0.values())
-            .enumerate()
-            .map(|(i, (c, v))| {
-                let tag = field_number(i);
-                match (c.stored, stored(c.stored, v)) {
-                    (Stored::F64, Some(Scalar::F64(x))) => double::encoded_len(tag, &x),
-                    (Stored::F32, Some(Scalar::F64(x))) => float::encoded_len(tag, &(x as f32)),
-                    (Stored::Bool, Some(Scalar::Bool(b))) => pbool::encoded_len(tag, &b),
-                    _ => 0,
-                }
+        self.fields()
+            .map(|(tag, f)| match f {
+                Field::Double(x) => double::encoded_len(tag, &x),
+                Field::Float(x) => float::encoded_len(tag, &x),
+                Field::Count(n) => sint64::encoded_len(tag, &n),
+                Field::Flag => pbool::encoded_len(tag, &true),
             })
             .sum()
     }
 
     fn clear(&mut self) {
-        self.0 = Sample::default();
+        self.sample = Sample::default();
     }
 }
 

@@ -117,6 +117,11 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
         .and_then(|r| r.parse::<f64>().ok())
         .filter(|r| *r > 0.0)
         .map(|r| 1.0 / r);
+    // The encoder whose counts the record holds (format 5 on).
+    let encoder = metadata
+        .get("encoder_counts")
+        .and_then(|n| n.parse::<u32>().ok())
+        .and_then(|n| fivebar_core::Encoder::new(n).ok());
     let mut reader = MessageReader::new_with_options(options);
     let mut rest = bytes;
     let mut series = Series::default();
@@ -138,7 +143,17 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
                         bad(format!("{RECORD} message {}: {e}", series.len()))
                     };
                     let mut s: Sample = if format >= 3 {
-                        Record::decode(&m.data[..]).map_err(|e| what(&e))?.0
+                        let mut r = Record {
+                            encoder,
+                            ..Record::default()
+                        };
+                        r.merge(&m.data[..]).map_err(|e| what(&e))?;
+                        if r.uncounted {
+                            return Err(what(
+                                &"an encoder count, and no encoder_counts in the metadata",
+                            ));
+                        }
+                        r.sample
                     } else {
                         serde_json::from_slice(&m.data).map_err(|e| what(&e))?
                     };

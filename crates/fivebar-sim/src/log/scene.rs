@@ -34,11 +34,22 @@ struct V3 {
     z: f64,
 }
 
+/// What the drawing resolves, in units per metre: a micrometre (and a millionth of a unit
+/// quaternion). The scene is for the eye; the record keeps the exact values. Rounded, a
+/// coordinate prints in 8 characters of JSON instead of up to 20, which zstd cannot shorten.
+const PER_UNIT: f64 = 1e6;
+
+/// `x` to the drawing's resolution. Dividing the whole number of micrometres by 10^6 (both
+/// exact) gives the double nearest the decimal, so it prints as that decimal.
+fn rounded(x: f64) -> f64 {
+    (x * PER_UNIT).round() / PER_UNIT
+}
+
 impl V3 {
     fn at(p: [f64; 2]) -> Self {
         Self {
-            x: p[0],
-            y: p[1],
+            x: rounded(p[0]),
+            y: rounded(p[1]),
             z: 0.0,
         }
     }
@@ -218,18 +229,18 @@ impl Arrow {
             return None;
         }
         let half = 0.5 * f[1].atan2(f[0]);
-        let head = len.min(0.015);
+        let head = rounded(len.min(0.015));
         Some(Self {
             pose: Pose {
                 position: V3::at(at),
                 orientation: Quat {
                     x: 0.0,
                     y: 0.0,
-                    z: half.sin(),
-                    w: half.cos(),
+                    z: rounded(half.sin()),
+                    w: rounded(half.cos()),
                 },
             },
-            shaft_length: len - head,
+            shaft_length: rounded(len - head),
             shaft_diameter: 0.003,
             head_length: head,
             head_diameter: 0.008,

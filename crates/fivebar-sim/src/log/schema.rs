@@ -35,44 +35,105 @@ pub(super) fn field_number(i: usize) -> u32 {
     i as u32 + 1
 }
 
+/// The encoder counts' field numbers start past this, clear of every column's own number.
+const COUNT_FIELDS: u32 = 1000;
+
+/// The protobuf field number of the count of column `i` ([`Stored::Counts`]).
+pub(super) fn count_field_number(i: usize) -> u32 {
+    COUNT_FIELDS + field_number(i)
+}
+
+/// The column a field number belongs to, and whether it is the column's count.
+pub(super) fn column_of(tag: u32) -> (usize, bool) {
+    match tag.checked_sub(COUNT_FIELDS + 1) {
+        Some(i) => (i as usize, true),
+        None => ((tag as usize).wrapping_sub(1), false),
+    }
+}
+
+/// Name of the count field of a column ([`Stored::Counts`]).
+pub fn count_field_name(column: &str) -> String {
+    format!("{column}_count")
+}
+
 /// The record's protobuf schema: a serialized `FileDescriptorSet` holding the message
 /// `fivebar.Record`, one field per column of [`COLUMNS`] stored in the message (float for the
-/// values, double for the encoder readings, bool for flags), with each column's unit and
-/// meaning as the field's comment. The time, which the message's log time carries, has its
-/// number and name reserved. This is what an MCAP `protobuf` schema holds; Foxglove and the
-/// official readers decode the messages from it.
+/// values, bool for flags, and for an encoder reading a `sint64` count plus a double for a
+/// reading off the grid), with each column's unit and meaning as the field's comment. The
+/// time, which the message's log time carries, has its number and name reserved. This is
+/// what an MCAP `protobuf` schema holds; Foxglove and the official readers decode the
+/// messages from it.
 pub fn record_descriptor() -> Vec<u8> {
-    let in_message = || {
-        COLUMNS.iter().enumerate().filter_map(|(i, c)| {
-            let ty = match c.stored {
-                Stored::F64 => Type::Double,
-                Stored::F32 => Type::Float,
-                Stored::Bool => Type::Bool,
-                Stored::LogTime => return None,
-            };
-            Some((i, c, ty))
-        })
+    let comment = |doc: &str, unit: &str| {
+        if unit.is_empty() {
+            format!(" {doc}\n")
+        } else {
+            format!(" {doc} ({unit})\n")
+        }
     };
-    let field = in_message()
-        .map(|(i, c, ty)| FieldDescriptorProto {
-            name: Some(c.name.into()),
-            json_name: Some(c.name.into()),
-            number: Some(field_number(i) as i32),
+    // (name, number, type, comment) of every field, in column order.
+    let fields: Vec<(String, u32, Type, String)> = COLUMNS
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| {
+            let own = |ty, doc: &str| {
+                (
+                    c.name.to_string(),
+                    field_number(i),
+                    ty,
+                    comment(doc, c.unit),
+                )
+            };
+            match c.stored {
+                Stored::F64 => vec![own(Type::Double, c.doc)],
+                Stored::F32 => vec![own(Type::Float, c.doc)],
+                Stored::Bool => vec![own(Type::Bool, c.doc)],
+                Stored::Counts => vec![
+                    (
+                        count_field_name(c.name),
+                        count_field_number(i),
+                        Type::Sint64,
+                        comment(
+                            &format!(
+                                "{} In encoder counts: the angle is count * 2 pi / \
+                                 encoder_counts (the log's metadata).",
+                                c.doc
+                            ),
+                            &format!("counts of 2 pi / encoder_counts {}", c.unit),
+                        ),
+                    ),
+                    own(
+                        Type::Double,
+                        &format!(
+                            "{} Only for a reading off the encoder's grid (a fault's, or \
+                             with no encoder); else {} holds it.",
+                            c.doc,
+                            count_field_name(c.name)
+                        ),
+                    ),
+                ],
+                Stored::LogTime => vec![],
+            }
+        })
+        .collect();
+    let field = fields
+        .iter()
+        .map(|(name, number, ty, _)| FieldDescriptorProto {
+            name: Some(name.clone()),
+            json_name: Some(name.clone()),
+            number: Some(*number as i32),
             label: Some(Label::Optional as i32),
-            r#type: Some(ty as i32),
+            r#type: Some(*ty as i32),
             ..Default::default()
         })
         .collect();
     // Comments sit at path [4 (message_type), 0, 2 (field), k], k the field's position.
-    let location = in_message()
+    let location = fields
+        .iter()
         .enumerate()
-        .map(|(k, (_, c, _))| Location {
+        .map(|(k, (.., doc))| Location {
             path: vec![4, 0, 2, k as i32],
-            leading_comments: Some(if c.unit.is_empty() {
-                format!(" {}\n", c.doc)
-            } else {
-                format!(" {} ({})\n", c.doc, c.unit)
-            }),
+            leading_comments: Some(doc.clone()),
             ..Default::default()
         })
         .collect();

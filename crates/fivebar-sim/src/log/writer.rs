@@ -189,6 +189,8 @@ struct Encoder {
     per_chunk: u32,
     /// Control ticks per scene message (the scene's rate divides the control rate down).
     scene_every: u32,
+    /// The run's encoder, whose readings the record stores as counts.
+    encoder: Option<fivebar_core::Encoder>,
 }
 
 /// Control ticks per chunk: a simulated second's.
@@ -252,6 +254,7 @@ impl Encoder {
             scenes: 0,
             per_chunk: ticks_per_chunk(s),
             scene_every: (s.control_rate / s.scene_rate.max(1e-9)).round().max(1.0) as u32,
+            encoder: fivebar_core::Encoder::new(s.encoder_counts).ok(),
         })
     }
 
@@ -293,7 +296,12 @@ impl Encoder {
     fn write(&mut self, x: &Sample) -> Result<bool, SimError> {
         let log_time = nanos(x.t);
         self.buf.clear();
-        Record(*x).append_to(&mut self.buf);
+        Record {
+            sample: *x,
+            encoder: self.encoder,
+            uncounted: false,
+        }
+        .append_to(&mut self.buf);
         self.put(self.record, self.sequence, log_time)?;
         if let Some((channel, scene)) = &self.scene
             && self.sequence.is_multiple_of(self.scene_every)

@@ -145,7 +145,7 @@ pub struct Singularity<T> {
 }
 
 impl<T: RealField + Copy> Singularity<T> {
-    /// The smaller of the two type I measures, with its kind.
+    /// The smaller of the two type I measures, with its kind (a tie goes to the right chain).
     pub fn type1(&self) -> (SingularityKind, T) {
         if self.type1_right <= self.type1_left {
             (SingularityKind::TypeIRight, self.type1_right)
@@ -154,7 +154,8 @@ impl<T: RealField + Copy> Singularity<T> {
         }
     }
 
-    /// The smallest of the three measures, with its kind.
+    /// The smallest of the three measures, with its kind (a tie goes to type I: the chain's
+    /// own singularity, which a margin refusal names first).
     pub fn min(&self) -> (SingularityKind, T) {
         let (k, m) = self.type1();
         if self.type2 < m {

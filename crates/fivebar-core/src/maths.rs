@@ -261,7 +261,17 @@ mod tests {
                 "atan2({y}, {x}) = {got} vs {want}"
             );
         }
-        assert!(atan2_f32(f32::NAN, 1.0).is_nan() && atan2_f32(1.0, f32::NAN).is_nan());
+        // NaN with either argument, also beside an infinity (whose branch would otherwise
+        // give an axis angle).
+        for (y, x) in [
+            (f32::NAN, 1.0),
+            (1.0, f32::NAN),
+            (f32::INFINITY, f32::NAN),
+            (f32::NAN, f32::NEG_INFINITY),
+            (f32::NAN, 0.0),
+        ] {
+            assert!(atan2_f32(y, x).is_nan(), "atan2({y}, {x})");
+        }
     }
 
     #[test]

@@ -126,6 +126,37 @@ fn fk_agrees_with_an_independent_fk() {
 }
 
 /// wrap_angle maps into (-π, π] and changes its argument by whole turns only.
+/// A sign of zero is positive, -0.0 too (the documented rule that picks a mode or an
+/// assembly at the boundary).
+#[test]
+fn sign_of_zero_is_positive() {
+    use fivebar_core::Sign;
+    for z in [0.0, -0.0] {
+        assert_eq!(Sign::of(z), Sign::Positive, "{z}");
+        assert_eq!(Sign::of(z as f32), Sign::Positive, "{z}");
+    }
+    assert_eq!(Sign::of(-1e-300), Sign::Negative);
+    assert_eq!(Sign::of(f64::MIN_POSITIVE), Sign::Positive);
+}
+
+/// `Singularity::min` and `type1` name the smallest measure; ties go to type I, and between
+/// the chains to the right one (as documented).
+#[test]
+fn singularity_min_names_the_smallest_and_breaks_ties_as_documented() {
+    use fivebar_core::{Singularity, SingularityKind as K};
+    let s = |type1_right, type1_left, type2| Singularity {
+        type1_right,
+        type1_left,
+        type2,
+    };
+    assert_eq!(s(0.3, 0.2, 0.1).min(), (K::TypeII, 0.1));
+    assert_eq!(s(0.1, 0.2, 0.3).min(), (K::TypeIRight, 0.1));
+    assert_eq!(s(0.2, 0.1, 0.3).min(), (K::TypeILeft, 0.1));
+    assert_eq!(s(0.1, 0.2, 0.1).min(), (K::TypeIRight, 0.1));
+    assert_eq!(s(0.2, 0.1, 0.1).min(), (K::TypeILeft, 0.1));
+    assert_eq!(s(0.1, 0.1, 0.3).type1(), (K::TypeIRight, 0.1));
+}
+
 #[test]
 fn wrap_angle_range_and_turns() {
     assert_eq!(wrap_angle(PI), PI);
@@ -133,6 +164,12 @@ fn wrap_angle_range_and_turns() {
     assert_eq!(wrap_angle(0.0), 0.0);
     assert_eq!(wrap_angle(PI as f32), PI as f32);
     assert_eq!(wrap_angle(-PI as f32), PI as f32);
+    // An odd multiple of the float π (exact: its remainder by the float 2π is ±π exactly)
+    // lands on the closed end +π from either side.
+    for k in [3.0, 5.0, -3.0, -5.0] {
+        assert_eq!((k * PI) % (2.0 * PI), PI.copysign(k), "{k} pi is exact");
+        assert_eq!(wrap_angle(k * PI), PI, "{k} pi");
+    }
     // Whole turns are removed, up to the rounding of x itself.
     let mut w = Worst::new("wrap_angle: distance from a whole-turn shift, rad", 1e-12);
     let mut rng = common::Rng::new(14);

@@ -249,3 +249,49 @@ pub(crate) fn solve_spd2<T: RealField + Copy>(
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::WorkingMode;
+
+    /// The definiteness test itself (a valid rig's M_a is positive definite wherever the
+    /// margin lets forward dynamics run, so only a matrix made here reaches it): a 2x2
+    /// system is solved only when its matrix is positive definite (m11 > 0 and det > 0),
+    /// and the solution is that of Cramer's rule, checked by multiplying back.
+    #[test]
+    fn solve_spd2_solves_only_positive_definite_systems() {
+        let rig = FiveBar::<f64>::default_rig();
+        let q = rig
+            .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
+            .unwrap();
+        let b = Vector2::new(0.3, -0.7);
+        let m = Matrix2::new(2.0, 0.5, 0.5, 1.0);
+        let x = solve_spd2(&m, &b, &q, 1e-6).unwrap();
+        assert!((m * x - b).amax() < 1e-15, "{x}");
+        for (m, why) in [
+            (Matrix2::new(1.0, 2.0, 2.0, 1.0), "indefinite: det < 0"),
+            (Matrix2::new(1.0, 1.0, 1.0, 1.0), "semidefinite: det = 0"),
+            (
+                Matrix2::new(-1.0, 0.0, 0.0, -2.0),
+                "negative definite: det > 0, m11 < 0",
+            ),
+            (
+                Matrix2::new(0.0, 1.0, -1.0, 0.0),
+                "m11 = 0 with det > 0 (not symmetric)",
+            ),
+            (Matrix2::zeros(), "zero"),
+        ] {
+            assert!(
+                matches!(
+                    solve_spd2(&m, &b, &q, 1e-6),
+                    Err(Error::Singular {
+                        kind: SingularityKind::TypeII,
+                        ..
+                    })
+                ),
+                "{why}"
+            );
+        }
+    }
+}

@@ -409,8 +409,10 @@ fn friction_is_added_to_the_torques() {
     for _ in 0..cases() {
         let q = sample_config(&mut rng, &rig, MIN_MEASURE);
         let (mut qd, qdd) = motion(&mut rng);
-        if rng.below(4) == 0 {
-            qd.x = 0.0;
+        match rng.below(4) {
+            0 => qd.x = 0.0,
+            1 => qd.y = 0.0,
+            _ => {}
         }
         let f = rig.inverse_dynamics(&q, qd, qdd).unwrap()
             - frictionless.inverse_dynamics(&q, qd, qdd).unwrap();
@@ -424,6 +426,15 @@ fn friction_is_added_to_the_torques() {
         w.record((f - want).amax() / s, || format!("w = {qd:?}"));
     }
     w.finish();
+    // At rest on either joint (and at -0.0) the Coulomb term is zero, not f / 0.
+    let (b, f) = (pr.viscous, pr.coulomb);
+    for (qd, want) in [
+        (Vector2::new(0.3, 0.0), Vector2::new(b.x * 0.3 + f.x, 0.0)),
+        (Vector2::new(0.0, -0.2), Vector2::new(0.0, -b.y * 0.2 - f.y)),
+        (Vector2::new(-0.0, 0.0), Vector2::zeros()),
+    ] {
+        assert_eq!(rig.friction(&qd), want, "{qd:?}");
+    }
 }
 
 /// f32 agrees with f64 on the same rig and inputs (both read from the same f32 values).

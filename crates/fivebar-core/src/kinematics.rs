@@ -154,8 +154,7 @@ impl<T: RealField + Copy> Singularity<T> {
         }
     }
 
-    /// The smallest of the three measures, with its kind (a tie goes to type I: the chain's
-    /// own singularity, which a margin refusal names first).
+    /// The smallest of the three measures, with its kind (a tie goes to type I).
     pub fn min(&self) -> (SingularityKind, T) {
         let (k, m) = self.type1();
         if self.type2 < m {

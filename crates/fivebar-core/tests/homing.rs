@@ -149,6 +149,144 @@ fn a_missing_stop_times_out_cleanly() {
     assert!(ticks > 1000);
 }
 
+/// A run that approaches with motor A in direction `s` (C's stop the other way), the given
+/// gains, and no stall within the test.
+fn approach(s: Sign, kp: f64, kd: f64) -> (Homing<f64>, HomingConfig<f64>) {
+    let mut cfg = HomingConfig::new(Vector2::new(1.0, -1.0), [s, Sign::Negative], 0.05);
+    cfg.kp = kp;
+    cfg.kd = kd;
+    cfg.stall_ticks = u32::MAX;
+    (Homing::new(cfg).unwrap(), cfg)
+}
+
+#[test]
+fn the_approach_reference_ramps_at_the_speed() {
+    // A reading that stays put: the reference of A moves s speed dt a tick from it, C's
+    // stays, and the (unsaturated) torque is kp times that lead.
+    let dt = 0.0025;
+    let th0 = Vector2::new(0.2, -0.3);
+    for s in [Sign::Positive, Sign::Negative] {
+        let (mut h, cfg) = approach(s, 1.0, 0.0125);
+        for k in 1..=10 {
+            let out = h.step(th0, dt).unwrap();
+            let want = s.value::<f64>() * f64::from(k) * cfg.speed * dt * cfg.kp;
+            assert!(
+                (out.torque.x - want).abs() < 1e-12 && out.torque.y == 0.0,
+                "{s:?} tick {k}: {:?}, want [{want}, 0]",
+                out.torque
+            );
+            assert_eq!(out.phase, HomingPhase::Approach(0));
+        }
+    }
+}
+
+#[test]
+fn the_reference_leads_a_stalled_reading_by_twice_the_saturating_error() {
+    // With kp = 50 the lead bound 2 bound / kp is 2e-3 rad: the ramp (7.5e-4 rad a tick)
+    // reaches it on the third tick and stops there, 20 ticks would take it 1.5e-2 ahead.
+    // A reading then moving by lead + speed dt - bound / (2 kp) leaves the reference
+    // bound / (2 kp) ahead: half the bound, unsaturated (kd = 0).
+    let dt = 0.0025;
+    let th0 = Vector2::new(0.2, -0.3);
+    for s in [Sign::Positive, Sign::Negative] {
+        let (mut h, cfg) = approach(s, 50.0, 0.0);
+        let sv = s.value::<f64>();
+        let bound = cfg.torque_bound;
+        let lead = 2.0 * bound / cfg.kp;
+        for _ in 0..20 {
+            let out = h.step(th0, dt).unwrap();
+            assert!(out.torque.x.abs() <= bound);
+        }
+        let x = lead + cfg.speed * dt - 0.5 * bound / cfg.kp;
+        let out = h.step(th0 + Vector2::new(sv * x, 0.0), dt).unwrap();
+        assert!(
+            (out.torque.x - sv * 0.5 * bound).abs() < 1e-9,
+            "{s:?}: {}, want {}",
+            out.torque.x,
+            sv * 0.5 * bound
+        );
+    }
+}
+
+#[test]
+fn after_a_stall_the_reference_backs_off_at_the_speed_to_the_target() {
+    // A reading held still stalls A once the push is at the bound for `stall_ticks`; the
+    // reference then restarts at the reading and moves -s speed dt a tick (torque -kp
+    // times that) until it is `backoff` behind, where it stops and C's approach starts.
+    let dt = 0.0025;
+    let th0 = Vector2::new(0.2, -0.3);
+    for s in [Sign::Positive, Sign::Negative] {
+        let (_, mut cfg) = approach(s, 1.0, 0.0);
+        cfg.stall_ticks = 5;
+        cfg.backoff = 0.01;
+        let mut h = Homing::new(cfg).unwrap();
+        let sv = s.value::<f64>();
+        let mut ticks = 0;
+        while h.phase() == HomingPhase::Approach(0) {
+            h.step(th0, dt).unwrap();
+            ticks += 1;
+            assert!(ticks < 1000, "{s:?}: no stall");
+        }
+        assert_eq!(h.phase(), HomingPhase::BackOff(0));
+        // 0.01 / (0.3 * 0.0025) = 13.3: 13 ticks of ramp, the 14th lands on the target.
+        for k in 1..=14 {
+            let out = h.step(th0, dt).unwrap();
+            let (want, phase) = if k < 14 {
+                (-sv * f64::from(k) * cfg.speed * dt, HomingPhase::BackOff(0))
+            } else {
+                (-sv * cfg.backoff, HomingPhase::Approach(1))
+            };
+            assert!(
+                (out.torque.x - want * cfg.kp).abs() < 1e-12 && out.phase == phase,
+                "{s:?} tick {k}: {:?} {:?}, want {} {phase:?}",
+                out.torque,
+                out.phase,
+                want * cfg.kp
+            );
+        }
+    }
+}
+
+#[test]
+fn the_rate_term_is_kd_times_the_differenced_reading() {
+    // C holds its starting angle: a reading that moves d in one tick gives
+    // -kp d - kd d / dt (unsaturated).
+    let dt = 0.0025;
+    let th0 = Vector2::new(0.2, -0.3);
+    let (mut h, cfg) = approach(Sign::Positive, 1.0, 0.0125);
+    h.step(th0, dt).unwrap();
+    let d = 1e-3;
+    let out = h.step(th0 + Vector2::new(0.0, d), dt).unwrap();
+    let want = -cfg.kp * d - cfg.kd * d / dt;
+    assert!(
+        (out.torque.y - want).abs() < 1e-12,
+        "{}, want {want}",
+        out.torque.y
+    );
+}
+
+#[test]
+fn an_approach_may_last_exactly_the_timeout() {
+    // dt = 0.25 s and timeout = 1 s are exact: the fourth tick ends at the timeout (the
+    // longest approach allowed), the fifth is past it.
+    let mut cfg = HomingConfig::new(Vector2::new(1.0, 1.0), [Sign::Positive; 2], 0.05);
+    cfg.timeout = 1.0;
+    let mut h = Homing::new(cfg).unwrap();
+    for _ in 0..4 {
+        assert_eq!(
+            h.step(Vector2::zeros(), 0.25).unwrap().phase,
+            HomingPhase::Approach(0)
+        );
+    }
+    assert_eq!(
+        h.step(Vector2::zeros(), 0.25),
+        Err(Error::HomingTimeout {
+            motor: 0,
+            elapsed: 1.25
+        })
+    );
+}
+
 #[test]
 fn after_a_failure_every_step_fails() {
     let mut cfg = HomingConfig::new(Vector2::new(1.0, 1.0), [Sign::Positive; 2], 0.05);
@@ -174,8 +312,24 @@ fn bad_settings_and_readings_are_refused() {
         [Sign::Positive, Sign::Negative],
         0.05,
     );
-    let cases: [(&str, HomingConfig<f64>); 6] = [
+    // Every bound documented as > 0 refuses 0 itself.
+    let cases: [(&str, HomingConfig<f64>); 9] = [
         ("speed", HomingConfig { speed: 0.0, ..good }),
+        ("kp", HomingConfig { kp: 0.0, ..good }),
+        (
+            "torque_bound",
+            HomingConfig {
+                torque_bound: 0.0,
+                ..good
+            },
+        ),
+        (
+            "timeout",
+            HomingConfig {
+                timeout: 0.0,
+                ..good
+            },
+        ),
         (
             "kp",
             HomingConfig {

@@ -156,6 +156,110 @@ fn a_still_reading_is_stale_only_while_the_path_moves() {
         rest.step(&stuck, &held).unwrap();
         assert_eq!(rest.status().event, None);
     }
+    // Still for long, but on a path at rest: no stale stretch to resynchronise from, so a
+    // move past the jump bound is a jump.
+    let moved = state(stuck.theta + Vector2::new(0.15, 0.0), Vector2::zeros());
+    rest.step(&moved, &held).unwrap();
+    assert_eq!(rest.status().event, Some(Fault::Jump { joint: 0 }));
+}
+
+/// The stale test's threshold on values exact in binary (dt = 1/256 s, the path at
+/// 1 rad/s: 1/256 rad a period; `stale_motion` four periods of it): a still reading is
+/// stale once the path has moved more than `stale_motion` since the reading last changed,
+/// not when it has moved exactly that much.
+#[test]
+fn a_still_reading_is_stale_only_past_the_stale_motion() {
+    let dt = 1.0 / 256.0;
+    let mut cfg = SupervisorConfig::new(dt, 1.0);
+    cfg.stale_ticks = 2;
+    cfg.stale_motion = 4.0 * dt;
+    let mut sup = Supervisor::new(Pd::new(10.0, 0.5, 1.0, dt).unwrap(), cfg).unwrap();
+    let stuck = state(Vector2::new(0.5, 1.0), Vector2::zeros());
+    let mut found = None;
+    for k in 0..20u32 {
+        let t = f64::from(k) * dt;
+        let d = point(Vector2::new(0.5 + t, 1.0 + t), Vector2::repeat(1.0));
+        sup.step(&stuck, &d).unwrap();
+        if let Some(f) = sup.status().event {
+            found = Some((k, f));
+            break;
+        }
+    }
+    // At tick 4 the path is exactly stale_motion away; at tick 5 past it.
+    assert_eq!(found, Some((5, Fault::Stale { joint: 0 })));
+}
+
+/// In safe mode the stale detector is off, but its stretch still counts: a reading that
+/// stuck while the path moved on and then reads again, past the jump bound, is where the
+/// rig now is (a resynchronisation), not a second fault.
+#[test]
+fn a_reading_back_from_a_stale_stretch_in_safe_mode_is_no_jump() {
+    let mut cfg = config();
+    cfg.max_tracking_error = 0.5;
+    cfg.saturation_ticks = 10_000;
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    for k in 0..10 {
+        sup.step(&following(k, 0.0), &desired(k)).unwrap();
+    }
+    let shifted = |k: u32| {
+        let m = following(k, 0.0);
+        state(m.theta + Vector2::new(0.0, 0.12), m.omega)
+    };
+    sup.step(&shifted(10), &desired(10)).unwrap();
+    assert_eq!(sup.status().event, Some(Fault::Jump { joint: 1 }));
+    // A sticks at its tick-10 reading for 50 ticks (the path moves 0.125 rad meanwhile).
+    let stuck_at = shifted(10).theta.x;
+    for k in 11..61 {
+        let mut m = shifted(k);
+        m.theta.x = stuck_at;
+        sup.step(&m, &desired(k)).unwrap();
+        assert_eq!(sup.status().event, None, "{k}");
+        assert_eq!(sup.status().mode, SupervisorMode::Safe, "{k}");
+    }
+    assert!((shifted(61).theta.x - stuck_at).abs() > cfg.max_rate * DT);
+    sup.step(&shifted(61), &desired(61)).unwrap();
+    assert_eq!(sup.status().event, None);
+    assert_eq!(sup.status().total_faults, 1);
+}
+
+/// The same on values exact in binary (dt = 1/256 s, the path at 1 rad/s, `stale_motion`
+/// 16 periods of it): the stretch is stale, and the reading's return no jump, only if the
+/// path moved more than `stale_motion` while the reading stuck; exactly that much leaves
+/// the return a jump.
+#[test]
+fn a_stale_stretch_in_safe_mode_needs_the_path_past_the_stale_motion() {
+    let dt = 1.0 / 256.0;
+    let mut cfg = SupervisorConfig::new(dt, 1.0);
+    cfg.stale_motion = 16.0 * dt;
+    cfg.max_tracking_error = 0.5;
+    let bound = cfg.max_rate * dt;
+    let path = |k: u32| {
+        let t = f64::from(k) * dt;
+        point(Vector2::new(0.5 + t, 1.0 + t), Vector2::repeat(1.0))
+    };
+    for (n, second_jump) in [(16, true), (17, false)] {
+        let mut sup = Supervisor::new(Pd::new(10.0, 0.5, 1.0, dt).unwrap(), cfg).unwrap();
+        for k in 0..10 {
+            let d = path(k);
+            sup.step(&state(d.theta, d.omega), &d).unwrap();
+        }
+        let shifted = |k: u32| state(path(k).theta + Vector2::new(0.0, 0.2), path(k).omega);
+        sup.step(&shifted(10), &path(10)).unwrap();
+        assert_eq!(sup.status().event, Some(Fault::Jump { joint: 1 }));
+        let stuck_at = shifted(10).theta.x;
+        for k in 11..10 + n {
+            let mut m = shifted(k);
+            m.theta.x = stuck_at;
+            sup.step(&m, &path(k)).unwrap();
+            assert_eq!(sup.status().event, None, "{n}: {k}");
+        }
+        let mut back = shifted(10 + n);
+        back.theta.x = stuck_at + 0.2;
+        assert!(0.2 > bound);
+        sup.step(&back, &path(10 + n)).unwrap();
+        let want = second_jump.then_some(Fault::Jump { joint: 0 });
+        assert_eq!(sup.status().event, want, "path moved {n} periods");
+    }
 }
 
 #[test]
@@ -177,6 +281,35 @@ fn tracking_error_past_the_bound_for_long_enough() {
         found,
         Some((cfg.tracking_ticks - 1, Fault::Tracking { joint: 0 }))
     );
+}
+
+/// The tracking bound on values exact in binary (dt = 1/256 s, the path at 1 rad/s, the
+/// bound 1/8 rad): an error of exactly the bound is tolerated for ever, one 1/256 rad past
+/// it is a fault after `tracking_ticks`.
+#[test]
+fn tracking_error_at_the_bound_is_tolerated() {
+    let dt = 1.0 / 256.0;
+    let mut cfg = SupervisorConfig::new(dt, 1.0);
+    cfg.max_tracking_error = 0.125;
+    for (lag, want) in [
+        (0.125, None),
+        (0.125 + dt, Some((cfg.tracking_ticks - 1, 0))),
+    ] {
+        let mut sup = Supervisor::new(Pd::new(1.0, 0.0, 1.0, dt).unwrap(), cfg).unwrap();
+        let mut found = None;
+        for k in 0..200u32 {
+            let t = f64::from(k) * dt;
+            let d = point(Vector2::new(0.5 + t, 1.0 + t), Vector2::repeat(1.0));
+            sup.step(&state(d.theta - Vector2::repeat(lag), d.omega), &d)
+                .unwrap();
+            if let Some(f) = sup.status().event {
+                found = Some((k, f));
+                break;
+            }
+        }
+        let want = want.map(|(k, j)| (k, Fault::Tracking { joint: j }));
+        assert_eq!(found, want, "lag {lag}");
+    }
 }
 
 #[test]
@@ -233,6 +366,36 @@ fn repeated_faults_latch_a_stop_that_only_reset_clears() {
     assert_eq!(sup.status().total_faults, 0);
     let out = sup.step(&following(0, 0.01), &desired(0)).unwrap();
     assert_eq!(out, pd().step(&following(0, 0.01), &desired(0)).unwrap());
+}
+
+/// Faults with clean stretches of the law between them shorter than `forgive_ticks` still
+/// add up: the third latches the stop.
+#[test]
+fn faults_between_short_clean_runs_latch_a_stop() {
+    let mut cfg = config();
+    cfg.max_tracking_error = 0.5;
+    cfg.saturation_ticks = 10_000;
+    let mut sup = Supervisor::new(pd(), cfg).unwrap();
+    // The reading steps by 0.12 rad (a jump) every `period` ticks: each step is followed by
+    // the hold and then 20 ticks of the law, well under `forgive_ticks`.
+    let period = cfg.hold_ticks + 21;
+    assert!(20 < cfg.forgive_ticks);
+    let read = |k: u32| {
+        let on = (k / period) % 2 == 1;
+        following(k, if on { 0.12 } else { 0.0 })
+    };
+    let mut faults = Vec::new();
+    let mut k = 0;
+    while sup.status().mode != SupervisorMode::Stopped && k < 10 * period {
+        sup.step(&read(k), &desired(k)).unwrap();
+        if sup.status().event.is_some() {
+            faults.push((k, sup.status().recent_faults));
+        }
+        k += 1;
+    }
+    let want: Vec<_> = (1..=cfg.max_faults).map(|n| (n * period, n)).collect();
+    assert_eq!(faults, want);
+    assert_eq!(sup.status().mode, SupervisorMode::Stopped);
 }
 
 #[test]
@@ -494,6 +657,34 @@ fn a_stale_joint_runs_on_the_path_until_its_reading_returns() {
     assert_eq!(sup.status().total_faults, 1);
 }
 
+/// While A is bridged, C's reading sticks too: once C is stale it is bridged as well (both
+/// readings and rates the path's), without a second fault.
+#[test]
+fn a_second_stale_joint_is_bridged_too() {
+    let cfg = config();
+    let mut sup = Supervisor::new(Spy::default(), cfg).unwrap();
+    let start = following(0, 0.0).theta;
+    let read = |k: u32| {
+        let m = following(k, 0.0);
+        let c = if k >= 20 {
+            following(20, 0.0).theta.y
+        } else {
+            m.theta.y
+        };
+        state(Vector2::new(start.x, c), m.omega)
+    };
+    for k in 0..60 {
+        sup.step(&read(k), &desired(k)).unwrap();
+        if k > cfg.stale_ticks {
+            assert_eq!(sup.status().mode, SupervisorMode::Blind, "{k}");
+        }
+    }
+    assert_eq!(sup.status().total_faults, 1);
+    let m = sup.inner().measured.unwrap();
+    let d = desired(59);
+    assert_eq!((m.theta, m.omega), (d.theta, d.omega));
+}
+
 /// A reading that never comes back: blind for `max_blind_ticks`, then stopped (latched,
 /// zero torque), the stale joint named.
 #[test]
@@ -551,6 +742,45 @@ fn readings_across_missed_steps_are_a_resynchronisation_not_a_jump() {
     let jumped = state(following(10 + gap, 0.0).theta, Vector2::repeat(1.0));
     seq.step(&jumped, &desired(10)).unwrap();
     assert_eq!(seq.status().event, Some(Fault::Jump { joint: 0 }));
+}
+
+/// The gap test's threshold, on values exact in binary (dt = 1/256 s, max_rate = 32 rad/s:
+/// jump bound 0.125 rad, a quarter of it 0.03125; the path at 16 rad/s moves 0.0625 a
+/// period, which the trapezoid from its rates predicts exactly): a path that moves past
+/// that prediction by more than a quarter of the jump bound is a gap, and the reading's
+/// move of 0.2 rad there is no jump; by exactly a quarter or less it is one.
+#[test]
+fn a_gap_is_a_path_ahead_of_its_rates_by_more_than_a_quarter_of_the_jump_bound() {
+    let dt = 1.0 / 256.0;
+    let mut cfg = SupervisorConfig::new(dt, 1.0);
+    cfg.max_rate = 32.0;
+    let quarter = 0.25 * cfg.max_rate * dt;
+    assert_eq!(quarter, 0.03125);
+    let path = |k: u32, ahead: f64| {
+        let t = f64::from(k) * dt;
+        point(
+            Vector2::new(0.5 + 16.0 * t + ahead, 1.0 + 16.0 * t),
+            Vector2::repeat(16.0),
+        )
+    };
+    for (ahead, jump) in [
+        (0.0, true),
+        (0.8 * quarter, true),
+        (quarter, true),
+        (1.2 * quarter, false),
+    ] {
+        let mut sup = Supervisor::new(Pd::new(10.0, 0.5, 1.0, dt).unwrap(), cfg).unwrap();
+        for k in 0..10 {
+            let d = path(k, 0.0);
+            sup.step(&state(d.theta, d.omega), &d).unwrap();
+            assert_eq!(sup.status().event, None, "{ahead}: tick {k}");
+        }
+        let d = path(10, ahead);
+        let m = state(path(9, 0.0).theta + Vector2::new(0.2, 0.0625), d.omega);
+        sup.step(&m, &d).unwrap();
+        let want = jump.then_some(Fault::Jump { joint: 0 });
+        assert_eq!(sup.status().event, want, "path ahead by {ahead}");
+    }
 }
 
 /// A law at its limit for longer than `saturation_ticks` while its error shrinks (a motor

@@ -139,6 +139,10 @@ fn impedance_computes_its_law() {
         let out = c.step(&m, &des, f).unwrap();
         let comp = fd_gravity(rig, q.theta_a, asm) + own_friction(rig.params(), &m.omega);
         wc.record(rel(&out.torque, &(want + comp)), || format!("{name} {q:?}"));
+        // Clear of every singularity (measures >= 2 guard) nothing is tapered.
+        assert!(!out.degraded, "{out:?}");
+        let mut c = c.with_compensation(Compensation::Dynamics);
+        assert!(!c.step(&m, &des, f).unwrap().degraded, "{name} {q:?}");
     });
     w.finish();
     wc.finish();
@@ -226,6 +230,7 @@ fn torque_is_the_virtual_work_of_the_force() {
 fn force_tapers_to_zero_approaching_type_ii() {
     let mut wt = Worst::new("taper fraction vs 3x^2 - 2x^3", 1e-5);
     let mut wb = Worst::new("|tau| / bound near type II", 1.0);
+    let mut wg = Worst::new("compensated taper vs frac (J^T F + own gravity)", 1e-4);
     let mut rng = Rng::new(0x1AB3);
     let mut seen = [0usize; 3];
     for (name, rig) in common::rigs() {
@@ -272,6 +277,44 @@ fn force_tapers_to_zero_approaching_type_ii() {
                 .unwrap();
             assert!(out.torque.iter().all(|t| t.is_finite()));
             assert_eq!(out.degraded, s < 2.0 * GUARD, "s = {s:e} {out:?}");
+            // The compensation's model terms taper with the force (at rest and with a_d = 0
+            // both modes add the gravity torque); friction, on rates only, does not.
+            let omega = rng.vec2(-3.0, 3.0);
+            let moving = JointState { omega, ..m };
+            let friction = own_friction(&pr, &omega);
+            let gf = impedance(&rig, asm, z, z, NO_LIMIT)
+                .with_compensation(Compensation::GravityFriction)
+                .step(&moving, &des, f)
+                .unwrap();
+            let dy = impedance(&rig, asm, z, z, NO_LIMIT)
+                .with_compensation(Compensation::Dynamics)
+                .step(&m, &des, f)
+                .unwrap();
+            assert_eq!(gf.degraded, s < 2.0 * GUARD, "s = {s:e} {gf:?}");
+            // The inertia term also tapers with the type I measure.
+            let type1 = q.singularity().type1().1;
+            assert_eq!(
+                dy.degraded,
+                s < 2.0 * GUARD || type1 < 2.0 * GUARD,
+                "s = {s:e} {dy:?}"
+            );
+            if s <= GUARD {
+                assert!((gf.torque - friction).amax() <= 1e-12, "s = {s:e} {gf:?}");
+                assert_eq!(dy.torque, Vector2::zeros(), "s = {s:e}");
+            } else if s > 1.2 * GUARD && s < 2.5 * GUARD {
+                // Where the test's own gravity gradient is accurate (near type II it
+                // grows like 1/s).
+                let x = ((s - GUARD) / GUARD).min(1.0);
+                let frac = x * x * (3.0 - 2.0 * x);
+                let full = fd_jacobian(&rig, q.theta_a, asm, 1e-5).transpose() * f
+                    + fd_gravity(&rig, q.theta_a, asm);
+                wg.record(rel(&(gf.torque - friction), &(full * frac)), || {
+                    format!("{name} s={s:e}")
+                });
+                wg.record(rel(&dy.torque, &(full * frac)), || {
+                    format!("{name} s={s:e}")
+                });
+            }
             let bound = 2.0 * pr.l1.max(pr.l3) * f.amax() / GUARD;
             wb.record(out.torque.amax() / bound, || format!("{name} s={s:e}"));
             if s <= GUARD {
@@ -296,6 +339,7 @@ fn force_tapers_to_zero_approaching_type_ii() {
     assert!(seen.iter().all(|&n| n >= 10), "{seen:?}");
     wt.finish();
     wb.finish();
+    wg.finish();
 }
 
 /// At type I (a chain stretched or folded) Jᵀ loses rank: a force F along the stretched
@@ -338,12 +382,266 @@ fn type_i_force_along_the_stretched_chain_is_not_rendered() {
                         format!("{name} {q:?}")
                     });
                 } else {
-                    // The inertia term needs J⁻¹: tapered away, and reported.
+                    // The inertia term needs J⁻¹: tapered away, and reported; the desired
+                    // acceleration, which only it uses, does not enter the torque at all,
+                    // however large (J⁻¹ a would overflow here).
                     assert!(out.degraded, "{out:?}");
+                    let wild = TaskPoint {
+                        a: Vector2::new(4e307, -4e307),
+                        ..des
+                    };
+                    let again = impedance(&rig, q.assembly(), z, z, NO_LIMIT)
+                        .with_compensation(comp)
+                        .step(&m, &wild, f)
+                        .unwrap();
+                    assert_eq!(again, out, "{name} {q:?}");
                 }
             }
         }
     }
+    w.finish();
+}
+
+/// Between the type I guard and twice it, the inertia term of the full compensation is
+/// the taper `3x² - 2x³` of `M_a J⁻¹ a_d` (at rest, so `J̇ θ̇ = 0`; `M_a J⁻¹ a_d` from the
+/// inverse dynamics at the acceleration `J⁻¹ a_d`, J the test's own), and reported as
+/// degraded; gravity compensation has no such term and is not.
+#[test]
+fn type_i_inertia_term_tapers_between_guard_and_twice_it() {
+    let mut w = Worst::new("inertia term vs taper * M_a J^-1 a_d near type I", 1e-5);
+    let mut rng = Rng::new(0x1AB8);
+    let mut n = 0;
+    for (name, rig) in common::rigs() {
+        for _ in 0..cases() / 8 {
+            let Some(q) = common::try_sample_near(
+                &mut rng,
+                &rig,
+                SingularityKind::TypeIRight,
+                1.1 * GUARD,
+                1.9 * GUARD,
+                10_000,
+            ) else {
+                continue;
+            };
+            let sing = q.singularity();
+            if sing.type2 < 4.0 * GUARD || sing.type1_left < 4.0 * GUARD {
+                continue;
+            }
+            let asm = q.assembly();
+            let z = Matrix2::zeros();
+            let m = JointState {
+                theta: q.theta_a,
+                omega: Vector2::zeros(),
+            };
+            let rest = TaskPoint {
+                p: q.p,
+                v: Vector2::zeros(),
+                a: Vector2::zeros(),
+            };
+            let des = TaskPoint {
+                a: rng.vec2(-5.0, 5.0),
+                ..rest
+            };
+            let law = |comp| impedance(&rig, asm, z, z, NO_LIMIT).with_compensation(comp);
+            let out = law(Compensation::Dynamics)
+                .step(&m, &des, Vector2::zeros())
+                .unwrap();
+            let base = law(Compensation::Dynamics)
+                .step(&m, &rest, Vector2::zeros())
+                .unwrap();
+            assert!(out.degraded, "{name} {q:?}");
+            let gf = law(Compensation::GravityFriction)
+                .step(&m, &des, Vector2::zeros())
+                .unwrap();
+            assert!(!gf.degraded, "{name} {q:?}");
+            let x = (sing.type1_right - GUARD) / GUARD;
+            let frac = x * x * (3.0 - 2.0 * x);
+            let jinv = fd_jacobian(&rig, q.theta_a, asm, 1e-6)
+                .try_inverse()
+                .unwrap();
+            let id = |acc| rig.inverse_dynamics(&q, Vector2::zeros(), acc).unwrap();
+            let want = (id(jinv * des.a) - id(Vector2::zeros())) * frac;
+            w.record(rel(&(out.torque - base.torque), &want), || {
+                format!("{name} {q:?}")
+            });
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "{n}");
+    w.finish();
+}
+
+/// Below the type II guard the rig goes limp apart from friction compensation: in every
+/// mode the torque is the friction compensation alone (zero without compensation), not
+/// saturated, degraded, whatever the gains and the desired point (even stiffness near the
+/// float range and a desired acceleration whose model terms would overflow).
+#[test]
+fn below_the_type_ii_guard_only_friction_is_compensated() {
+    let mut rng = Rng::new(0x1AB7);
+    let mut n = 0;
+    for (name, rig) in common::rigs() {
+        for _ in 0..cases() / 8 {
+            let Some(q) = common::try_sample_near(
+                &mut rng,
+                &rig,
+                SingularityKind::TypeII,
+                0.2 * GUARD,
+                0.9 * GUARD,
+                10_000,
+            ) else {
+                continue;
+            };
+            if q.singularity().type1().1 < 4.0 * GUARD {
+                continue;
+            }
+            let asm = q.assembly();
+            // Inputs under 1 (the law's own scale), so that K (p_d - p) is 1.5e307 N and
+            // J^T of it, J ~ l / s, overflows.
+            let m = JointState {
+                theta: q.theta_a,
+                omega: rng.vec2(-0.9, 0.9),
+            };
+            let des = TaskPoint {
+                p: q.p + Vector2::new(0.1, -0.1),
+                v: rng.vec2(-0.5, 0.5),
+                a: Vector2::new(4e307, -4e307),
+            };
+            let k = Matrix2::identity() * 1.5e308;
+            let d = Matrix2::identity() * 30.0;
+            for comp in [
+                Compensation::None,
+                Compensation::GravityFriction,
+                Compensation::Dynamics,
+            ] {
+                let out = impedance(&rig, asm, k, d, NO_LIMIT)
+                    .with_compensation(comp)
+                    .step(&m, &des, Vector2::zeros())
+                    .unwrap();
+                let want = if comp == Compensation::None {
+                    Vector2::zeros()
+                } else {
+                    own_friction(rig.params(), &m.omega)
+                };
+                assert!(
+                    (out.torque - want).amax() <= 1e-12
+                        && out.degraded
+                        && out.saturated == [false, false],
+                    "{name} {comp:?} {q:?}: {out:?}, want {want:?}"
+                );
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "{n}");
+}
+
+/// A demand past the float range keeps its direction: each torque at the limit with the
+/// sign of `Jᵀ K (p_d - p)` (the test's own J; errors of 1e307 m, so that only the direction
+/// is finite), zero where that is zero (no force rendered, the model terms overflowing).
+#[test]
+fn an_overflowing_demand_keeps_its_direction() {
+    let mut rng = Rng::new(0x1AB9);
+    let mut n = 0;
+    for (name, rig) in common::rigs() {
+        for _ in 0..cases() / 8 {
+            let q = sample_config(&mut rng, &rig, MIN_MEASURE);
+            let asm = q.assembly();
+            let k = spd(&mut rng, 1000.0, 3000.0);
+            let dir = common::unit(rng.uniform(-PI, PI));
+            let m = JointState {
+                theta: q.theta_a,
+                omega: Vector2::zeros(),
+            };
+            let des = TaskPoint {
+                p: q.p + dir * 1e307,
+                v: Vector2::zeros(),
+                a: Vector2::zeros(),
+            };
+            let lim = Vector2::new(0.7, 1.3);
+            let want = fd_jacobian(&rig, q.theta_a, asm, 1e-5).transpose() * (k * dir);
+            // Skip a direction with a torque near zero, or one that would not overflow.
+            if want.iter().any(|t| t.abs() < 1e-3 * want.amax()) || want.amax() < 100.0 {
+                continue;
+            }
+            let out = Impedance::with_matrices(rig, asm, k, Matrix2::zeros(), lim)
+                .unwrap()
+                .step(&m, &des, Vector2::zeros())
+                .unwrap();
+            let sign = want.map(f64::signum);
+            assert_eq!(out.torque, sign.component_mul(&lim), "{name} {q:?}");
+            assert_eq!(out.demanded, sign * f64::MAX, "{name} {q:?}");
+            assert!(out.saturated == [true, true] && out.degraded, "{out:?}");
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "{n}");
+    // No force (K = D = 0), the full compensation's rate terms overflowing: zero torque.
+    let rig = FiveBar::<f64>::default_rig();
+    let q = sample_config(&mut rng, &rig, MIN_MEASURE);
+    let m = JointState {
+        theta: q.theta_a,
+        omega: Vector2::new(1e200, -1e200),
+    };
+    let des = TaskPoint {
+        p: q.p,
+        v: Vector2::zeros(),
+        a: Vector2::zeros(),
+    };
+    let z = Matrix2::zeros();
+    let out = impedance(&rig, q.assembly(), z, z, 1.0)
+        .with_compensation(Compensation::Dynamics)
+        .step(&m, &des, Vector2::zeros())
+        .unwrap();
+    assert_eq!(out.torque, Vector2::zeros(), "{out:?}");
+    assert!(out.saturated == [true, true] && out.degraded, "{out:?}");
+}
+
+/// The joint-space form runs the task-space law on the desired point of P the test derives
+/// itself: `p_d` its own FK of θ_d, `ṗ_d = J θ̇_d`, and `p̈_d` the second difference of its
+/// own FK along `θ_d + θ̇_d t + θ̈_d t²/2` (so `J θ̈_d + J̇ θ̇_d`), with the full compensation
+/// (the only mode that uses `p̈_d`).
+#[test]
+fn joint_space_form_maps_the_desired_point_by_the_kinematics() {
+    use fivebar_core::{Controller, JointPoint};
+    let mut w = Worst::new(
+        "joint-space impedance vs task law on own p_d, v_d, a_d",
+        1e-5,
+    );
+    each_case(0x1ABA, cases() / 8, true, |rng, rig, name| {
+        let q = sample_config(rng, rig, MIN_MEASURE);
+        let asm = q.assembly();
+        let (k, d) = (spd(rng, 0.0, 3000.0), spd(rng, 0.0, 30.0));
+        let jd = JointPoint {
+            theta: q.theta_a + rng.vec2(-0.01, 0.01),
+            omega: rng.vec2(-3.0, 3.0),
+            alpha: rng.vec2(-20.0, 20.0),
+        };
+        let Some(pd) = pose(rig, jd.theta, asm) else {
+            return;
+        };
+        let h = 1e-4;
+        let pt = |t: f64| {
+            let th = jd.theta + jd.omega * t + jd.alpha * (0.5 * t * t);
+            pose(rig, th, asm).unwrap().p
+        };
+        let a = ((pt(h) + pt(-h)) * 16.0 - pt(2.0 * h) - pt(-2.0 * h) - pt(0.0) * 30.0)
+            / (12.0 * h * h);
+        let task = TaskPoint {
+            p: pd.p,
+            v: fd_jacobian(rig, jd.theta, asm, 1e-5) * jd.omega,
+            a,
+        };
+        let m = JointState {
+            theta: q.theta_a,
+            omega: rng.vec2(-3.0, 3.0),
+        };
+        let mut law = impedance(rig, asm, k, d, NO_LIMIT).with_compensation(Compensation::Dynamics);
+        let joint = Controller::step(&mut law, &m, &jd).unwrap();
+        let direct = TaskController::step(&mut law, &m, &task, Vector2::zeros()).unwrap();
+        w.record(rel(&joint.torque, &direct.torque), || {
+            format!("{name} {q:?}")
+        });
+    });
     w.finish();
 }
 
@@ -473,9 +771,72 @@ fn bad_settings_are_refused() {
             Err(Error::InvalidParameter { name: "guard", .. })
         ));
     }
+    for g in [1e-3, 0.1, 0.49] {
+        assert_eq!(c.with_guard(g).unwrap().guard(), g);
+    }
     let mut c = c;
     assert!(c.set_stiffness(bad_k[1]).is_err());
     assert_eq!(*c.stiffness(), ok, "a refused setting leaves the old one");
+    assert!(c.set_damping(bad_k[1]).is_err());
+    assert_eq!(*c.damping(), ok, "a refused setting leaves the old one");
+    let d2 = Matrix2::new(20.0, 1.0, 1.0, 10.0);
+    c.set_damping(d2).unwrap();
+    assert_eq!(*c.damping(), d2);
+    c.set_stiffness(d2 * 10.0).unwrap();
+    assert_eq!(*c.stiffness(), d2 * 10.0);
+}
+
+/// The symmetry and definiteness checks are relative to the largest entry (1e-6 of it, the
+/// round-off of a rotated diagonal): the same absolute asymmetry or negative eigenvalue is
+/// round-off on a stiff matrix and an error on a soft one; the refusal reports the smallest
+/// eigenvalue itself.
+#[test]
+fn matrix_checks_are_relative_to_the_largest_entry() {
+    let rig = FiveBar::<f64>::default_rig();
+    let asm = Assembly::Negative;
+    let ok = Matrix2::new(100.0, 10.0, 10.0, 50.0);
+    let lim = Vector2::repeat(1.0);
+    let with_k = |k: Matrix2<f64>| Impedance::with_matrices(rig, asm, k, ok, lim);
+    // Asymmetry 1e-3 on entries of 1e4 (relative 1e-7): accepted, made symmetric.
+    let c = with_k(Matrix2::new(1e4, 1e-3, 0.0, 5e3)).unwrap();
+    assert_eq!(*c.stiffness(), Matrix2::new(1e4, 5e-4, 5e-4, 5e3));
+    // Asymmetry 1e-8 on entries of 1e-3 (relative 1e-5): refused.
+    let r = with_k(Matrix2::new(1e-3, 1e-8, 0.0, 1e-3));
+    assert!(
+        matches!(
+            r,
+            Err(Error::InvalidParameter {
+                name: "stiffness",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+    // An eigenvalue of -1e-3 beside 1e4 (relative -1e-7): round-off, accepted.
+    assert!(with_k(Matrix2::new(1e4, 0.0, 0.0, -1e-3)).is_ok());
+    // Semi-definite at any scale, even with subnormal entries, where the tolerance
+    // underflows to zero and the zero eigenvalue meets it exactly.
+    for scale in [1e-300, 1e-320, 1.0, 1e300] {
+        assert!(
+            with_k(Matrix2::new(scale, 0.0, 0.0, 0.0)).is_ok(),
+            "{scale}"
+        );
+    }
+    // -0.1 beside 1e4 (relative -1e-5), and [[3, 4], [4, -3]] (eigenvalues ±5): refused,
+    // with the smallest eigenvalue as the value.
+    for (k, low) in [
+        (Matrix2::new(1e4, 0.0, 0.0, -0.1), -0.1),
+        (Matrix2::new(3.0, 4.0, 4.0, -3.0), -5.0),
+    ] {
+        match with_k(k) {
+            Err(Error::InvalidParameter {
+                name: "stiffness",
+                value,
+                ..
+            }) => assert!((value - low).abs() < 1e-14 * k.amax(), "{k:?}: {value}"),
+            other => panic!("{k:?}: {other:?}"),
+        }
+    }
 }
 
 /// f32 and f64 agree on the same rig and inputs, clear of singularities.

@@ -587,3 +587,84 @@ fn angles_too_large_to_mean_anything_are_refused() {
         refused(homing.step(th, 0.0025).map(|_| ()), "reading", big);
     }
 }
+
+/// Every message names what went wrong: the error's fields appear in it, and each kind of
+/// singularity reads differently, naming the quantity it measures.
+#[test]
+fn messages_name_their_values() {
+    use fivebar_core::PathCause;
+    let kinds = [
+        (SingularityKind::TypeIRight, "theta2"),
+        (SingularityKind::TypeILeft, "theta4"),
+        (SingularityKind::TypeII, "links 2 and 4"),
+    ];
+    let texts: Vec<String> = kinds.iter().map(|(k, _)| k.to_string()).collect();
+    for ((kind, word), text) in kinds.iter().zip(&texts) {
+        assert!(text.contains(word), "{kind:?}: {text}");
+    }
+    assert!(texts[0] != texts[1] && texts[1] != texts[2] && texts[0] != texts[2]);
+    let has = |e: Error, words: &[&str]| {
+        let s = e.to_string();
+        for w in words {
+            assert!(s.contains(w), "{e:?}: {s:?} lacks {w:?}");
+        }
+    };
+    has(Error::NonFinite { what: "theta_a" }, &["theta_a"]);
+    has(
+        Error::InvalidParameter {
+            name: "l1",
+            expected: "a finite value > 0",
+            value: -0.5,
+        },
+        &["l1", "-0.5", "a finite value > 0"],
+    );
+    has(
+        Error::Singular {
+            kind: SingularityKind::TypeII,
+            measure: 1.5e-7,
+            margin: 1e-6,
+        },
+        &[&texts[2], "1.500e-7", "1.000e-6"],
+    );
+    has(
+        Error::PathRefused {
+            time: 0.25,
+            cause: PathCause::Singular {
+                kind: SingularityKind::TypeILeft,
+                measure: 2e-4,
+                margin: 1e-3,
+            },
+        },
+        &["0.25", &texts[1], "2.000e-4", "1.000e-3"],
+    );
+    has(
+        Error::PathRefused {
+            time: 1.5,
+            cause: PathCause::TorqueLimit {
+                motor: 1,
+                torque: 1.25,
+                allowed: 0.75,
+            },
+        },
+        &["1.5", "motor C", "1.25", "0.75"],
+    );
+    has(
+        Error::Infeasible {
+            name: "ZZ1R",
+            value: -1e-3,
+        },
+        &["ZZ1R", "-1.000000e-3"],
+    );
+    for (motor, name) in [(0, "motor A"), (1, "motor C")] {
+        has(
+            Error::HomingTimeout {
+                motor,
+                elapsed: 5.0,
+            },
+            &[name, "5.00"],
+        );
+    }
+    for e in [Error::ImpossibleGeometry, Error::Unreachable] {
+        assert!(!e.to_string().is_empty());
+    }
+}

@@ -133,6 +133,14 @@ fn wrap_angle_range_and_turns() {
     assert_eq!(wrap_angle(0.0), 0.0);
     assert_eq!(wrap_angle(PI as f32), PI as f32);
     assert_eq!(wrap_angle(-PI as f32), PI as f32);
+    // Odd multiples of π past the fast path whose remainder by the float 2π is ±π exactly
+    // (as computed here): both land on the closed end +π.
+    for k in 1..=4 {
+        let x = PI + f64::from(k) * 2.0 * PI;
+        assert_eq!(x % (2.0 * PI), PI, "{k}");
+        assert_eq!(wrap_angle(x), PI, "{x}");
+        assert_eq!(wrap_angle(-x), PI, "{}", -x);
+    }
     // Whole turns are removed, up to the rounding of x itself.
     let mut w = Worst::new("wrap_angle: distance from a whole-turn shift, rad", 1e-12);
     let mut rng = common::Rng::new(14);

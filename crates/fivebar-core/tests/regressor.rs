@@ -143,7 +143,7 @@ fn base_set_size_is_the_numerical_rank() {
             let mut based = SMatrix::<f64, ROWS, FULL_PARAMETERS>::zeros();
             for friction in [false, true] {
                 let set = rig.base_set(friction);
-                assert_eq!(set.gravity(), gravity);
+                assert_eq!((set.gravity(), set.friction()), (gravity, friction));
                 for s in 0..ROWS / 2 {
                     let q = sample_config(&mut rng, &rig, MIN_MEASURE);
                     let (qd, qdd) = motion(&mut rng);
@@ -365,8 +365,11 @@ fn base_names() {
         (true, true, 11),
     ] {
         let set = BaseSet::new(g, f);
+        assert_eq!((set.gravity(), set.friction()), (g, f));
         assert_eq!(set.k(), k);
         assert_eq!(set.names().len(), k);
+        // The friction names are in the set exactly when it has friction.
+        assert_eq!(set.index("FV1").is_some(), f);
         assert!(set.names().iter().all(|n| all.contains(n)));
     }
     // The same name, the same value, whichever set it is read from.

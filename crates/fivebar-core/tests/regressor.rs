@@ -241,6 +241,18 @@ fn map_back_reproduces_the_torques() {
         let phi = rig.base_parameters(set);
         let prior = other_prior(&rig, rng);
         let back = FiveBar::from_base_parameters(&prior, set, &phi).unwrap();
+        // Entries past K are not base parameters of the set: whatever they hold is ignored.
+        for junk in [-1.0, f64::NAN] {
+            let mut padded = phi;
+            for x in padded.iter_mut().skip(set.k()) {
+                *x = junk;
+            }
+            assert_eq!(
+                FiveBar::from_base_parameters(&prior, set, &padded),
+                Ok(back),
+                "{name} {set:?} padded with {junk}"
+            );
+        }
         let (bp, pp) = (back.params(), prior.params());
         assert!(physically_valid(bp), "{name}: {bp:?}");
         assert_eq!(

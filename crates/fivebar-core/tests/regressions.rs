@@ -310,6 +310,16 @@ fn sign_integer_forms() {
         assert_eq!(Sign::from_i8(s), None, "{s}");
     }
     assert_eq!(Sign::Negative.value::<f64>(), -1.0);
+    // `Sign::of`: zero (either zero) counts as positive, anything below it as negative.
+    for (x, s) in [
+        (0.0, Sign::Positive),
+        (-0.0, Sign::Positive),
+        (1e-300, Sign::Positive),
+        (-1e-300, Sign::Negative),
+        (-2.5, Sign::Negative),
+    ] {
+        assert_eq!(Sign::of(x), s, "{x}");
+    }
 }
 
 /// The `Display` impls name what went wrong: every variant's text is distinct and carries its

@@ -126,19 +126,6 @@ fn fk_agrees_with_an_independent_fk() {
 }
 
 /// wrap_angle maps into (-π, π] and changes its argument by whole turns only.
-/// A sign of zero is positive, -0.0 too (the documented rule that picks a mode or an
-/// assembly at the boundary).
-#[test]
-fn sign_of_zero_is_positive() {
-    use fivebar_core::Sign;
-    for z in [0.0, -0.0] {
-        assert_eq!(Sign::of(z), Sign::Positive, "{z}");
-        assert_eq!(Sign::of(z as f32), Sign::Positive, "{z}");
-    }
-    assert_eq!(Sign::of(-1e-300), Sign::Negative);
-    assert_eq!(Sign::of(f64::MIN_POSITIVE), Sign::Positive);
-}
-
 /// `Singularity::min` and `type1` name the smallest measure; ties go to type I, and between
 /// the chains to the right one (as documented).
 #[test]

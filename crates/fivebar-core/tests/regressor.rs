@@ -423,6 +423,129 @@ fn some_share_works(phi: &BaseVector<f64>, l: [f64; 4]) -> bool {
     })
 }
 
+/// Each arm's `(ia, sb, ib, la)` at share δ of the point mass at P (module docs): the right
+/// arm gains δ, the left loses it.
+fn arms(phi: &BaseVector<f64>, l: [f64; 4], d: f64) -> [(f64, f64, f64, f64); 2] {
+    let [l1, l2, l3, l4] = l;
+    [
+        (phi[0] + d * l1 * l1, phi[1] + d * l2, d * l2 * l2, l1),
+        (
+            phi[2] - d * l3 * l3,
+            phi[3] - d * l4,
+            phi[4] - d * l4 * l4,
+            l3,
+        ),
+    ]
+}
+
+/// Whether both arms' inertia matrices are positive definite at every elbow angle at share
+/// δ (the matrices of `some_share_works`, at C = ±1 and 0).
+fn share_works(phi: &BaseVector<f64>, l: [f64; 4], d: f64) -> bool {
+    arms(phi, l, d).iter().all(|&(ia, sb, ib, la)| {
+        [-1.0, 0.0, 1.0].iter().all(|c| {
+            let m11 = ia + ib + 2.0 * la * sb * c;
+            let m12 = ib + la * sb * c;
+            m11 > 0.0 && ib > 0.0 && m11 * ib - m12 * m12 > 0.0
+        })
+    })
+}
+
+/// The feasible shares `(lo, hi)`: a grid finds one, bisection both ends (δ = 0 and
+/// δ = ZZ3R / l3² are infeasible: ZZ2 or the left arm's inertia vanishes).
+fn feasible_shares(phi: &BaseVector<f64>, l: [f64; 4]) -> Option<(f64, f64)> {
+    let top = phi[2] / (l[2] * l[2]);
+    let d0 = (1..20_000)
+        .map(|i| top * f64::from(i) / 20_000.0)
+        .find(|&d| share_works(phi, l, d))?;
+    let edge = |mut ok: f64, mut bad: f64| {
+        for _ in 0..200 {
+            let mid = 0.5 * (ok + bad);
+            if share_works(phi, l, mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        ok
+    };
+    Some((edge(d0, 0.0), edge(d0, top)))
+}
+
+/// `x` against the documented choice within `(lo, hi)`: `x` itself when inside, else moved
+/// to just inside the nearer end (within 2e-3 of the width).
+fn check_choice(got: f64, prior: f64, lo: f64, hi: f64, what: &str) {
+    let w = hi - lo;
+    if prior > lo + 1e-9 * w && prior < hi - 1e-9 * w {
+        assert!(
+            (got - prior).abs() <= 1e-9 * prior.abs(),
+            "{what}: {got} vs prior {prior}"
+        );
+    } else if prior <= lo {
+        assert!(
+            got > lo && got <= lo + 2e-3 * w,
+            "{what}: {got} in ({lo}, {hi}), prior {prior}"
+        );
+    } else {
+        assert!(
+            got < hi && got >= hi - 2e-3 * w,
+            "{what}: {got} in ({lo}, {hi}), prior {prior}"
+        );
+    }
+}
+
+/// The map back moves what the data leaves free only as far as feasibility asks: the share δ
+/// of P's mass is the prior's when feasible (the test's own interval of shares by
+/// bisection of the arms' definiteness), else just inside the nearer end; each chain's
+/// distal mass M (link plus any payload) is the prior's when inside `(sb² / ib, ia / la²)`
+/// at that share, else just inside the nearer end.
+#[test]
+fn map_back_moves_the_prior_only_as_far_as_needed() {
+    let (mut moved, mut kept) = (0, 0);
+    each_case(79, cases() / 4, true, |rng, rig, name| {
+        let set = rig.base_set(rng.coin());
+        let mut phi = rig.base_parameters(set);
+        for x in phi.iter_mut().take(5) {
+            *x *= 1.0 + 0.3 * rng.uniform(-1.0, 1.0);
+        }
+        let prior = other_prior(rig, rng);
+        let Ok(back) = FiveBar::from_base_parameters(&prior, set, &phi) else {
+            return;
+        };
+        let (p, pp) = (back.params(), prior.params());
+        let l = [p.l1, p.l2, p.l3, p.l4];
+        let (lo, hi) = feasible_shares(&phi, l).expect("a rig was found, so a share works");
+        let right = p.payload_chain == fivebar_core::Chain::Right;
+        let zz2 = |q: &Params<f64>| {
+            let b = &q.links[1];
+            b.inertia + b.mass * b.com * b.com + if right { q.payload * q.l2 * q.l2 } else { 0.0 }
+        };
+        let share = |q: &Params<f64>| zz2(q) / (q.l2 * q.l2);
+        let d = share(p);
+        check_choice(d, share(pp), lo, hi, &format!("{name} share"));
+        if share(pp) > lo && share(pp) < hi {
+            kept += 1;
+        } else {
+            moved += 1;
+        }
+        let mass = |q: &Params<f64>, i: usize, carries: bool| {
+            q.links[i].mass + if carries { q.payload } else { 0.0 }
+        };
+        for (arm, (i, carries)) in arms(&phi, l, d).iter().zip([(1, right), (3, !right)]) {
+            let &(ia, sb, ib, la) = arm;
+            let (m_lo, m_hi) = (sb * sb / ib, ia / (la * la));
+            check_choice(
+                mass(p, i, carries),
+                mass(pp, i, carries),
+                m_lo,
+                m_hi,
+                &format!("{name} distal mass {i}"),
+            );
+        }
+    });
+    eprintln!("[property] map back: share kept {kept}, moved {moved}");
+    assert!(kept > 0 && moved > 0, "{kept} {moved}");
+}
+
 /// Perturbed base vectors: whenever the map back succeeds, the rig is valid and has exactly
 /// the base parameters asked for; whenever it refuses, no share of P's mass between the
 /// chains gives positive-definite arms (a grid search); both outcomes occur.

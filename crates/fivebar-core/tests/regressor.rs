@@ -312,13 +312,15 @@ fn infeasible_base_is_named() {
         let set = rig.base_set(true);
         let phi = rig.base_parameters(set);
         let idx = |name: &str| set.index(name).unwrap();
-        let cases: [(&str, f64); 7] = [
+        let cases: [(&str, f64); 8] = [
             // Negative beyond what the left chain could lend as a point mass at P.
             (
                 "ZZ1R",
                 -phi[idx("ZZ1R")].abs() - 10.0 * phi[idx("ZZ3R")] * (p.l1 / p.l3).powi(2) - 1e-3,
             ),
             ("ZZ3R", -phi[idx("ZZ3R")].abs() - 1e-3),
+            // Barely negative: the left arm's determinant fails too, but ZZ3R comes first.
+            ("ZZ3R", -1e-9),
             ("ZZ4R", -1e-3),
             (
                 "MX2R",
@@ -347,6 +349,27 @@ fn infeasible_base_is_named() {
                     n += 1;
                 }
                 other => panic!("{name} = {value}: expected Infeasible, got {other:?}"),
+            }
+        }
+        // ZZ1R = MX2R = 0: the right arm's determinant condition no longer depends on the
+        // share (its coefficient is exactly 0) and fails for every share (its inertia
+        // matrix is singular at a stretched elbow): refused, naming the right chain.
+        // With the left arm's ZZ3R = MX4R = ZZ4R = 0 as well, still the right chain (the
+        // first condition that fails).
+        for left_too in [false, true] {
+            let mut bad: BaseVector<f64> = phi;
+            let mut zero = vec![idx("ZZ1R"), idx("MX2R")];
+            if left_too {
+                zero.extend([idx("ZZ3R"), idx("MX4R"), idx("ZZ4R")]);
+            }
+            for i in zero {
+                bad[i] = 0.0;
+            }
+            match FiveBar::from_base_parameters(&rig, set, &bad) {
+                Err(Error::Infeasible { name, .. }) => {
+                    assert!(matches!(name, "ZZ1R" | "MX2R"), "{name} {bad:?}")
+                }
+                other => panic!("{bad:?}: expected Infeasible, got {other:?}"),
             }
         }
         let mut nan = phi;

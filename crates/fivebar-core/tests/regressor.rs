@@ -530,13 +530,37 @@ fn map_back_moves_the_prior_only_as_far_as_needed() {
         for x in phi.iter_mut().take(5) {
             *x *= 1.0 + 0.3 * rng.uniform(-1.0, 1.0);
         }
-        let prior = other_prior(rig, rng);
-        let Ok(back) = FiveBar::from_base_parameters(&prior, set, &phi) else {
-            return;
+        let mut pq = *other_prior(rig, rng).params();
+        // Sometimes a payload heavier than its distal link, or proximal links with neither
+        // inertia nor rotor.
+        if rng.coin() {
+            let i = if pq.payload_chain == fivebar_core::Chain::Right {
+                1
+            } else {
+                3
+            };
+            pq.payload = pq.links[i].mass * rng.uniform(0.5, 3.0);
+        }
+        if rng.below(4) == 0 {
+            (pq.links[0].inertia, pq.links[2].inertia, pq.rotor) = (0.0, 0.0, Vector2::zeros());
+        }
+        let prior = FiveBar::new(pq).unwrap();
+        let l = [pq.l1, pq.l2, pq.l3, pq.l4];
+        let shares = feasible_shares(&phi, l);
+        let back = match FiveBar::from_base_parameters(&prior, set, &phi) {
+            Ok(back) => back,
+            Err(e) => {
+                // Refused only when no share works.
+                assert!(
+                    shares.is_none(),
+                    "{name}: {e} though shares {shares:?} work"
+                );
+                return;
+            }
         };
         let (p, pp) = (back.params(), prior.params());
-        let l = [p.l1, p.l2, p.l3, p.l4];
-        let (lo, hi) = feasible_shares(&phi, l).expect("a rig was found, so a share works");
+        assert!(physically_valid(p), "{name}: {p:?}");
+        let (lo, hi) = shares.expect("a rig was found, so a share works");
         let right = p.payload_chain == fivebar_core::Chain::Right;
         let zz2 = |q: &Params<f64>| {
             let b = &q.links[1];
@@ -553,15 +577,45 @@ fn map_back_moves_the_prior_only_as_far_as_needed() {
         let mass = |q: &Params<f64>, i: usize, carries: bool| {
             q.links[i].mass + if carries { q.payload } else { 0.0 }
         };
-        for (arm, (i, carries)) in arms(&phi, l, d).iter().zip([(1, right), (3, !right)]) {
+        for (arm, (i, carries, lb)) in arms(&phi, l, d)
+            .iter()
+            .zip([(1, right, p.l2), (3, !right, p.l4)])
+        {
             let &(ia, sb, ib, la) = arm;
             let (m_lo, m_hi) = (sb * sb / ib, ia / (la * la));
+            let mb = mass(p, i, carries);
             check_choice(
-                mass(p, i, carries),
+                mb,
                 mass(pp, i, carries),
                 m_lo,
                 m_hi,
                 &format!("{name} distal mass {i}"),
+            );
+            if !carries {
+                continue;
+            }
+            // The payload: the prior's, capped just under the distal mass and where the
+            // distal link's own inertia J_b(p) = ib - p lb² - (sb - p lb)² / (mb - p) would
+            // go negative (the largest p keeping it >= 0, by bisection).
+            let jb = |x: f64| ib - x * lb * lb - (sb - x * lb).powi(2) / (mb - x);
+            let mut want = pp.payload.min(mb * (1.0 - 1e-3));
+            if jb(want) < 0.0 {
+                let (mut ok, mut bad) = (0.0, want);
+                for _ in 0..200 {
+                    let mid = 0.5 * (ok + bad);
+                    if jb(mid) >= 0.0 {
+                        ok = mid;
+                    } else {
+                        bad = mid;
+                    }
+                }
+                want = ok;
+            }
+            assert!(
+                (p.payload - want).abs() <= 1e-9 * mb,
+                "{name}: payload {} vs {want} (prior {}, mb {mb})",
+                p.payload,
+                pp.payload
             );
         }
     });

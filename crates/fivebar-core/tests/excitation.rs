@@ -209,6 +209,15 @@ fn check_refuses_bad_paths() {
                 ..base
             },
         ),
+        // A duration of exactly 0 (documented > 0), with no fade to refuse first.
+        (
+            "duration",
+            FourierSeries {
+                duration: 0.0,
+                fade: 0.0,
+                ..base
+            },
+        ),
         ("fade", FourierSeries { fade: 6.0, ..base }),
     ] {
         match FourierTrajectory::new(rig, s, mode, asm, check) {

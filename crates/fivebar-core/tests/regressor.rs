@@ -312,13 +312,15 @@ fn infeasible_base_is_named() {
         let set = rig.base_set(true);
         let phi = rig.base_parameters(set);
         let idx = |name: &str| set.index(name).unwrap();
-        let cases: [(&str, f64); 7] = [
+        let cases: [(&str, f64); 8] = [
             // Negative beyond what the left chain could lend as a point mass at P.
             (
                 "ZZ1R",
                 -phi[idx("ZZ1R")].abs() - 10.0 * phi[idx("ZZ3R")] * (p.l1 / p.l3).powi(2) - 1e-3,
             ),
             ("ZZ3R", -phi[idx("ZZ3R")].abs() - 1e-3),
+            // Barely negative: the left arm's determinant fails too, but ZZ3R comes first.
+            ("ZZ3R", -1e-9),
             ("ZZ4R", -1e-3),
             (
                 "MX2R",
@@ -347,6 +349,27 @@ fn infeasible_base_is_named() {
                     n += 1;
                 }
                 other => panic!("{name} = {value}: expected Infeasible, got {other:?}"),
+            }
+        }
+        // ZZ1R = MX2R = 0: the right arm's determinant condition no longer depends on the
+        // share (its coefficient is exactly 0) and fails for every share (its inertia
+        // matrix is singular at a stretched elbow): refused, naming the right chain.
+        // With the left arm's ZZ3R = MX4R = ZZ4R = 0 as well, still the right chain (the
+        // first condition that fails).
+        for left_too in [false, true] {
+            let mut bad: BaseVector<f64> = phi;
+            let mut zero = vec![idx("ZZ1R"), idx("MX2R")];
+            if left_too {
+                zero.extend([idx("ZZ3R"), idx("MX4R"), idx("ZZ4R")]);
+            }
+            for i in zero {
+                bad[i] = 0.0;
+            }
+            match FiveBar::from_base_parameters(&rig, set, &bad) {
+                Err(Error::Infeasible { name, .. }) => {
+                    assert!(matches!(name, "ZZ1R" | "MX2R"), "{name} {bad:?}")
+                }
+                other => panic!("{bad:?}: expected Infeasible, got {other:?}"),
             }
         }
         let mut nan = phi;
@@ -421,6 +444,183 @@ fn some_share_works(phi: &BaseVector<f64>, l: [f64; 4]) -> bool {
                 l3,
             )
     })
+}
+
+/// Each arm's `(ia, sb, ib, la)` at share δ of the point mass at P (module docs): the right
+/// arm gains δ, the left loses it.
+fn arms(phi: &BaseVector<f64>, l: [f64; 4], d: f64) -> [(f64, f64, f64, f64); 2] {
+    let [l1, l2, l3, l4] = l;
+    [
+        (phi[0] + d * l1 * l1, phi[1] + d * l2, d * l2 * l2, l1),
+        (
+            phi[2] - d * l3 * l3,
+            phi[3] - d * l4,
+            phi[4] - d * l4 * l4,
+            l3,
+        ),
+    ]
+}
+
+/// Whether both arms' inertia matrices are positive definite at every elbow angle at share
+/// δ (the matrices of `some_share_works`, at C = ±1 and 0).
+fn share_works(phi: &BaseVector<f64>, l: [f64; 4], d: f64) -> bool {
+    arms(phi, l, d).iter().all(|&(ia, sb, ib, la)| {
+        [-1.0, 0.0, 1.0].iter().all(|c| {
+            let m11 = ia + ib + 2.0 * la * sb * c;
+            let m12 = ib + la * sb * c;
+            m11 > 0.0 && ib > 0.0 && m11 * ib - m12 * m12 > 0.0
+        })
+    })
+}
+
+/// The feasible shares `(lo, hi)`: a grid finds one, bisection both ends (δ = 0 and
+/// δ = ZZ3R / l3² are infeasible: ZZ2 or the left arm's inertia vanishes).
+fn feasible_shares(phi: &BaseVector<f64>, l: [f64; 4]) -> Option<(f64, f64)> {
+    let top = phi[2] / (l[2] * l[2]);
+    let d0 = (1..20_000)
+        .map(|i| top * f64::from(i) / 20_000.0)
+        .find(|&d| share_works(phi, l, d))?;
+    let edge = |mut ok: f64, mut bad: f64| {
+        for _ in 0..200 {
+            let mid = 0.5 * (ok + bad);
+            if share_works(phi, l, mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        ok
+    };
+    Some((edge(d0, 0.0), edge(d0, top)))
+}
+
+/// `x` against the documented choice within `(lo, hi)`: `x` itself when inside, else moved
+/// to just inside the nearer end (within 2e-3 of the width).
+fn check_choice(got: f64, prior: f64, lo: f64, hi: f64, what: &str) {
+    let w = hi - lo;
+    if prior > lo + 1e-9 * w && prior < hi - 1e-9 * w {
+        assert!(
+            (got - prior).abs() <= 1e-9 * prior.abs(),
+            "{what}: {got} vs prior {prior}"
+        );
+    } else if prior <= lo {
+        assert!(
+            got > lo && got <= lo + 2e-3 * w,
+            "{what}: {got} in ({lo}, {hi}), prior {prior}"
+        );
+    } else {
+        assert!(
+            got < hi && got >= hi - 2e-3 * w,
+            "{what}: {got} in ({lo}, {hi}), prior {prior}"
+        );
+    }
+}
+
+/// The map back moves what the data leaves free only as far as feasibility asks: the share δ
+/// of P's mass is the prior's when feasible (the test's own interval of shares by
+/// bisection of the arms' definiteness), else just inside the nearer end; each chain's
+/// distal mass M (link plus any payload) is the prior's when inside `(sb² / ib, ia / la²)`
+/// at that share, else just inside the nearer end.
+#[test]
+fn map_back_moves_the_prior_only_as_far_as_needed() {
+    let (mut moved, mut kept) = (0, 0);
+    each_case(79, cases() / 4, true, |rng, rig, name| {
+        let set = rig.base_set(rng.coin());
+        let mut phi = rig.base_parameters(set);
+        for x in phi.iter_mut().take(5) {
+            *x *= 1.0 + 0.3 * rng.uniform(-1.0, 1.0);
+        }
+        let mut pq = *other_prior(rig, rng).params();
+        // Sometimes a payload heavier than its distal link, or proximal links with neither
+        // inertia nor rotor.
+        if rng.coin() {
+            let i = if pq.payload_chain == fivebar_core::Chain::Right {
+                1
+            } else {
+                3
+            };
+            pq.payload = pq.links[i].mass * rng.uniform(0.5, 3.0);
+        }
+        if rng.below(4) == 0 {
+            (pq.links[0].inertia, pq.links[2].inertia, pq.rotor) = (0.0, 0.0, Vector2::zeros());
+        }
+        let prior = FiveBar::new(pq).unwrap();
+        let l = [pq.l1, pq.l2, pq.l3, pq.l4];
+        let shares = feasible_shares(&phi, l);
+        let back = match FiveBar::from_base_parameters(&prior, set, &phi) {
+            Ok(back) => back,
+            Err(e) => {
+                // Refused only when no share works.
+                assert!(
+                    shares.is_none(),
+                    "{name}: {e} though shares {shares:?} work"
+                );
+                return;
+            }
+        };
+        let (p, pp) = (back.params(), prior.params());
+        assert!(physically_valid(p), "{name}: {p:?}");
+        let (lo, hi) = shares.expect("a rig was found, so a share works");
+        let right = p.payload_chain == fivebar_core::Chain::Right;
+        let zz2 = |q: &Params<f64>| {
+            let b = &q.links[1];
+            b.inertia + b.mass * b.com * b.com + if right { q.payload * q.l2 * q.l2 } else { 0.0 }
+        };
+        let share = |q: &Params<f64>| zz2(q) / (q.l2 * q.l2);
+        let d = share(p);
+        check_choice(d, share(pp), lo, hi, &format!("{name} share"));
+        if share(pp) > lo && share(pp) < hi {
+            kept += 1;
+        } else {
+            moved += 1;
+        }
+        let mass = |q: &Params<f64>, i: usize, carries: bool| {
+            q.links[i].mass + if carries { q.payload } else { 0.0 }
+        };
+        for (arm, (i, carries, lb)) in arms(&phi, l, d)
+            .iter()
+            .zip([(1, right, p.l2), (3, !right, p.l4)])
+        {
+            let &(ia, sb, ib, la) = arm;
+            let (m_lo, m_hi) = (sb * sb / ib, ia / (la * la));
+            let mb = mass(p, i, carries);
+            check_choice(
+                mb,
+                mass(pp, i, carries),
+                m_lo,
+                m_hi,
+                &format!("{name} distal mass {i}"),
+            );
+            if !carries {
+                continue;
+            }
+            // The payload: the prior's, capped just under the distal mass and where the
+            // distal link's own inertia J_b(p) = ib - p lb² - (sb - p lb)² / (mb - p) would
+            // go negative (the largest p keeping it >= 0, by bisection).
+            let jb = |x: f64| ib - x * lb * lb - (sb - x * lb).powi(2) / (mb - x);
+            let mut want = pp.payload.min(mb * (1.0 - 1e-3));
+            if jb(want) < 0.0 {
+                let (mut ok, mut bad) = (0.0, want);
+                for _ in 0..200 {
+                    let mid = 0.5 * (ok + bad);
+                    if jb(mid) >= 0.0 {
+                        ok = mid;
+                    } else {
+                        bad = mid;
+                    }
+                }
+                want = ok;
+            }
+            assert!(
+                (p.payload - want).abs() <= 1e-9 * mb,
+                "{name}: payload {} vs {want} (prior {}, mb {mb})",
+                p.payload,
+                pp.payload
+            );
+        }
+    });
+    eprintln!("[property] map back: share kept {kept}, moved {moved}");
+    assert!(kept > 0 && moved > 0, "{kept} {moved}");
 }
 
 /// Perturbed base vectors: whenever the map back succeeds, the rig is valid and has exactly

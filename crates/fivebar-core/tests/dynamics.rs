@@ -409,8 +409,11 @@ fn friction_is_added_to_the_torques() {
     for _ in 0..cases() {
         let q = sample_config(&mut rng, &rig, MIN_MEASURE);
         let (mut qd, qdd) = motion(&mut rng);
-        if rng.below(4) == 0 {
-            qd.x = 0.0;
+        // Each rate exactly 0 in some cases (sign 0 = 0), either joint.
+        match rng.below(6) {
+            0 => qd.x = 0.0,
+            1 => qd.y = 0.0,
+            _ => {}
         }
         let f = rig.inverse_dynamics(&q, qd, qdd).unwrap()
             - frictionless.inverse_dynamics(&q, qd, qdd).unwrap();

@@ -113,6 +113,36 @@ fn circle_samples_match_finite_differences() {
     let paper = Circle::<f64>::paper(3.0);
     assert_eq!((paper.diameter, paper.speed), (0.1, 0.3142));
     assert!((paper.rate() - 2.0 * 0.3142 / 0.1).abs() < 1e-12);
+    // The paper's experiment starts at rest at the bottom of the circle about (0, 0.25).
+    let start = paper.sample(0.0);
+    assert!(
+        (start.p - Vector2::new(0.0, 0.2)).norm() < 1e-15 && start.v == Vector2::zeros(),
+        "{start:?}"
+    );
+    // A ramp longer than half the duration is cut to half of it: at rest at both ends,
+    // full speed only at mid-time, the speed continuous in between.
+    let short = Circle {
+        ramp: 2.0,
+        duration: 1.0,
+        ..paper
+    };
+    assert_eq!(short.sample(1.0).v, Vector2::zeros());
+    assert!((short.sample(0.5).v.norm() - short.speed).abs() < 1e-12);
+    let speeds: Vec<f64> = (0..=1000)
+        .map(|k| short.sample(f64::from(k) * 1e-3).v.norm())
+        .collect();
+    // On the half-second ramps |v| changes at most (d/2) w max s' / r = 1.2 m/s²: about
+    // 1e-3 a 1 ms step.
+    assert!(
+        speeds.windows(2).all(|s| (s[1] - s[0]).abs() < 0.01),
+        "{speeds:?}"
+    );
+    assert!(
+        speeds[999] < 1e-4 && speeds[1] < 1e-4,
+        "{} {}",
+        speeds[1],
+        speeds[999]
+    );
     w.finish();
     geo.finish();
 }

@@ -175,6 +175,17 @@ fn point_to_point_samples_match_finite_differences() {
             assert_eq!((x.v, x.a), (Vector2::zeros(), Vector2::zeros()));
         }
     }
+    // A move of no duration is at its end at any time, at rest.
+    let now = PointToPoint {
+        start: Vector2::new(0.01, 0.2),
+        end: Vector2::new(-0.02, 0.27),
+        duration: 0.0,
+    };
+    for t in [-1.0, 0.0, 1.0] {
+        let x = now.sample(t);
+        assert!((x.p - now.end).amax() < 1e-15, "t = {t}: {x:?}");
+        assert_eq!((x.v, x.a), (Vector2::zeros(), Vector2::zeros()), "t = {t}");
+    }
     w.finish();
 }
 

@@ -184,8 +184,71 @@ fn check_refuses_bad_paths() {
         }) => assert_eq!(time, 0.0),
         other => panic!("{other:?}"),
     }
-    // ... which is accepted in its own mode.
-    assert!(FourierTrajectory::new(rig, elsewhere, other_mode, asm, check).is_ok());
+    // ... which is accepted in its own mode, and runs in it.
+    let there = FourierTrajectory::new(rig, elsewhere, other_mode, asm, check).unwrap();
+    assert_ne!(other_mode, WorkingMode::default());
+    assert_eq!(JointPath::mode(&there), other_mode);
+    assert_eq!(JointPath::assembly(&there), asm);
+    // The same rest point in the other assembly, if it assembles there.
+    let flipped = match asm {
+        Assembly::Negative => Assembly::Positive,
+        Assembly::Positive => Assembly::Negative,
+    };
+    if let Ok(q) = rig.forward_kinematics(elsewhere.offset, flipped) {
+        let still = FourierSeries::at_rest(elsewhere.offset, 1.0, 1.0, 0.0);
+        if let Ok(t) = FourierTrajectory::new(rig, still, q.working_mode(), flipped, check) {
+            assert_eq!(JointPath::assembly(&t), flipped);
+        }
+    }
+    // The check's settings: each bound documented as exclusive refuses the bound itself.
+    let good = ExcitationCheck::<f64>::new(1.0);
+    let mut bad_checks = Vec::new();
+    for m in [-0.1, 1.0, f64::NAN] {
+        bad_checks.push(("margin", ExcitationCheck { margin: m, ..good }));
+    }
+    for l in [0.0, -1.0, f64::INFINITY] {
+        bad_checks.push((
+            "torque_limit",
+            ExcitationCheck {
+                torque_limit: Vector2::new(1.0, l),
+                ..good
+            },
+        ));
+    }
+    for sh in [0.0, -0.5, 1.5] {
+        bad_checks.push((
+            "torque_share",
+            ExcitationCheck {
+                torque_share: sh,
+                ..good
+            },
+        ));
+    }
+    for st in [0.0, -1e-3, f64::NAN] {
+        bad_checks.push(("step", ExcitationCheck { step: st, ..good }));
+    }
+    for (name, c) in bad_checks {
+        match FourierTrajectory::new(rig, base, mode, asm, c) {
+            Err(Error::InvalidParameter { name: n, .. }) => assert_eq!(n, name, "{c:?}"),
+            other => panic!("{name} {c:?}: {other:?}"),
+        }
+    }
+    // The inclusive ends are accepted: margin 0, share 1.
+    for c in [
+        ExcitationCheck {
+            margin: 0.0,
+            ..good
+        },
+        ExcitationCheck {
+            torque_share: 1.0,
+            ..good
+        },
+    ] {
+        assert!(
+            FourierTrajectory::new(rig, base, mode, asm, c).is_ok(),
+            "{c:?}"
+        );
+    }
 
     // Bad numbers.
     let mut nan = base;

@@ -147,6 +147,45 @@ fn circle_samples_match_finite_differences() {
     geo.finish();
 }
 
+/// A trajectory runs in the working mode it was built for and the assembly its start has
+/// (the test's own IK and its assembly), in every mode and both assemblies, through its
+/// own methods and through `JointPath`.
+#[test]
+fn a_trajectory_reports_its_mode_and_assembly() {
+    use fivebar_core::JointPath;
+    let rig = FiveBar::default_rig();
+    let mut seen = Vec::new();
+    for mode in WorkingMode::ALL {
+        for p in [
+            Vector2::new(0.0, 0.25),
+            Vector2::new(0.05, 0.3),
+            Vector2::new(-0.05, 0.15),
+            Vector2::new(0.0, 0.1),
+        ] {
+            let Some(pose) = own_ik(rig.params(), p, mode) else {
+                continue;
+            };
+            let still = PointToPoint {
+                start: p,
+                end: p,
+                duration: 0.1,
+            };
+            let Ok(traj) = JointTrajectory::new(rig, still, mode, 0.05, 1e-3) else {
+                continue;
+            };
+            assert_eq!((traj.mode(), JointPath::mode(&traj)), (mode, mode));
+            let asm = pose.assembly();
+            assert_eq!((traj.assembly(), JointPath::assembly(&traj)), (asm, asm));
+            seen.push((mode, asm));
+        }
+    }
+    assert!(
+        seen.iter().any(|(m, _)| *m != WorkingMode::default())
+            && seen.iter().any(|(_, a)| *a != Assembly::default()),
+        "{seen:?}"
+    );
+}
+
 /// The point-to-point move: straight, exact ends, at rest at both ends, v and a the
 /// derivatives of p.
 #[test]

@@ -233,6 +233,31 @@ fn check_refuses_bad_paths() {
             other => panic!("{name} {c:?}: {other:?}"),
         }
     }
+    // The torque bound itself: at rest on a rig with gravity the torque is the same at every
+    // checked time; a limit of exactly that (share 1) is not exceeded, one just under it is.
+    let heavy = common::asym_rig();
+    let q0 = common::sample_config(&mut Rng::new(0xE5), &heavy, 0.1);
+    let tau = heavy
+        .inverse_dynamics(&q0, Vector2::zeros(), Vector2::zeros())
+        .unwrap()
+        .abs();
+    assert!(tau.min() > 0.0, "{tau:?}");
+    let rest = FourierSeries::at_rest(q0.theta_a, 1.0, 1.0, 0.0);
+    let at = |limit: Vector2<f64>| ExcitationCheck {
+        torque_limit: limit,
+        torque_share: 1.0,
+        ..good
+    };
+    let (m0, a0) = (q0.working_mode(), q0.assembly());
+    assert!(FourierTrajectory::new(heavy, rest, m0, a0, at(tau)).is_ok());
+    let under = Vector2::new(tau.x.next_down(), tau.y);
+    assert!(matches!(
+        FourierTrajectory::new(heavy, rest, m0, a0, at(under)),
+        Err(Error::PathRefused {
+            cause: PathCause::TorqueLimit { motor: 0, .. },
+            ..
+        })
+    ));
     // The inclusive ends are accepted: margin 0, share 1.
     for c in [
         ExcitationCheck {

@@ -544,9 +544,29 @@ fn map_back_moves_the_prior_only_as_far_as_needed() {
         if rng.below(4) == 0 {
             (pq.links[0].inertia, pq.links[2].inertia, pq.rotor) = (0.0, 0.0, Vector2::zeros());
         }
-        let prior = FiveBar::new(pq).unwrap();
         let l = [pq.l1, pq.l2, pq.l3, pq.l4];
         let shares = feasible_shares(&phi, l);
+        // Sometimes a prior whose share lies just inside an end of the feasible interval
+        // (1e-4 of its width): kept as it is.
+        if let (Some((lo, hi)), 0) = (shares, rng.below(3)) {
+            let d = if rng.coin() {
+                lo + 1e-4 * (hi - lo)
+            } else {
+                hi - 1e-4 * (hi - lo)
+            };
+            let right = pq.payload_chain == fivebar_core::Chain::Right;
+            let b = pq.links[1];
+            let carried = if right {
+                pq.payload * pq.l2 * pq.l2
+            } else {
+                0.0
+            };
+            let j2 = d * pq.l2 * pq.l2 - b.mass * b.com * b.com - carried;
+            if j2 >= 0.0 {
+                pq.links[1].inertia = j2;
+            }
+        }
+        let prior = FiveBar::new(pq).unwrap();
         let back = match FiveBar::from_base_parameters(&prior, set, &phi) {
             Ok(back) => back,
             Err(e) => {

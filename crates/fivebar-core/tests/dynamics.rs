@@ -409,7 +409,8 @@ fn friction_is_added_to_the_torques() {
     for _ in 0..cases() {
         let q = sample_config(&mut rng, &rig, MIN_MEASURE);
         let (mut qd, qdd) = motion(&mut rng);
-        match rng.below(4) {
+        // Each rate exactly 0 in some cases (sign 0 = 0), either joint.
+        match rng.below(6) {
             0 => qd.x = 0.0,
             1 => qd.y = 0.0,
             _ => {}

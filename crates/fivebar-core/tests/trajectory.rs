@@ -113,8 +113,77 @@ fn circle_samples_match_finite_differences() {
     let paper = Circle::<f64>::paper(3.0);
     assert_eq!((paper.diameter, paper.speed), (0.1, 0.3142));
     assert!((paper.rate() - 2.0 * 0.3142 / 0.1).abs() < 1e-12);
+    // The paper's experiment starts at rest at the bottom of the circle about (0, 0.25).
+    let start = paper.sample(0.0);
+    assert!(
+        (start.p - Vector2::new(0.0, 0.2)).norm() < 1e-15 && start.v == Vector2::zeros(),
+        "{start:?}"
+    );
+    // A ramp longer than half the duration is cut to half of it: at rest at both ends,
+    // full speed only at mid-time, the speed continuous in between.
+    let short = Circle {
+        ramp: 2.0,
+        duration: 1.0,
+        ..paper
+    };
+    assert_eq!(short.sample(1.0).v, Vector2::zeros());
+    assert!((short.sample(0.5).v.norm() - short.speed).abs() < 1e-12);
+    let speeds: Vec<f64> = (0..=1000)
+        .map(|k| short.sample(f64::from(k) * 1e-3).v.norm())
+        .collect();
+    // On the half-second ramps |v| changes at most (d/2) w max s' / r = 1.2 m/s²: about
+    // 1e-3 a 1 ms step.
+    assert!(
+        speeds.windows(2).all(|s| (s[1] - s[0]).abs() < 0.01),
+        "{speeds:?}"
+    );
+    assert!(
+        speeds[999] < 1e-4 && speeds[1] < 1e-4,
+        "{} {}",
+        speeds[1],
+        speeds[999]
+    );
     w.finish();
     geo.finish();
+}
+
+/// A trajectory runs in the working mode it was built for and the assembly its start has
+/// (the test's own IK and its assembly), in every mode and both assemblies, through its
+/// own methods and through `JointPath`.
+#[test]
+fn a_trajectory_reports_its_mode_and_assembly() {
+    use fivebar_core::JointPath;
+    let rig = FiveBar::default_rig();
+    let mut seen = Vec::new();
+    for mode in WorkingMode::ALL {
+        for p in [
+            Vector2::new(0.0, 0.25),
+            Vector2::new(0.05, 0.3),
+            Vector2::new(-0.05, 0.15),
+            Vector2::new(0.0, 0.1),
+        ] {
+            let Some(pose) = own_ik(rig.params(), p, mode) else {
+                continue;
+            };
+            let still = PointToPoint {
+                start: p,
+                end: p,
+                duration: 0.1,
+            };
+            let Ok(traj) = JointTrajectory::new(rig, still, mode, 0.05, 1e-3) else {
+                continue;
+            };
+            assert_eq!((traj.mode(), JointPath::mode(&traj)), (mode, mode));
+            let asm = pose.assembly();
+            assert_eq!((traj.assembly(), JointPath::assembly(&traj)), (asm, asm));
+            seen.push((mode, asm));
+        }
+    }
+    assert!(
+        seen.iter().any(|(m, _)| *m != WorkingMode::default())
+            && seen.iter().any(|(_, a)| *a != Assembly::default()),
+        "{seen:?}"
+    );
 }
 
 /// The point-to-point move: straight, exact ends, at rest at both ends, v and a the
@@ -144,6 +213,17 @@ fn point_to_point_samples_match_finite_differences() {
             assert!((x.p - want).amax() < 1e-15, "end point at {tt}");
             assert_eq!((x.v, x.a), (Vector2::zeros(), Vector2::zeros()));
         }
+    }
+    // A move of no duration is at its end at any time, at rest.
+    let now = PointToPoint {
+        start: Vector2::new(0.01, 0.2),
+        end: Vector2::new(-0.02, 0.27),
+        duration: 0.0,
+    };
+    for t in [-1.0, 0.0, 1.0] {
+        let x = now.sample(t);
+        assert!((x.p - now.end).amax() < 1e-15, "t = {t}: {x:?}");
+        assert_eq!((x.v, x.a), (Vector2::zeros(), Vector2::zeros()), "t = {t}");
     }
     w.finish();
 }

@@ -543,3 +543,85 @@ impl<T: RealField + Copy> Regrouped<T> {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-14 * b.abs().max(1.0)
+    }
+
+    /// `inside` keeps a value strictly inside (lo, hi) and moves any other a thousandth of
+    /// the interval inside; with an unbounded side (which the map back's constraints never
+    /// give, so only a call here reaches it) a thousandth of the bound's size, at least
+    /// 1e-3. Expected values worked out by hand.
+    #[test]
+    fn inside_moves_values_strictly_inside() {
+        let inf = f64::INFINITY;
+        for (x, lo, hi, want) in [
+            (0.5, 0.0, 2.0, 0.5),
+            (0.0, 0.0, 2.0, 0.002),
+            (2.0, 0.0, 2.0, 1.998),
+            (-5.0, 0.0, 2.0, 0.002),
+            (7.0, 0.0, 2.0, 1.998),
+            (1.0, 1.0, 3.0, 1.002),
+            (3.0, 1.0, 3.0, 2.998),
+            (3.0, 0.0, inf, 3.0),
+            (5.0, 10.0, inf, 10.01),
+            (-1.0, 0.0, inf, 0.001),
+            (10.0, 10.0, inf, 10.01),
+            (0.0, -inf, 0.5, 0.0),
+            (2.0, -inf, 0.5, 0.499),
+            (-3.0, -inf, -5.0, -5.005),
+        ] {
+            let got = inside(x, lo, hi);
+            assert!(
+                close(got, want),
+                "inside({x}, {lo}, {hi}) = {got}, not {want}"
+            );
+        }
+    }
+
+    /// A distal link that is a point mass at P (sb = m0 lb, ib = m0 lb²) in a chain whose
+    /// proximal inertia allows a distal mass of at most 1.5 m0: the distal mass is moved a
+    /// thousandth of that range inside, mb = m0 + 5e-4 m0, and a prior payload heavier than
+    /// it takes all but a thousandth of mb (the cap that keeps the link's mass > 0; J's own
+    /// bound, p <= slack / rate = m0, is looser here), leaving J >= 0.
+    #[test]
+    fn split_caps_the_payload_at_all_but_a_thousandth_of_the_distal_mass() {
+        for (m0, lb, payload) in [(0.2f64, 0.25, 5.0), (0.3, 0.2, 0.5), (0.05, 0.3, 1e3)] {
+            let la = 0.2;
+            let ia = 1.5 * m0 * la * la;
+            let prox = Link {
+                mass: 0.3,
+                com: 0.1,
+                inertia: 1e-4,
+            };
+            let regrouped = Regrouped {
+                ia,
+                sa: 0.03,
+                sb: m0 * lb,
+                ib: m0 * lb * lb,
+            };
+            let prior = ChainMass {
+                la,
+                lb,
+                ia,
+                sa: 0.03,
+                mb: m0,
+                sb: m0 * lb,
+                ib: m0 * lb * lb,
+                inv_lb: 1.0 / lb,
+            };
+            let (_, distal, p) = regrouped.split(&prior, false, &prox, 1e-4, payload);
+            let mb = m0 + 1e-3 * (1.5 * m0 - m0);
+            assert!((p - mb * (1.0 - 1e-3)).abs() < 1e-12, "{m0}: payload {p}");
+            assert!((distal.mass - 1e-3 * mb).abs() < 1e-12, "{m0}: {distal:?}");
+            assert!(
+                distal.mass > 0.0 && distal.inertia >= 0.0,
+                "{m0}: {distal:?}"
+            );
+        }
+    }
+}

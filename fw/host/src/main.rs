@@ -68,15 +68,8 @@ fn cases() -> Result<Vec<Case>, String> {
             .map_err(|e| e.to_string())?;
         Ok::<_, String>((p, th))
     };
-    for kind in [
-        Kind::Fk,
-        Kind::Ik,
-        Kind::J,
-        Kind::W,
-        Kind::Id,
-        Kind::Fd,
-        Kind::Ct,
-    ] {
+    // Every kind but the tick, whose cases are one sequence (below).
+    for kind in Kind::ALL.into_iter().filter(|k| *k != Kind::Tick) {
         for _ in 0..PER_KIND {
             let (p, th) = point(&mut rng)?;
             let mut x = [0.0; 10];

@@ -260,14 +260,12 @@ mod tests {
     /// system is solved only when its matrix is positive definite (m11 > 0 and det > 0),
     /// and the solution is that of Cramer's rule, checked by multiplying back.
     #[test]
-    fn solve_spd2_solves_only_positive_definite_systems() {
+    fn solve_spd2_solves_only_positive_definite_systems() -> Result<(), Error> {
         let rig = FiveBar::<f64>::default_rig();
-        let q = rig
-            .ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)
-            .unwrap();
+        let q = rig.ik_configuration(Vector2::new(0.0, 0.25), WorkingMode::OUTWARD)?;
         let b = Vector2::new(0.3, -0.7);
         let m = Matrix2::new(2.0, 0.5, 0.5, 1.0);
-        let x = solve_spd2(&m, &b, &q, 1e-6).unwrap();
+        let x = solve_spd2(&m, &b, &q, 1e-6)?;
         assert!((m * x - b).amax() < 1e-15, "{x}");
         for (m, why) in [
             (Matrix2::new(1.0, 2.0, 2.0, 1.0), "indefinite: det < 0"),
@@ -293,5 +291,6 @@ mod tests {
                 "{why}"
             );
         }
+        Ok(())
     }
 }

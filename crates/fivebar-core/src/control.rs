@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{angles2, c, finite2, to_f64, wrap_angle};
+use crate::util::{angles2, c, check_param, finite2, to_f64, wrap_angle};
 use crate::{Assembly, Error, FiveBar, JointPoint};
 
 /// Measured state of the active joints.
@@ -239,6 +239,15 @@ impl<T: RealField + Copy> ComputedTorque<T> {
         limit: T,
     ) -> Result<Self, Error> {
         let wn = natural_frequency;
+        // Checked themselves: a negative ωn with a negative ζ gives valid-looking gains.
+        for (name, v) in [("natural_frequency", wn), ("damping", damping)] {
+            check_param(
+                name,
+                "a finite value >= 0",
+                v,
+                v.is_finite() && v >= T::zero(),
+            )?;
+        }
         Self::with_gains(
             model,
             assembly,
@@ -273,6 +282,15 @@ impl<T: RealField + Copy> ComputedTorque<T> {
             limit,
             guard: c(Self::DEFAULT_GUARD),
         })
+    }
+
+    /// The same law with singularity guard `guard` (dimensionless).
+    ///
+    /// Errors: [`Error::InvalidParameter`] for a guard outside [0, 1).
+    pub fn with_guard(mut self, guard: T) -> Result<Self, Error> {
+        let ok = guard.is_finite() && guard >= T::zero() && guard < T::one();
+        self.guard = check_param("guard", "a value in [0, 1)", guard, ok)?;
+        Ok(self)
     }
 
     /// The model's torque `M_a u + h_a + friction` at active angles `theta`, rates `omega`.

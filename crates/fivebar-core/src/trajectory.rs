@@ -3,7 +3,9 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, check_steps, finite_result, finite2, perp, to_f64, unit};
+use crate::util::{
+    c, check_param, check_steps, finite_param, finite_result, finite2, perp, to_f64, unit,
+};
 use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
 
 /// A point of a task-space trajectory: position, velocity and acceleration of P.
@@ -85,6 +87,69 @@ impl<T: RealField + Copy> Circle<T> {
         }
     }
 
+    /// A checked circle (the fields as named).
+    ///
+    /// Errors: [`Error::InvalidParameter`] for a centre or speed that is not finite, a
+    /// diameter or duration that is not finite and > 0, a start phase beyond
+    /// [`crate::wrap_limit`] (its sine and cosine would be rounding) or a ramp that is not
+    /// finite and >= 0.
+    pub fn new(
+        center: Vector2<T>,
+        diameter: T,
+        speed: T,
+        duration: T,
+        start_phase: T,
+        ramp: T,
+    ) -> Result<Self, Error> {
+        Self {
+            center,
+            diameter,
+            speed,
+            start_phase,
+            ramp,
+            duration,
+        }
+        .checked()
+    }
+
+    /// `self` if its fields make a circle (the checks of [`Circle::new`]).
+    pub fn checked(self) -> Result<Self, Error> {
+        let positive = "a finite value > 0";
+        finite_param("center", self.center)?;
+        check_param(
+            "diameter",
+            positive,
+            self.diameter,
+            self.diameter.is_finite() && self.diameter > T::zero(),
+        )?;
+        check_param(
+            "speed",
+            "a finite value",
+            self.speed,
+            self.speed.is_finite(),
+        )?;
+        check_param(
+            "duration",
+            positive,
+            self.duration,
+            self.duration.is_finite() && self.duration > T::zero(),
+        )?;
+        let phase = self.start_phase;
+        check_param(
+            "start_phase",
+            crate::util::WRAP_EXPECTED,
+            phase,
+            phase.abs() <= crate::wrap_limit::<T>(),
+        )?;
+        check_param(
+            "ramp",
+            "a finite value >= 0",
+            self.ramp,
+            self.ramp.is_finite() && self.ramp >= T::zero(),
+        )?;
+        Ok(self)
+    }
+
     /// Angular rate of the phase once ramped up, rad/s.
     pub fn rate(&self) -> T {
         self.speed * c(2.0) / self.diameter
@@ -148,6 +213,35 @@ pub struct PointToPoint<T> {
     pub end: Vector2<T>,
     /// Duration of the move, s (> 0).
     pub duration: T,
+}
+
+impl<T: RealField + Copy> PointToPoint<T> {
+    /// A checked move.
+    ///
+    /// Errors: [`Error::InvalidParameter`] for an end point that is not finite or a
+    /// duration that is not finite and > 0.
+    pub fn new(start: Vector2<T>, end: Vector2<T>, duration: T) -> Result<Self, Error> {
+        Self {
+            start,
+            end,
+            duration,
+        }
+        .checked()
+    }
+
+    /// `self` if its fields make a move (the checks of [`PointToPoint::new`]).
+    pub fn checked(self) -> Result<Self, Error> {
+        finite_param("start", self.start)?;
+        finite_param("end", self.end)?;
+        let d = self.duration;
+        check_param(
+            "duration",
+            "a finite value > 0",
+            d,
+            d.is_finite() && d > T::zero(),
+        )?;
+        Ok(self)
+    }
 }
 
 impl<T: RealField + Copy> TaskTrajectory<T> for PointToPoint<T> {
@@ -246,8 +340,8 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
     /// (dimensionless; e.g. 0.05 keeps a useful distance, the rig's own margin is the floor).
     ///
     /// Errors: [`Error::PathRefused`] with the first bad time and its cause;
-    /// [`Error::InvalidParameter`] for a non-positive step or duration, or a duration of more
-    /// than [`crate::MAX_CHECK_STEPS`] steps.
+    /// [`Error::InvalidParameter`] for a non-positive step or duration, a duration of more
+    /// than [`crate::MAX_CHECK_STEPS`] steps, or a margin outside [0, 1).
     pub fn new(
         rig: FiveBar<T>,
         path: Tr,
@@ -271,7 +365,9 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
             });
         }
         check_steps(dur, step)?;
-        let margin = margin.max(rig.p.margin);
+        let in_range = margin.is_finite() && margin >= T::zero() && margin < T::one();
+        let margin =
+            check_param("margin", "a value in [0, 1)", margin, in_range)?.max(rig.p.margin);
         let refuse = |t: T, cause| Error::PathRefused {
             time: to_f64(t),
             cause,

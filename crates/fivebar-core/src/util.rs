@@ -88,7 +88,8 @@ pub fn try_wrap_angle<T: RealField + Copy>(a: T) -> Result<T, Error> {
 }
 
 /// What [`try_wrap_angle`] and [`angles2`] expect of an angle.
-const WRAP_EXPECTED: &str = "|angle| <= 2^-10 / epsilon (4.4e12 rad in f64, 8192 rad in f32)";
+pub(crate) const WRAP_EXPECTED: &str =
+    "|angle| <= 2^-10 / epsilon (4.4e12 rad in f64, 8192 rad in f32)";
 
 /// `Ok(())` when both angles are finite and within [`wrap_limit`]: beyond it the spacing of
 /// floats exceeds 1 mrad, and an angle's sine, cosine or wrapped value is mostly rounding.
@@ -128,6 +129,37 @@ pub(crate) fn check_steps<T: RealField + Copy>(duration: T, step: T) -> Result<(
             expected: "at most 1e7 steps of the path check (duration / step <= 1e7)",
             value: to_f64(duration),
         })
+    }
+}
+
+/// `Ok(v)` when `ok`, else [`Error::InvalidParameter`] for `name` with what it `expected`.
+pub(crate) fn check_param<T: RealField + Copy>(
+    name: &'static str,
+    expected: &'static str,
+    v: T,
+    ok: bool,
+) -> Result<T, Error> {
+    if ok {
+        Ok(v)
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            expected,
+            value: to_f64(v),
+        })
+    }
+}
+
+/// `Ok(v)` when both components of `v` are finite, else [`Error::InvalidParameter`]
+/// for `name` (a parameter; [`finite2`] is for inputs).
+pub(crate) fn finite_param<T: RealField + Copy>(
+    name: &'static str,
+    v: Vector2<T>,
+) -> Result<Vector2<T>, Error> {
+    let bad = [v.x, v.y].into_iter().find(|x| !x.is_finite());
+    match bad {
+        Some(x) => check_param(name, "a pair of finite values", x, false).map(|_| v),
+        None => Ok(v),
     }
 }
 

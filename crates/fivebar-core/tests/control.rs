@@ -513,3 +513,35 @@ fn a_demand_at_the_limit_is_not_saturated() {
     assert_eq!(past.torque, Vector2::new(0.5, -0.5));
     assert_eq!(past.saturated, [true, true]);
 }
+
+#[test]
+fn computed_torque_refuses_negative_loop_settings_and_guards_outside_zero_to_one() {
+    let rig = FiveBar::default_rig();
+    let asm = Assembly::default();
+    let name = |r: Result<ComputedTorque<f64>, Error>| match r {
+        Err(Error::InvalidParameter { name, .. }) => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    };
+    // A negative wn with a negative damping makes Kp = 2500 and Kd = 100, gains that look
+    // valid: the settings themselves are refused.
+    assert_eq!(
+        name(ComputedTorque::new(rig, asm, -50.0, -1.0, 1.0)),
+        "natural_frequency"
+    );
+    assert_eq!(
+        name(ComputedTorque::new(rig, asm, 50.0, f64::NAN, 1.0)),
+        "damping"
+    );
+    let ct = ComputedTorque::new(rig, asm, 50.0, 1.0, 1.0).unwrap();
+    assert_eq!(
+        (ct.kp, ct.kd),
+        (Vector2::repeat(2500.0), Vector2::repeat(100.0))
+    );
+    for g in [-1e-3, 1.0, f64::NAN] {
+        assert_eq!(name(ct.with_guard(g)), "guard", "guard {g}");
+    }
+    let guarded = ct.with_guard(0.1).unwrap();
+    assert_eq!(guarded.guard, 0.1);
+    // Nothing else changes: the guard back is the law it came from.
+    assert_eq!(guarded.with_guard(ct.guard).unwrap(), ct);
+}

@@ -655,3 +655,116 @@ fn trajectory_bad_input_is_an_error() {
     ));
     assert!(rig.joint_point(&TaskPoint { p, ..x }, mode).is_ok());
 }
+
+/// The name of the parameter an invalid-parameter error refuses.
+fn refused_name<V: std::fmt::Debug>(r: Result<V, Error>) -> &'static str {
+    match r {
+        Err(Error::InvalidParameter { name, .. }) => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    }
+}
+
+#[test]
+fn circle_and_move_constructors_refuse_what_is_no_path_and_keep_what_is() {
+    let p = Circle::paper(10.0);
+    let ok = Circle::new(
+        p.center,
+        p.diameter,
+        p.speed,
+        p.duration,
+        p.start_phase,
+        p.ramp,
+    );
+    assert_eq!(ok.unwrap(), p);
+    // A zero speed or ramp is a path (at rest; started at speed).
+    assert!(
+        Circle {
+            speed: 0.0,
+            ramp: 0.0,
+            ..p
+        }
+        .checked()
+        .is_ok()
+    );
+    let (nan, inf) = (f64::NAN, f64::INFINITY);
+    let bad = [
+        (
+            "center",
+            Circle {
+                center: Vector2::new(nan, 0.0),
+                ..p
+            },
+        ),
+        (
+            "center",
+            Circle {
+                center: Vector2::new(0.0, -inf),
+                ..p
+            },
+        ),
+        ("diameter", Circle { diameter: 0.0, ..p }),
+        (
+            "diameter",
+            Circle {
+                diameter: -0.1,
+                ..p
+            },
+        ),
+        ("diameter", Circle { diameter: inf, ..p }),
+        ("speed", Circle { speed: nan, ..p }),
+        ("duration", Circle { duration: 0.0, ..p }),
+        ("duration", Circle { duration: nan, ..p }),
+        (
+            "start_phase",
+            Circle {
+                start_phase: 1e13,
+                ..p
+            },
+        ),
+        (
+            "start_phase",
+            Circle {
+                start_phase: nan,
+                ..p
+            },
+        ),
+        ("ramp", Circle { ramp: -1e-3, ..p }),
+        ("ramp", Circle { ramp: inf, ..p }),
+    ];
+    for (name, c) in bad {
+        assert_eq!(refused_name(c.checked()), name, "{c:?}");
+    }
+    let (a, b) = (Vector2::new(0.0, 0.2), Vector2::new(0.05, 0.25));
+    assert_eq!(
+        PointToPoint::new(a, b, 1.0).unwrap(),
+        PointToPoint {
+            start: a,
+            end: b,
+            duration: 1.0
+        }
+    );
+    assert_eq!(
+        refused_name(PointToPoint::new(Vector2::new(nan, 0.0), b, 1.0)),
+        "start"
+    );
+    assert_eq!(
+        refused_name(PointToPoint::new(a, Vector2::new(0.0, inf), 1.0)),
+        "end"
+    );
+    for d in [0.0, -1.0, nan, inf] {
+        assert_eq!(refused_name(PointToPoint::new(a, b, d)), "duration");
+    }
+}
+
+#[test]
+fn the_path_check_refuses_a_margin_outside_zero_to_one() {
+    let rig = FiveBar::default_rig();
+    let mode = WorkingMode::default();
+    let circle = Circle::paper(2.0);
+    for margin in [-0.01, 1.0, f64::NAN, f64::INFINITY] {
+        let r = JointTrajectory::new(rig, circle, mode, margin, 1e-3);
+        assert_eq!(refused_name(r), "margin", "margin {margin}");
+    }
+    // Zero is the rig's own margin, the floor: accepted.
+    assert!(JointTrajectory::new(rig, circle, mode, 0.0, 1e-3).is_ok());
+}

@@ -215,14 +215,6 @@ pub(crate) struct PyComputedTorque {
     pub(crate) inner: ComputedTorque<f64>,
 }
 
-fn check_guard(py: Python<'_>, func: &str, guard: f64) -> PyResult<f64> {
-    if guard.is_finite() && (0.0..1.0).contains(&guard) {
-        Ok(guard)
-    } else {
-        Err(invalid(py, func, "guard", "a value in [0, 1)", guard))
-    }
-}
-
 crate::pymethods_with_getters! {
 PyComputedTorque {
     /// Outer-loop stiffness per joint, 1/s^2.
@@ -252,12 +244,10 @@ PyComputedTorque {
         let kp = pair_or(kp, "kp", DEFAULT_KP)?;
         let kd = pair_or(kd, "kd", DEFAULT_KD)?;
         let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
-        let guard = check_guard(py, f, guard)?;
-        let mut inner =
-            ComputedTorque::with_gains(model.inner, parse_assembly(assembly)?.0, kp, kd, limit)
-                .map_err(|e| simple(py, e, f))?;
-        inner.guard = guard;
-        Ok(Self { inner })
+        ComputedTorque::with_gains(model.inner, parse_assembly(assembly)?.0, kp, kd, limit)
+            .and_then(|c| c.with_guard(guard))
+            .map(|inner| Self { inner })
+            .map_err(|e| simple(py, e, f))
     }
 
     /// A critically damped (for damping = 1) outer loop: Kp = wn^2, Kd = 2 damping wn.
@@ -272,26 +262,16 @@ PyComputedTorque {
         assembly: Option<&Bound<'_, PyAny>>,
         guard: f64,
     ) -> PyResult<Self> {
-        let f = "ComputedTorque.critically_damped";
-        for (name, v) in [
-            ("natural_frequency", natural_frequency),
-            ("damping", damping),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(py, f, name, "a finite value >= 0", v));
-            }
-        }
-        let guard = check_guard(py, f, guard)?;
-        let mut inner = ComputedTorque::new(
+        ComputedTorque::new(
             model.inner,
             parse_assembly(assembly)?.0,
             natural_frequency,
             damping,
             limit,
         )
-        .map_err(|e| simple(py, e, f))?;
-        inner.guard = guard;
-        Ok(Self { inner })
+        .and_then(|c| c.with_guard(guard))
+        .map(|inner| Self { inner })
+        .map_err(|e| simple(py, e, "ComputedTorque.critically_damped"))
     }
 
     /// The controller's model of the rig.

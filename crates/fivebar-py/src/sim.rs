@@ -30,12 +30,6 @@ pub(crate) struct PyPdGains {
     ki: f64,
 }
 
-/// The simulator's tuned PD gains (its README, "Gains").
-fn pd_default() -> (f64, f64, f64) {
-    let PdGains { kp, kd, ki } = PdGains::TUNED;
-    (kp, kd, ki)
-}
-
 crate::pymethods_with_getters! {
 PyPdGains {
     /// Stiffness, N m/rad.
@@ -48,18 +42,14 @@ PyPdGains {
     #[new]
     #[pyo3(signature = (kp = None, kd = None, ki = None))]
     fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
-        let (dp, dd, di) = pd_default();
-        let g = Self {
-            kp: kp.unwrap_or(dp),
-            kd: kd.unwrap_or(dd),
-            ki: ki.unwrap_or(di),
-        };
-        for (name, v) in [("kp", g.kp), ("kd", g.kd), ("ki", g.ki)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(py, "PdGains", name, "a finite value >= 0", v));
-            }
-        }
-        Ok(g)
+        let d = PdGains::TUNED;
+        let g = PdGains::new(kp.unwrap_or(d.kp), kd.unwrap_or(d.kd), ki.unwrap_or(d.ki))
+            .map_err(|e| crate::errors::simple(py, e, "PdGains"))?;
+        Ok(Self {
+            kp: g.kp,
+            kd: g.kd,
+            ki: g.ki,
+        })
     }
     /// "PD", or "PID" with an integral gain.
     #[getter]
@@ -183,25 +173,16 @@ PyCtGains {
     ) -> PyResult<Self> {
         let law = CtLaw::parse(law)?;
         let tuned = law.tuned();
+        let gains = CtGains::new(
+            natural_frequency.unwrap_or(tuned.natural_frequency),
+            damping.unwrap_or(tuned.damping),
+        )
+        .map_err(|e| crate::errors::simple(py, e, "ComputedTorqueGains"))?;
         let g = Self {
-            natural_frequency: natural_frequency.unwrap_or(tuned.natural_frequency),
-            damping: damping.unwrap_or(tuned.damping),
+            natural_frequency: gains.natural_frequency,
+            damping: gains.damping,
             law,
         };
-        for (name, v) in [
-            ("natural_frequency", g.natural_frequency),
-            ("damping", g.damping),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(
-                    py,
-                    "ComputedTorqueGains",
-                    name,
-                    "a finite value >= 0",
-                    v,
-                ));
-            }
-        }
         // The gains the law runs on (Kp, Kd: see their getters) must be finite too.
         let ki = match g.law {
             CtLaw::Integral => ComputedTorqueIntegral::pole_gains(g.natural_frequency, g.damping).2,

@@ -39,24 +39,6 @@ pub(crate) fn path_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Path> {
     )))
 }
 
-fn finite_pair(
-    py: Python<'_>,
-    func: &str,
-    name: &'static str,
-    v: [f64; 2],
-) -> PyResult<Vector2<f64>> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(Vector2::new(v[0], v[1]))
-    } else {
-        let bad = v
-            .iter()
-            .copied()
-            .find(|x| !x.is_finite())
-            .unwrap_or(f64::NAN);
-        Err(invalid(py, func, name, "a pair of finite values", bad))
-    }
-}
-
 pub(crate) fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -141,47 +123,21 @@ PyCircle {
         start_phase: Option<f64>,
         ramp: f64,
     ) -> PyResult<Self> {
-        let f = "Circle";
         // Default: start at the bottom of the circle, as the paper's experiment does.
         let start_phase = start_phase.unwrap_or(-std::f64::consts::FRAC_PI_2);
-        let center = finite_pair(py, f, "center", numbers::<2>(center, "center")?)?;
-        positive(py, f, "diameter", diameter)?;
-        positive(py, f, "duration", duration)?;
-        if !speed.is_finite() {
-            return Err(invalid(py, f, "speed", "a finite value", speed));
-        }
-        // An angle: beyond the wrap limit its sine and cosine are rounding.
-        if start_phase.is_nan() || start_phase.abs() > fivebar_core::wrap_limit::<f64>() {
-            return Err(invalid(
-                py,
-                f,
-                "start_phase",
-                "|angle| <= 4.4e12 rad",
-                start_phase,
-            ));
-        }
-        if !(ramp.is_finite() && ramp >= 0.0) {
-            return Err(invalid(py, f, "ramp", "a finite value >= 0", ramp));
-        }
-        Ok(Self {
-            inner: Circle {
-                center,
-                diameter,
-                speed,
-                start_phase,
-                ramp,
-                duration,
-            },
-        })
+        let center = Vector2::from(numbers::<2>(center, "center")?);
+        Circle::new(center, diameter, speed, duration, start_phase, ramp)
+            .map(|inner| Self { inner })
+            .map_err(|e| simple(py, e, "Circle"))
     }
 
     /// The paper's experiment on the default rig.
     #[staticmethod]
     fn paper(py: Python<'_>, duration: f64) -> PyResult<Self> {
-        positive(py, "Circle.paper", "duration", duration)?;
-        Ok(Self {
-            inner: Circle::paper(duration),
-        })
+        Circle::paper(duration)
+            .checked()
+            .map(|inner| Self { inner })
+            .map_err(|e| simple(py, e, "Circle.paper"))
     }
 
 
@@ -252,11 +208,9 @@ pub(crate) fn point_to_point(
     end: &Bound<'_, PyAny>,
     duration: f64,
 ) -> PyResult<PointToPoint<f64>> {
-    Ok(PointToPoint {
-        start: finite_pair(py, func, "start", numbers::<2>(start, "start")?)?,
-        end: finite_pair(py, func, "end", numbers::<2>(end, "end")?)?,
-        duration: positive(py, func, "duration", duration)?,
-    })
+    let [start, end] =
+        [(start, "start"), (end, "end")].map(|(v, name)| numbers::<2>(v, name).map(Vector2::from));
+    PointToPoint::new(start?, end?, duration).map_err(|e| simple(py, e, func))
 }
 
 /// A straight move with quintic time scaling (at rest at both ends).
@@ -352,9 +306,6 @@ PyJointTrajectory {
     ) -> PyResult<Self> {
         let wm = parse_mode(mode)?;
         let f = "JointTrajectory";
-        if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
-            return Err(invalid(py, f, "margin", "a value in [0, 1)", margin));
-        }
         let path = path_from_py(path)?;
         let rig = rig.inner;
         // The check walks the whole path: long for long paths, so without the GIL.

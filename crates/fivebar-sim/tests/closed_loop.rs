@@ -217,3 +217,31 @@ fn runs_are_deterministic() {
     let b = run(&s, None).expect("run");
     assert_eq!(a, b);
 }
+
+#[test]
+fn gain_constructors_keep_valid_gains_and_name_the_bad_one() {
+    use fivebar_sim::CtGains;
+    let name = |e: fivebar_core::Error| match e {
+        fivebar_core::Error::InvalidParameter { name, .. } => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    };
+    assert_eq!(PdGains::new(900.0, 3.5, 0.0), Ok(PdGains::TUNED));
+    for (g, bad) in [
+        ((-1.0, 3.5, 0.0), "kp"),
+        ((900.0, f64::NAN, 0.0), "kd"),
+        ((900.0, 3.5, f64::INFINITY), "ki"),
+    ] {
+        assert_eq!(name(PdGains::new(g.0, g.1, g.2).unwrap_err()), bad);
+    }
+    assert_eq!(CtGains::new(50.0, 1.0), Ok(CtGains::TUNED));
+    assert_eq!(
+        name(CtGains::new(-50.0, -1.0).unwrap_err()),
+        "natural_frequency"
+    );
+    assert_eq!(name(CtGains::new(50.0, f64::NAN).unwrap_err()), "damping");
+    // Finite settings whose Kp = wn^2 overflows.
+    assert_eq!(
+        name(CtGains::new(1e200, 1.0).unwrap_err()),
+        "natural_frequency"
+    );
+}

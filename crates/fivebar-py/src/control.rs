@@ -15,7 +15,6 @@ use crate::convert::{
 };
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
-use crate::traj::hash_floats;
 use fivebar_sim::{CtGains, Scenario};
 
 /// The controllers' defaults in the Python API (its spec), the simulator's: the paper's
@@ -152,6 +151,7 @@ PyPd {
     /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
 }
+    args "Pd" |s, py| [kp = tuple2(&s.inner.kp), kd = tuple2(&s.inner.kd), ki = tuple2(&s.inner.ki), limit = tuple2(&s.inner.limit), dt = s.inner.dt];
     controller "Pd.step", "One control step from the measured state to saturated torques.", "Clears the integrator.";
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
@@ -174,39 +174,8 @@ PyPd {
 
 
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.config() == other.config()
-    }
 
-    fn __repr__(&self) -> String {
-        let (kp, kd, ki, limit, dt) = self.config();
-        format!("Pd(kp={kp:?}, kd={kd:?}, ki={ki:?}, limit={limit:?}, dt={dt})")
-    }
 
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> (
-        Bound<'py, PyAny>,
-        ((f64, f64), (f64, f64), (f64, f64), (f64, f64), f64),
-    ) {
-        (slf.get_type().into_any(), slf.borrow().config())
-    }
-}
-
-impl PyPd {
-    /// The settings (gains, limit, period); the integrator state is not part of them.
-    #[allow(clippy::type_complexity)]
-    fn config(&self) -> ((f64, f64), (f64, f64), (f64, f64), (f64, f64), f64) {
-        let p = &self.inner;
-        (
-            tuple2(&p.kp),
-            tuple2(&p.kd),
-            tuple2(&p.ki),
-            tuple2(&p.limit),
-            p.dt,
-        )
-    }
 }
 
 /// The paper's computed-torque law through W.
@@ -228,6 +197,7 @@ PyComputedTorque {
     /// Singularity measure below which the law degrades.
     guard -> f64 = |s| s.inner.guard;
 }
+    args "ComputedTorque" |s, py| [model = s.model(), kp = s.kp(), kd = s.kd(), limit = s.limit(), assembly = s.assembly(), guard = s.guard()];
     controller "ComputedTorque.step", "One control step from the measured state to saturated torques.", "Clears internal state (the law has none; kept for symmetry with Pd).";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
@@ -283,42 +253,8 @@ PyComputedTorque {
     }
 
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
 
-    fn __repr__(&self) -> String {
-        let c = &self.inner;
-        format!(
-            "ComputedTorque(<model>, kp={:?}, kd={:?}, limit={:?}, assembly={}, guard={})",
-            tuple2(&c.kp),
-            tuple2(&c.kd),
-            tuple2(&c.limit),
-            c.assembly.sign().as_i8(),
-            c.guard
-        )
-    }
 
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> (
-        Bound<'py, PyAny>,
-        (PyFiveBar, (f64, f64), (f64, f64), (f64, f64), i8, f64),
-    ) {
-        let me = slf.borrow();
-        (
-            slf.get_type().into_any(),
-            (
-                me.model(),
-                me.kp(),
-                me.kd(),
-                me.limit(),
-                me.assembly(),
-                me.guard(),
-            ),
-        )
-    }
 }
 
 /// An incremental encoder: angles quantized to counts.
@@ -334,6 +270,7 @@ PyEncoder {
     /// One count in radians.
     resolution -> f64 = |s| s.inner.resolution();
 }
+    hashable args "Encoder" |s, py| [counts_per_rev = s.inner.counts_per_rev];
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -390,18 +327,6 @@ PyEncoder {
         item_if(out, !v[0].is_batch())
     }
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
-    fn __hash__(&self) -> u64 {
-        hash_floats(&[f64::from(self.inner.counts_per_rev)])
-    }
-    fn __repr__(&self) -> String {
-        format!("Encoder(counts_per_rev={})", self.inner.counts_per_rev)
-    }
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (u32,)) {
-        (slf.get_type().into_any(), (slf.get().inner.counts_per_rev,))
-    }
 }
 
 /// An alpha-beta-gamma tracking observer: angle and rate from quantized angles.

@@ -647,3 +647,12 @@ pub(crate) fn replace<'py>(
     }
     cls.call((), Some(&kwargs))
 }
+
+/// `name(k=v, ...)`, each value as Python's repr.
+pub(crate) fn repr_call(name: &str, keys: &[&str], args: &Bound<'_, PyTuple>) -> PyResult<String> {
+    let mut parts = Vec::with_capacity(keys.len());
+    for (k, v) in keys.iter().zip(args.iter()) {
+        parts.push(format!("{k}={}", v.repr()?));
+    }
+    Ok(format!("{name}({})", parts.join(", ")))
+}

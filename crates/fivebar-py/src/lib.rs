@@ -7,6 +7,44 @@
 /// (with their doc comments), followed by the block's other items as written.
 #[macro_export]
 macro_rules! pymethods_with_getters {
+    // An object of settings, rebuilt from its constructor's arguments: `args "Name" |s, py|
+    // [k = expr, ...];` lists them in the constructor's order, and pickling, equality, the repr
+    // (`Name(k=..., ...)`) and, with `hashable`, the hash all come from that one list.
+    ($ty:ident { $($getters:tt)* } hashable $($rest:tt)*) => {
+        $crate::pymethods_with_getters! {
+        $ty { $($getters)* } $($rest)*
+            fn __hash__(slf: &Bound<'_, Self>) -> PyResult<isize> {
+                slf.borrow().ctor_args(slf.py())?.hash()
+            }
+        }
+    };
+    ($ty:ident { $($getters:tt)* } args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
+        $($rest:tt)*) => {
+        impl $ty {
+            /// The constructor's arguments that rebuild this object, in order.
+            fn ctor_args<'py>(&self, $py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+                use pyo3::IntoPyObjectExt;
+                let $s = self;
+                pyo3::types::PyTuple::new($py, [$(($v).into_bound_py_any($py)?),+])
+            }
+        }
+        $crate::pymethods_with_getters! {
+        $ty { $($getters)* } $($rest)*
+            fn __reduce__<'py>(
+                slf: &Bound<'py, Self>,
+            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+                Ok((slf.get_type().into_any(), slf.borrow().ctor_args(slf.py())?))
+            }
+            fn __eq__(slf: &Bound<'_, Self>, other: &Bound<'_, Self>) -> PyResult<bool> {
+                let py = slf.py();
+                slf.borrow().ctor_args(py)?.eq(other.borrow().ctor_args(py)?)
+            }
+            fn __repr__(slf: &Bound<'_, Self>) -> PyResult<String> {
+                let args = slf.borrow().ctor_args(slf.py())?;
+                $crate::convert::repr_call($name, &[$(stringify!($k)),+], &args)
+            }
+        }
+    };
     // A joint-space controller: `step` and `reset` delegate to the core's `Controller`
     // (`label` names the method in errors), then the rest as below.
     ($ty:ident {

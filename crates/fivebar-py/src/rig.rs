@@ -170,8 +170,43 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
         .call(PyTuple::empty(py), Some(kwargs))
 }
 
-crate::pymethods_with_getters! {
-PyFiveBar {
+/// The rig's `#[pymethods]`: its getters, one method per row of functions of the
+/// configuration at `theta_a` (and more pairs, named), through [`PyFiveBar::at_q`] with one
+/// output of the shape given, then the other methods as written.
+macro_rules! rig_methods {
+    (
+        $ty:ident getters { $($getters:tt)* }
+        at_q { $(
+            $(#[doc = $doc:literal])+
+            $name:ident $ts:literal ($($more:ident),*) -> [$($dim:literal),+] = $f:expr;
+        )* }
+        $($rest:tt)*
+    ) => {
+        crate::pymethods_with_getters! {
+            $ty { $($getters)* }
+            $(
+                $(#[doc = $doc])+
+                #[pyo3(signature = (theta_a, $($more,)* assembly = None), text_signature = $ts)]
+                fn $name<'py>(
+                    &self,
+                    py: Python<'py>,
+                    theta_a: Arg<'_, 'py>,
+                    $($more: Arg<'_, 'py>,)*
+                    assembly: Opt<'_, 'py>,
+                ) -> PyResult<Any<'py>> {
+                    let more = [$((stringify!($more), $more)),*];
+                    let func = concat!("FiveBar.", stringify!($name));
+                    let [out] = self.at_q(py, func, theta_a, more, assembly, [&[$($dim),+]], $f)?;
+                    Ok(out)
+                }
+            )*
+            $($rest)*
+        }
+    };
+}
+
+rig_methods! {
+PyFiveBar getters {
     /// Length of link 1 (A to B), m.
     l1 -> f64 = |s| s.params().l1;
     /// Length of link 2 (B to P), m.
@@ -200,6 +235,45 @@ PyFiveBar {
     margin -> f64 = |s| s.params().margin;
     /// Motor axis A = (d/2, 0).
     a -> (f64, f64) = |s| tuple2(&s.inner.a());
+}
+at_q {
+    /// Jacobian J (2x2): pdot = J @ theta_a_dot.
+    jacobian "($self, theta_a, assembly=-1)" () -> [2, 2] = |r, q, []| Ok(rows2(&r.jacobian(q)?));
+    /// Inverse Jacobian (2x2): theta_a_dot = inverse_jacobian @ pdot.
+    inverse_jacobian "($self, theta_a, assembly=-1)" () -> [2, 2] =
+        |r, q, []| Ok(rows2(&r.inverse_jacobian(q)?));
+    /// Passive Jacobian G = d theta_p / d theta_a (2x2).
+    passive_jacobian "($self, theta_a, assembly=-1)" () -> [2, 2] =
+        |r, q, []| Ok(rows2(&r.passive_jacobian(q)?));
+    /// W = [I; G] (4x2): theta_dot = W @ theta_a_dot.
+    w_matrix "($self, theta_a, assembly=-1)" () -> [4, 2] = |r, q, []| {
+        // Row-major: the transpose's column-major storage.
+        let w = r.w_matrix(q)?.transpose();
+        Ok::<[f64; 8], Error>(std::array::from_fn(|k| w[k]))
+    };
+    /// The bias term Wdot @ theta_a_dot (4,).
+    w_bias "($self, theta_a, dtheta_a, assembly=-1)" (dtheta_a) -> [4] =
+        |r, q, [w]| Ok(r.w_bias(q, w)?.into());
+    /// The bias term Jdot @ theta_a_dot (2,): the acceleration of P when ddtheta_a = 0.
+    jacobian_bias "($self, theta_a, dtheta_a, assembly=-1)" (dtheta_a) -> [2] =
+        |r, q, [w]| r.jacobian_bias(q, w).map(xy);
+    /// Motor torques for the given motion (closed-chain inverse dynamics).
+    inverse_dynamics "($self, theta_a, dtheta_a, ddtheta_a, assembly=-1)" (dtheta_a, ddtheta_a)
+        -> [2] = |r, q, [w, a]| r.inverse_dynamics(q, w, a).map(xy);
+    /// Active accelerations under the given motor torques (closed-chain forward dynamics).
+    forward_dynamics "($self, theta_a, dtheta_a, tau_a, assembly=-1)" (dtheta_a, tau_a)
+        -> [2] = |r, q, [w, t]| r.forward_dynamics(q, w, t).map(xy);
+    /// The external force on P (N, world frame) from the motor torques and the motion:
+    /// J^-T (inverse_dynamics - tau_a).
+    estimate_force "($self, theta_a, dtheta_a, ddtheta_a, tau_a, assembly=-1)"
+        (dtheta_a, ddtheta_a, tau_a) -> [2] =
+        |r, q, [w, a, t]| r.estimate_force(q, w, a, t).map(xy);
+    /// Singularity measures [type1_right |sin theta2|, type1_left |sin theta4|,
+    /// type2 |sin(phi4 - phi2)|] of the configuration at theta_a.
+    singularity "($self, theta_a, assembly=-1)" () -> [3] = |_, q, []| {
+        let s = q.singularity();
+        Ok([s.type1_right, s.type1_left, s.type2])
+    };
 }
     #[new]
     #[pyo3(signature = (l1, l2, l3, l4, d, *, m, c = None, J = None, rotor = None,
@@ -400,208 +474,6 @@ PyFiveBar {
         item_if(out.call_method1("astype", ("bool",))?, single)
     }
 
-    /// Jacobian J (2x2): pdot = J @ theta_a_dot.
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn jacobian<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [j] = self.at_q(
-            py,
-            "FiveBar.jacobian",
-            theta_a,
-            [],
-            assembly,
-            [&[2, 2]],
-            |r, q, []| Ok(rows2(&r.jacobian(q)?)),
-        )?;
-        Ok(j)
-    }
-
-    /// Inverse Jacobian (2x2): theta_a_dot = inverse_jacobian @ pdot.
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn inverse_jacobian<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [j] = self.at_q(
-            py,
-            "FiveBar.inverse_jacobian",
-            theta_a,
-            [],
-            assembly,
-            [&[2, 2]],
-            |r, q, []| Ok(rows2(&r.inverse_jacobian(q)?)),
-        )?;
-        Ok(j)
-    }
-
-    /// Passive Jacobian G = d theta_p / d theta_a (2x2).
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn passive_jacobian<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [g] = self.at_q(
-            py,
-            "FiveBar.passive_jacobian",
-            theta_a,
-            [],
-            assembly,
-            [&[2, 2]],
-            |r, q, []| Ok(rows2(&r.passive_jacobian(q)?)),
-        )?;
-        Ok(g)
-    }
-
-    /// W = [I; G] (4x2): theta_dot = W @ theta_a_dot.
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn w_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [w] = self.at_q(
-            py,
-            "FiveBar.w_matrix",
-            theta_a,
-            [],
-            assembly,
-            [&[4, 2]],
-            |r, q, []| {
-                // Row-major: the transpose's column-major storage.
-                let w = r.w_matrix(q)?.transpose();
-                Ok::<[f64; 8], Error>(std::array::from_fn(|k| w[k]))
-            },
-        )?;
-        Ok(w)
-    }
-
-    /// The bias term Wdot @ theta_a_dot (4,).
-    #[pyo3(signature = (theta_a, dtheta_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, assembly=-1)")]
-    fn w_bias<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        dtheta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [b] = self.at_q(
-            py,
-            "FiveBar.w_bias",
-            theta_a,
-            [("dtheta_a", dtheta_a)],
-            assembly,
-            [&[4]],
-            |r, q, [w]| Ok(r.w_bias(q, w)?.into()),
-        )?;
-        Ok(b)
-    }
-
-    /// The bias term Jdot @ theta_a_dot (2,): the acceleration of P when ddtheta_a = 0.
-    #[pyo3(signature = (theta_a, dtheta_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, assembly=-1)")]
-    fn jacobian_bias<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        dtheta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [b] = self.at_q(
-            py,
-            "FiveBar.jacobian_bias",
-            theta_a,
-            [("dtheta_a", dtheta_a)],
-            assembly,
-            [&[2]],
-            |r, q, [w]| r.jacobian_bias(q, w).map(xy),
-        )?;
-        Ok(b)
-    }
-
-    /// Motor torques for the given motion (closed-chain inverse dynamics).
-    #[pyo3(signature = (theta_a, dtheta_a, ddtheta_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, ddtheta_a, assembly=-1)")]
-    fn inverse_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        dtheta_a: Arg<'_, 'py>,
-        ddtheta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let more = [("dtheta_a", dtheta_a), ("ddtheta_a", ddtheta_a)];
-        let [t] = self.at_q(
-            py,
-            "FiveBar.inverse_dynamics",
-            theta_a,
-            more,
-            assembly,
-            [&[2]],
-            |r, q, [w, a]| r.inverse_dynamics(q, w, a).map(xy),
-        )?;
-        Ok(t)
-    }
-
-    /// Active accelerations under the given motor torques (closed-chain forward dynamics).
-    #[pyo3(signature = (theta_a, dtheta_a, tau_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, tau_a, assembly=-1)")]
-    fn forward_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        dtheta_a: Arg<'_, 'py>,
-        tau_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let more = [("dtheta_a", dtheta_a), ("tau_a", tau_a)];
-        let [a] = self.at_q(
-            py,
-            "FiveBar.forward_dynamics",
-            theta_a,
-            more,
-            assembly,
-            [&[2]],
-            |r, q, [w, t]| r.forward_dynamics(q, w, t).map(xy),
-        )?;
-        Ok(a)
-    }
-
-    /// The external force on P (N, world frame) from the motor torques and the motion:
-    /// J^-T (inverse_dynamics - tau_a).
-    #[pyo3(signature = (theta_a, dtheta_a, ddtheta_a, tau_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, ddtheta_a, tau_a, assembly=-1)")]
-    #[allow(clippy::too_many_arguments)]
-    fn estimate_force<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        dtheta_a: Arg<'_, 'py>,
-        ddtheta_a: Arg<'_, 'py>,
-        tau_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let more = [
-            ("dtheta_a", dtheta_a),
-            ("ddtheta_a", ddtheta_a),
-            ("tau_a", tau_a),
-        ];
-        let [f] = self.at_q(
-            py,
-            "FiveBar.estimate_force",
-            theta_a,
-            more,
-            assembly,
-            [&[2]],
-            |r, q, [w, a, t]| r.estimate_force(q, w, a, t).map(xy),
-        )?;
-        Ok(f)
-    }
-
     /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
     #[pyo3(signature = (theta_a, dtheta_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, assembly=-1)")]
     fn reduced_model<'py>(
@@ -640,30 +512,6 @@ PyFiveBar {
             Ok(xy(rig.friction(&w)))
         })?;
         Ok(f)
-    }
-
-    /// Singularity measures [type1_right |sin theta2|, type1_left |sin theta4|,
-    /// type2 |sin(phi4 - phi2)|] of the configuration at theta_a.
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn singularity<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [s] = self.at_q(
-            py,
-            "FiveBar.singularity",
-            theta_a,
-            [],
-            assembly,
-            [&[3]],
-            |_, q, []| {
-                let s = q.singularity();
-                Ok([s.type1_right, s.type1_left, s.type2])
-            },
-        )?;
-        Ok(s)
     }
 
     /// Singularity measures (as `singularity`) of the configuration that puts P at p in

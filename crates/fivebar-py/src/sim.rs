@@ -19,7 +19,7 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::convert::{integer, mode as parse_mode, mode_tuple, numbers};
 use crate::errors::{invalid, sim_error};
 use crate::rig::PyFiveBar;
-use crate::traj::{hash_floats, path_from_py, path_to_py};
+use crate::traj::{path_from_py, path_to_py};
 
 /// Gains of the joint-independent PD law in a scenario (both joints alike).
 #[pyclass(module = "fivebar._native", name = "PdGains", frozen)]
@@ -39,6 +39,7 @@ PyPdGains {
     /// Integral gain, N m/(rad s).
     ki -> f64 = |s| s.ki;
 }
+    hashable args "PdGains" |s, py| [kp = s.kp, kd = s.kd, ki = s.ki];
     #[new]
     #[pyo3(signature = (kp = None, kd = None, ki = None))]
     fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
@@ -60,19 +61,6 @@ PyPdGains {
             ki: self.ki,
         })
         .name()
-    }
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        (self.kp, self.kd, self.ki) == (other.kp, other.kd, other.ki)
-    }
-    fn __hash__(&self) -> u64 {
-        hash_floats(&[self.kp, self.kd, self.ki])
-    }
-    fn __repr__(&self) -> String {
-        format!("PdGains(kp={}, kd={}, ki={})", self.kp, self.kd, self.ki)
-    }
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f64, f64, f64)) {
-        let g = slf.get();
-        (slf.get_type().into_any(), (g.kp, g.kd, g.ki))
     }
 }
 
@@ -163,6 +151,7 @@ PyCtGains {
     /// "CT", "CT+I" or "Adaptive CT".
     name -> &'static str = |s| s.spec().name();
 }
+    hashable args "ComputedTorqueGains" |s, py| [natural_frequency = s.natural_frequency, damping = s.damping, law = s.law.key()];
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
     fn new(
@@ -198,29 +187,6 @@ PyCtGains {
             ));
         }
         Ok(g)
-    }
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.spec() == other.spec()
-    }
-    fn __hash__(&self) -> u64 {
-        hash_floats(&[self.natural_frequency, self.damping, self.law as u8 as f64])
-    }
-    fn __repr__(&self) -> String {
-        let law = match self.law {
-            CtLaw::Plain => String::new(),
-            other => format!(", law={:?}", other.key()),
-        };
-        format!(
-            "ComputedTorqueGains(natural_frequency={}, damping={}{law})",
-            self.natural_frequency, self.damping
-        )
-    }
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (f64, f64, &'static str)) {
-        let g = slf.get();
-        (
-            slf.get_type().into_any(),
-            (g.natural_frequency, g.damping, g.law.key()),
-        )
     }
 }
 

@@ -5,7 +5,7 @@ use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskPoint, TaskTraject
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
-use crate::convert::{Ctx, Input, mode as parse_mode, mode_tuple, numbers, run};
+use crate::convert::{Ctx, Input, mode as parse_mode, mode_tuple, numbers, run, tuple2};
 use crate::errors::{invalid, simple};
 use crate::rig::PyFiveBar;
 
@@ -112,6 +112,7 @@ PyCircle {
     /// Angular rate of the phase once ramped up, rad/s.
     rate -> f64 = |s| s.inner.rate();
 }
+    hashable args "Circle" |s, py| [center = tuple2(&s.inner.center), diameter = s.inner.diameter, speed = s.inner.speed, duration = s.inner.duration, start_phase = s.inner.start_phase, ramp = s.inner.ramp];
     #[new]
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = 0.5))]
     fn new(
@@ -146,48 +147,9 @@ PyCircle {
         sample_task(py, "Circle.sample", t, |t| self.inner.sample(t))
     }
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
 
-    fn __hash__(&self) -> u64 {
-        let c = &self.inner;
-        hash_floats(&[
-            c.center.x,
-            c.center.y,
-            c.diameter,
-            c.speed,
-            c.start_phase,
-            c.ramp,
-            c.duration,
-        ])
-    }
 
-    fn __repr__(&self) -> String {
-        let c = &self.inner;
-        format!(
-            "Circle(center=({}, {}), diameter={}, speed={}, duration={}, start_phase={}, ramp={})",
-            c.center.x, c.center.y, c.diameter, c.speed, c.duration, c.start_phase, c.ramp
-        )
-    }
 
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> (Bound<'py, PyAny>, ((f64, f64), f64, f64, f64, f64, f64)) {
-        let c = &slf.get().inner;
-        (
-            slf.get_type().into_any(),
-            (
-                (c.center.x, c.center.y),
-                c.diameter,
-                c.speed,
-                c.duration,
-                c.start_phase,
-                c.ramp,
-            ),
-        )
-    }
 }
 
 /// Hash of floats that agrees with their equality (-0.0 and 0.0 alike).
@@ -228,6 +190,7 @@ PyPointToPoint {
     /// Duration, ramps included, s.
     duration -> f64 = |s| s.inner.duration;
 }
+    hashable args "PointToPoint" |s, py| [start = tuple2(&s.inner.start), end = tuple2(&s.inner.end), duration = s.inner.duration];
     #[new]
     fn new(
         py: Python<'_>,
@@ -244,33 +207,9 @@ PyPointToPoint {
         sample_task(py, "PointToPoint.sample", t, |t| self.inner.sample(t))
     }
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
 
-    fn __hash__(&self) -> u64 {
-        let p = &self.inner;
-        hash_floats(&[p.start.x, p.start.y, p.end.x, p.end.y, p.duration])
-    }
 
-    fn __repr__(&self) -> String {
-        let p = &self.inner;
-        format!(
-            "PointToPoint(start=({}, {}), end=({}, {}), duration={})",
-            p.start.x, p.start.y, p.end.x, p.end.y, p.duration
-        )
-    }
 
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> (Bound<'py, PyAny>, ((f64, f64), (f64, f64), f64)) {
-        let p = &slf.get().inner;
-        (
-            slf.get_type().into_any(),
-            ((p.start.x, p.start.y), (p.end.x, p.end.y), p.duration),
-        )
-    }
 }
 
 /// A task path checked on a rig and turned into joint space for one working mode.
@@ -294,6 +233,7 @@ PyJointTrajectory {
     /// The check's time step, s.
     step -> f64 = |s| s.step;
 }
+    args "JointTrajectory" |s, py| [rig = s.rig(), path = path_to_py(*s.inner.path(), py)?, mode = s.mode(), margin = s.margin, step = s.step];
     #[new]
     #[pyo3(signature = (rig, path, mode = None, margin = 0.05, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
@@ -354,38 +294,6 @@ PyJointTrajectory {
         path_to_py(*self.inner.path(), py)
     }
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner && self.margin == other.margin && self.step == other.step
-    }
 
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let (r, l) = mode_tuple(self.inner.mode());
-        Ok(format!(
-            "JointTrajectory(<FiveBar>, {}, mode=({r}, {l}), margin={}, step={})",
-            path_to_py(*self.inner.path(), py)?.repr()?,
-            self.margin,
-            self.step
-        ))
-    }
 
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (PyFiveBar, Bound<'py, PyAny>, (i8, i8), f64, f64),
-    )> {
-        let py = slf.py();
-        let me = slf.get();
-        Ok((
-            slf.get_type().into_any(),
-            (
-                me.rig(),
-                path_to_py(*me.inner.path(), py)?,
-                me.mode(),
-                me.margin,
-                me.step,
-            ),
-        ))
-    }
 }

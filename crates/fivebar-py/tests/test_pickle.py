@@ -101,3 +101,35 @@ def test_sweep_over_processes():
         shares = list(pool.map(_workspace_share, rigs))
     assert shares == [_workspace_share(r) for r in rigs]
     assert shares[0] < shares[1] < shares[2]
+
+
+SETTINGS = ["circle", "line", "joint trajectory", "pd", "computed torque", "encoder",
+            "pd gains", "ct gains"]
+
+
+@pytest.mark.parametrize("name", SETTINGS)
+def test_the_repr_is_the_constructor_call_that_rebuilds_the_object(name):
+    obj = objects()[name]
+    back = eval(repr(obj), vars(fivebar))
+    assert type(back) is type(obj) and back == obj
+    assert obj != object() and not (obj == "settings")
+    if type(obj).__hash__ is not None:
+        assert hash(back) == hash(obj)
+
+
+def test_settings_differing_in_one_argument_differ():
+    circle = objects()["circle"]
+    assert circle != circle.__class__(circle.center, circle.diameter, circle.speed, 2.0,
+                                      start_phase=circle.start_phase, ramp=circle.ramp)
+    assert fivebar.PdGains(200.0, 2.0, 1.0) != fivebar.PdGains(200.0, 2.0, 1.5)
+    assert fivebar.ComputedTorqueGains(60.0, 0.9) != fivebar.ComputedTorqueGains(
+        60.0, 0.9, law="integral")
+    assert fivebar.Encoder(4096) != fivebar.Encoder(4095)
+    assert len({fivebar.Encoder(4096), fivebar.Encoder(4096), fivebar.Encoder(1000)}) == 2
+    # Controllers with state compare by their settings only, and are not hashable.
+    pd = objects()["pd"]
+    with pytest.raises(TypeError):
+        hash(pd)
+    stepped = objects()["pd"]
+    stepped.step((0.1, 0.2), (0.0, 0.0), (0.0, 0.0))
+    assert stepped == pd

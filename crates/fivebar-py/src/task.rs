@@ -81,6 +81,7 @@ PyImpedance {
     /// The singularity guard.
     guard -> f64 = |s| s.inner.guard();
 }
+    args "Impedance" |s, py| [model = s.model(), stiffness = rows(s.inner.stiffness()), damping = rows(s.inner.damping()), limit = s.limit(), assembly = s.assembly(), compensate = s.compensation(), guard = s.guard()];
     #[new]
     #[pyo3(signature = (model, stiffness, damping, limit = None, assembly = None, compensate = None, guard = None),
         text_signature = "(model, stiffness, damping, limit=1.0, assembly=-1, compensate=True, guard=None)")]
@@ -167,42 +168,6 @@ PyImpedance {
         matrix_array(py, self.inner.damping())
     }
 
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Impedance(<model>, stiffness={:?}, damping={:?}, limit={:?}, assembly={}, \
-             compensate={:?}, guard={})",
-            rows(self.inner.stiffness()),
-            rows(self.inner.damping()),
-            self.limit(),
-            self.assembly(),
-            self.compensation(),
-            self.guard()
-        )
-    }
 
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> (
-        Bound<'py, PyAny>,
-        (PyFiveBar, Rows2, Rows2, (f64, f64), i8, &'static str, f64),
-    ) {
-        let me = slf.borrow();
-        (
-            slf.get_type().into_any(),
-            (
-                me.model(),
-                rows(me.inner.stiffness()),
-                rows(me.inner.damping()),
-                me.limit(),
-                me.assembly(),
-                me.compensation(),
-                me.guard(),
-            ),
-        )
-    }
 }

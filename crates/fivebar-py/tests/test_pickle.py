@@ -104,7 +104,7 @@ def test_sweep_over_processes():
 
 
 SETTINGS = ["circle", "line", "joint trajectory", "pd", "computed torque", "encoder",
-            "pd gains", "ct gains"]
+            "pd gains", "ct gains", "impedance"]
 
 
 @pytest.mark.parametrize("name", SETTINGS)

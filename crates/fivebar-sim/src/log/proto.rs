@@ -113,6 +113,10 @@ impl Message for Record {
                 }
                 Ok(())
             }
+            // The count field of a column stored otherwise: a newer writer's, skipped as
+            // protobuf readers skip unknown fields (read as the column's own, a varint
+            // would fail as a float or read as a flag).
+            _ if counted => skip_field(wire_type, tag, buf, ctx),
             // The time was a double up to format 3, the readings up to format 4; a reading
             // off the encoder's grid still is one.
             (Stored::F64 | Stored::LogTime | Stored::Counts, FieldMut::F64(x)) => {
@@ -154,4 +158,44 @@ pub fn as_logged(s: &Sample) -> Sample {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A count field (number 1001 + i) for a float column and for a flag column, as a newer
+    /// writer might add: the message reads as it does without them.
+    #[test]
+    fn count_fields_of_columns_stored_otherwise_are_skipped() {
+        let index = |name: &str| COLUMNS.iter().position(|c| c.name == name).unwrap();
+        let (float, flag) = (index("tau1"), index("degraded"));
+        assert_eq!(COLUMNS[float].stored, Stored::F32);
+        assert_eq!(COLUMNS[flag].stored, Stored::Bool);
+        let sample = Sample {
+            tau1: 0.25,
+            p_x: -0.125,
+            degraded: false,
+            ..Sample::default()
+        };
+        let mut plain = Vec::new();
+        Record {
+            sample,
+            encoder: None,
+            uncounted: false,
+        }
+        .append_to(&mut plain);
+        let mut extended = plain.clone();
+        // Varints of 1, which the columns' own decoders would take as a flag or refuse as a
+        // float's wire type.
+        sint64::encode(count_field_number(float), &-1, &mut extended);
+        sint64::encode(count_field_number(flag), &-1, &mut extended);
+        let read = |bytes: &[u8]| {
+            let mut r = Record::default();
+            r.merge(bytes).map(|()| r.sample)
+        };
+        let expected = read(&plain).unwrap();
+        assert_eq!(expected.tau1, 0.25);
+        assert_eq!(read(&extended).unwrap(), expected);
+    }
 }

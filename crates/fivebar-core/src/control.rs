@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{angles2, c, check_param, finite2, to_f64, wrap_angle};
+use crate::util::{angles2, c, check_param, finite2, nonnegative, to_f64, wrap_angle};
 use crate::{Assembly, Error, FiveBar, JointPoint};
 
 /// Measured state of the active joints.
@@ -97,16 +97,8 @@ pub(crate) fn check_gains<T: RealField + Copy>(
     name: &'static str,
     g: &Vector2<T>,
 ) -> Result<(), Error> {
-    for v in [g.x, g.y] {
-        if !(v.is_finite() && v >= T::zero()) {
-            return Err(Error::InvalidParameter {
-                name,
-                expected: "a finite value >= 0",
-                value: to_f64(v),
-            });
-        }
-    }
-    Ok(())
+    nonnegative(name, g.x)?;
+    nonnegative(name, g.y).map(drop)
 }
 
 /// Position error `θ_d - θ`, wrapped so that a desired angle across ±π is not a full turn.
@@ -240,14 +232,8 @@ impl<T: RealField + Copy> ComputedTorque<T> {
     ) -> Result<Self, Error> {
         let wn = natural_frequency;
         // Checked themselves: a negative ωn with a negative ζ gives valid-looking gains.
-        for (name, v) in [("natural_frequency", wn), ("damping", damping)] {
-            check_param(
-                name,
-                "a finite value >= 0",
-                v,
-                v.is_finite() && v >= T::zero(),
-            )?;
-        }
+        nonnegative("natural_frequency", wn)?;
+        nonnegative("damping", damping)?;
         Self::with_gains(
             model,
             assembly,

@@ -130,7 +130,7 @@ pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
 };
-pub use util::{MAX_CHECK_STEPS, try_wrap_angle, wrap_angle, wrap_limit};
+pub use util::{MAX_CHECK_STEPS, nonnegative, try_wrap_angle, wrap_angle, wrap_limit};
 
 /// The nalgebra this crate is built on, re-exported so users match its version.
 pub use nalgebra;

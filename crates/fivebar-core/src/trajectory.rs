@@ -4,7 +4,8 @@ use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
 use crate::util::{
-    c, check_param, check_steps, finite_param, finite_result, finite2, perp, to_f64, unit,
+    c, check_param, check_steps, finite_param, finite_result, finite2, nonnegative, perp, positive,
+    to_f64, unit,
 };
 use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
 
@@ -114,39 +115,19 @@ impl<T: RealField + Copy> Circle<T> {
 
     /// `self` if its fields make a circle (the checks of [`Circle::new`]).
     pub fn checked(self) -> Result<Self, Error> {
-        let positive = "a finite value > 0";
         finite_param("center", self.center)?;
-        check_param(
-            "diameter",
-            positive,
-            self.diameter,
-            self.diameter.is_finite() && self.diameter > T::zero(),
-        )?;
+        positive("diameter", self.diameter)?;
         check_param(
             "speed",
             "a finite value",
             self.speed,
             self.speed.is_finite(),
         )?;
-        check_param(
-            "duration",
-            positive,
-            self.duration,
-            self.duration.is_finite() && self.duration > T::zero(),
-        )?;
+        positive("duration", self.duration)?;
         let phase = self.start_phase;
-        check_param(
-            "start_phase",
-            crate::util::WRAP_EXPECTED,
-            phase,
-            phase.abs() <= crate::wrap_limit::<T>(),
-        )?;
-        check_param(
-            "ramp",
-            "a finite value >= 0",
-            self.ramp,
-            self.ramp.is_finite() && self.ramp >= T::zero(),
-        )?;
+        let in_limit = phase.abs() <= crate::wrap_limit::<T>();
+        check_param("start_phase", crate::util::WRAP_EXPECTED, phase, in_limit)?;
+        nonnegative("ramp", self.ramp)?;
         Ok(self)
     }
 
@@ -233,13 +214,7 @@ impl<T: RealField + Copy> PointToPoint<T> {
     pub fn checked(self) -> Result<Self, Error> {
         finite_param("start", self.start)?;
         finite_param("end", self.end)?;
-        let d = self.duration;
-        check_param(
-            "duration",
-            "a finite value > 0",
-            d,
-            d.is_finite() && d > T::zero(),
-        )?;
+        positive("duration", self.duration)?;
         Ok(self)
     }
 }
@@ -349,21 +324,8 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
         margin: T,
         step: T,
     ) -> Result<Self, Error> {
-        let dur = path.duration();
-        if !(dur.is_finite() && dur > T::zero()) {
-            return Err(Error::InvalidParameter {
-                name: "duration",
-                expected: "a finite value > 0",
-                value: to_f64(dur),
-            });
-        }
-        if !(step.is_finite() && step > T::zero()) {
-            return Err(Error::InvalidParameter {
-                name: "step",
-                expected: "a finite value > 0",
-                value: to_f64(step),
-            });
-        }
+        let dur = positive("duration", path.duration())?;
+        positive("step", step)?;
         check_steps(dur, step)?;
         let in_range = margin.is_finite() && margin >= T::zero() && margin < T::one();
         let margin =

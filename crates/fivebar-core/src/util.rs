@@ -150,6 +150,27 @@ pub(crate) fn check_param<T: RealField + Copy>(
     }
 }
 
+/// `Ok(v)` for a finite `v > 0`, else [`Error::InvalidParameter`] for `name`.
+pub(crate) fn positive<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+    check_param(
+        name,
+        "a finite value > 0",
+        v,
+        v.is_finite() && v > T::zero(),
+    )
+}
+
+/// `Ok(v)` for a finite `v >= 0`, else [`Error::InvalidParameter`] for `name`: the check of
+/// every gain of the crate's laws (and of the simulator's gain settings).
+pub fn nonnegative<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+    check_param(
+        name,
+        "a finite value >= 0",
+        v,
+        v.is_finite() && v >= T::zero(),
+    )
+}
+
 /// `Ok(v)` when both components of `v` are finite, else [`Error::InvalidParameter`]
 /// for `name` (a parameter; [`finite2`] is for inputs).
 pub(crate) fn finite_param<T: RealField + Copy>(
@@ -158,7 +179,11 @@ pub(crate) fn finite_param<T: RealField + Copy>(
 ) -> Result<Vector2<T>, Error> {
     let bad = [v.x, v.y].into_iter().find(|x| !x.is_finite());
     match bad {
-        Some(x) => check_param(name, "a pair of finite values", x, false).map(|_| v),
+        Some(x) => Err(Error::InvalidParameter {
+            name,
+            expected: "a pair of finite values",
+            value: to_f64(x),
+        }),
         None => Ok(v),
     }
 }

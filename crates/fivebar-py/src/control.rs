@@ -151,7 +151,13 @@ PyPd {
     /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
 }
-    args "Pd" |s, py| [kp = tuple2(&s.inner.kp), kd = tuple2(&s.inner.kd), ki = tuple2(&s.inner.ki), limit = tuple2(&s.inner.limit), dt = s.inner.dt];
+    args "Pd" |s, py| [
+        kp = tuple2(&s.inner.kp),
+        kd = tuple2(&s.inner.kd),
+        ki = tuple2(&s.inner.ki),
+        limit = tuple2(&s.inner.limit),
+        dt = s.inner.dt,
+    ];
     controller "Pd.step", "One control step from the measured state to saturated torques.", "Clears the integrator.";
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
@@ -171,11 +177,6 @@ PyPd {
         .map(|inner| Self { inner })
         .map_err(|e| simple(py, e, "Pd"))
     }
-
-
-
-
-
 }
 
 /// The paper's computed-torque law through W.
@@ -197,7 +198,14 @@ PyComputedTorque {
     /// Singularity measure below which the law degrades.
     guard -> f64 = |s| s.inner.guard;
 }
-    args "ComputedTorque" |s, py| [model = s.model(), kp = s.kp(), kd = s.kd(), limit = s.limit(), assembly = s.assembly(), guard = s.guard()];
+    args "ComputedTorque" |s, py| [
+        model = s.model(),
+        kp = s.kp(),
+        kd = s.kd(),
+        limit = s.limit(),
+        assembly = s.assembly(),
+        guard = s.guard(),
+    ];
     controller "ComputedTorque.step", "One control step from the measured state to saturated torques.", "Clears internal state (the law has none; kept for symmetry with Pd).";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
@@ -251,10 +259,6 @@ PyComputedTorque {
             inner: self.inner.model,
         }
     }
-
-
-
-
 }
 
 /// An incremental encoder: angles quantized to counts.
@@ -285,7 +289,6 @@ PyEncoder {
             .map(|inner| Self { inner })
             .map_err(|e| simple(py, e, f))
     }
-
 
     /// The count(s) an angle (or array of angles) reads as.
     fn counts<'py>(
@@ -326,7 +329,6 @@ PyEncoder {
         })?;
         item_if(out, !v[0].is_batch())
     }
-
 }
 
 /// An alpha-beta-gamma tracking observer: angle and rate from quantized angles.
@@ -446,7 +448,6 @@ PyAdaptiveComputedTorque {
         .map(|inner| Self { inner })
         .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
     }
-
 
     /// The current estimate of the K base parameters.
     #[getter]

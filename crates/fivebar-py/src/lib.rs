@@ -8,8 +8,8 @@
 #[macro_export]
 macro_rules! pymethods_with_getters {
     // An object of settings, rebuilt from its constructor's arguments: `args "Name" |s, py|
-    // [k = expr, ...];` lists them in the constructor's order, and pickling, equality, the repr
-    // (`Name(k=..., ...)`) and, with `hashable`, the hash all come from that one list.
+    // [k = expr, ...];` lists them in the constructor's order, and pickling, equality, the
+    // repr (`Name(k=..., ...)`) and, with `hashable`, the hash all come from that one list.
     ($ty:ident { $($getters:tt)* } hashable $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
         $ty { $($getters)* } $($rest)*
@@ -18,11 +18,15 @@ macro_rules! pymethods_with_getters {
             }
         }
     };
-    ($ty:ident { $($getters:tt)* } args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
+    ($ty:ident { $($getters:tt)* }
+        args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
         $($rest:tt)*) => {
         impl $ty {
             /// The constructor's arguments that rebuild this object, in order.
-            fn ctor_args<'py>(&self, $py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+            fn ctor_args<'py>(
+                &self,
+                $py: Python<'py>,
+            ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
                 use pyo3::IntoPyObjectExt;
                 let $s = self;
                 pyo3::types::PyTuple::new($py, [$(($v).into_bound_py_any($py)?),+])

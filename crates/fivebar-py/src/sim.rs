@@ -151,7 +151,11 @@ PyCtGains {
     /// "CT", "CT+I" or "Adaptive CT".
     name -> &'static str = |s| s.spec().name();
 }
-    hashable args "ComputedTorqueGains" |s, py| [natural_frequency = s.natural_frequency, damping = s.damping, law = s.law.key()];
+    hashable args "ComputedTorqueGains" |s, py| [
+        natural_frequency = s.natural_frequency,
+        damping = s.damping,
+        law = s.law.key(),
+    ];
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
     fn new(

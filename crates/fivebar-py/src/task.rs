@@ -81,7 +81,15 @@ PyImpedance {
     /// The singularity guard.
     guard -> f64 = |s| s.inner.guard();
 }
-    args "Impedance" |s, py| [model = s.model(), stiffness = rows(s.inner.stiffness()), damping = rows(s.inner.damping()), limit = s.limit(), assembly = s.assembly(), compensate = s.compensation(), guard = s.guard()];
+    args "Impedance" |s, py| [
+        model = s.model(),
+        stiffness = rows(s.inner.stiffness()),
+        damping = rows(s.inner.damping()),
+        limit = s.limit(),
+        assembly = s.assembly(),
+        compensate = s.compensation(),
+        guard = s.guard(),
+    ];
     #[new]
     #[pyo3(signature = (model, stiffness, damping, limit = None, assembly = None, compensate = None, guard = None),
         text_signature = "(model, stiffness, damping, limit=1.0, assembly=-1, compensate=True, guard=None)")]
@@ -167,7 +175,4 @@ PyImpedance {
     fn damping<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix_array(py, self.inner.damping())
     }
-
-
-
 }

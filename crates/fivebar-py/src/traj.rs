@@ -112,7 +112,14 @@ PyCircle {
     /// Angular rate of the phase once ramped up, rad/s.
     rate -> f64 = |s| s.inner.rate();
 }
-    hashable args "Circle" |s, py| [center = tuple2(&s.inner.center), diameter = s.inner.diameter, speed = s.inner.speed, duration = s.inner.duration, start_phase = s.inner.start_phase, ramp = s.inner.ramp];
+    hashable args "Circle" |s, py| [
+        center = tuple2(&s.inner.center),
+        diameter = s.inner.diameter,
+        speed = s.inner.speed,
+        duration = s.inner.duration,
+        start_phase = s.inner.start_phase,
+        ramp = s.inner.ramp,
+    ];
     #[new]
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = 0.5))]
     fn new(
@@ -141,15 +148,10 @@ PyCircle {
             .map_err(|e| simple(py, e, "Circle.paper"))
     }
 
-
     /// Position, velocity and acceleration of P at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "Circle.sample", t, |t| self.inner.sample(t))
     }
-
-
-
-
 }
 
 /// Hash of floats that agrees with their equality (-0.0 and 0.0 alike).
@@ -190,7 +192,11 @@ PyPointToPoint {
     /// Duration, ramps included, s.
     duration -> f64 = |s| s.inner.duration;
 }
-    hashable args "PointToPoint" |s, py| [start = tuple2(&s.inner.start), end = tuple2(&s.inner.end), duration = s.inner.duration];
+    hashable args "PointToPoint" |s, py| [
+        start = tuple2(&s.inner.start),
+        end = tuple2(&s.inner.end),
+        duration = s.inner.duration,
+    ];
     #[new]
     fn new(
         py: Python<'_>,
@@ -201,15 +207,10 @@ PyPointToPoint {
         point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
     }
 
-
     /// Position, velocity and acceleration of P at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "PointToPoint.sample", t, |t| self.inner.sample(t))
     }
-
-
-
-
 }
 
 /// A task path checked on a rig and turned into joint space for one working mode.
@@ -233,7 +234,13 @@ PyJointTrajectory {
     /// The check's time step, s.
     step -> f64 = |s| s.step;
 }
-    args "JointTrajectory" |s, py| [rig = s.rig(), path = path_to_py(*s.inner.path(), py)?, mode = s.mode(), margin = s.margin, step = s.step];
+    args "JointTrajectory" |s, py| [
+        rig = s.rig(),
+        path = path_to_py(*s.inner.path(), py)?,
+        mode = s.mode(),
+        margin = s.margin,
+        step = s.step,
+    ];
     #[new]
     #[pyo3(signature = (rig, path, mode = None, margin = 0.05, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
@@ -293,7 +300,4 @@ PyJointTrajectory {
     fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         path_to_py(*self.inner.path(), py)
     }
-
-
-
 }

@@ -49,26 +49,18 @@ pub struct PdGains {
     pub ki: f64,
 }
 
-/// `Ok(())` when every named gain is finite and >= 0 (the gains' constructors' check).
-fn check_gains(gains: &[(&'static str, f64)]) -> Result<(), fivebar_core::Error> {
-    match gains.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
-        Some(&(name, value)) => Err(fivebar_core::Error::InvalidParameter {
-            name,
-            expected: "a finite value >= 0",
-            value,
-        }),
-        None => Ok(()),
-    }
-}
-
 impl PdGains {
     /// Checked gains.
     ///
     /// Errors: [`fivebar_core::Error::InvalidParameter`] for a gain that is not finite and
     /// >= 0.
     pub fn new(kp: f64, kd: f64, ki: f64) -> Result<Self, fivebar_core::Error> {
-        check_gains(&[("kp", kp), ("kd", kd), ("ki", ki)])?;
-        Ok(Self { kp, kd, ki })
+        let nonnegative = fivebar_core::nonnegative::<f64>;
+        Ok(Self {
+            kp: nonnegative("kp", kp)?,
+            kd: nonnegative("kd", kd)?,
+            ki: nonnegative("ki", ki)?,
+        })
     }
 
     /// PD as tuned on the default rig's plant for the paper's circle (crate docs, "Gains"):
@@ -104,10 +96,8 @@ impl CtGains {
     /// Errors: [`fivebar_core::Error::InvalidParameter`] for a natural frequency or damping
     /// that is not finite and >= 0, or one whose `Kp` or `Kd` overflows.
     pub fn new(natural_frequency: f64, damping: f64) -> Result<Self, fivebar_core::Error> {
-        check_gains(&[
-            ("natural_frequency", natural_frequency),
-            ("damping", damping),
-        ])?;
+        fivebar_core::nonnegative("natural_frequency", natural_frequency)?;
+        fivebar_core::nonnegative("damping", damping)?;
         let g = Self {
             natural_frequency,
             damping,

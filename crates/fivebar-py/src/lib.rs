@@ -146,6 +146,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyCtGains>()?;
     m.add_function(wrap_pyfunction!(sim::_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_as_logged, m)?)?;
     m.add("SERIES_COLUMNS", sim::series_columns(m.py())?)?;
     m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;

@@ -674,7 +674,9 @@ fn series_dict(py: Python<'_>, series: Series) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// The record's columns as (name, unit, doc, dtype) tuples.
+/// The record's columns as (name, unit, doc, dtype, stored, resolution) tuples: `stored`
+/// says how the log holds a column (`float64`, `counts` or `bool`), `resolution` the step a
+/// value column is rounded to there (None: exactly).
 pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
     let rows = COLUMNS.iter().map(|c| {
         let dtype = match c.kind {
@@ -682,14 +684,31 @@ pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
             Kind::Bool => "bool",
         };
         let stored = match c.stored {
-            Stored::F64 | Stored::LogTime => "float64",
+            Stored::F64 | Stored::LogTime | Stored::Rounded { .. } => "float64",
             Stored::Counts => "counts",
-            Stored::F32 => "float32",
             Stored::Bool => "bool",
         };
-        (c.name, c.unit, c.doc, dtype, stored)
+        (c.name, c.unit, c.doc, dtype, stored, c.stored.resolution())
     });
     PyTuple::new(py, rows)
+}
+
+/// Record column `name`'s values as its log stores them (`fivebar_sim::log::as_logged`).
+#[pyfunction]
+pub(crate) fn _as_logged<'py>(
+    py: Python<'py>,
+    name: &str,
+    values: numpy::PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let c = COLUMNS
+        .iter()
+        .find(|c| c.name == name)
+        .ok_or_else(|| PyValueError::new_err(format!("no record column {name:?}")))?;
+    let stored = c.stored;
+    Ok(values
+        .as_array()
+        .mapv(|x| stored.logged(x))
+        .into_pyarray(py))
 }
 
 /// Reads a run's MCAP log with the simulator's reader (the GIL released):

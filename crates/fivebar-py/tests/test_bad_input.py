@@ -371,6 +371,7 @@ EXCUSED = {
     "Series.names": NO_NUMBERS,
     "Series.columns": NO_NUMBERS,
     "Series.logged_dtypes": NO_NUMBERS,
+    "Series.logged_resolutions": NO_NUMBERS,
     "Series.as_logged": NO_NUMBERS,
     "Series.as_dict": NO_NUMBERS,
     "Series.equals": NO_NUMBERS + " (another Series)",

@@ -5,6 +5,7 @@ run's series as the log stores it, every scene message valid against Foxglove's 
 Schema (jsonschema), and damage reported as damage."""
 
 import json
+import pathlib
 
 import jsonschema
 import numpy as np
@@ -47,8 +48,8 @@ def test_official_reader_validates_crcs_and_counts(run):
 
 def test_the_record_decodes_with_the_official_protobuf_support(run):
     """Every record message, decoded from the log's own descriptor, holds every column at
-    its tick: the encoder readings exactly, other floats as float32, flags as they were; the
-    time is the message's log time, to the nanosecond."""
+    its tick: the encoder readings exactly, other values to their columns' steps, flags as
+    they were; the time is the message's log time, to the nanosecond."""
     rows = []
     log_times = []
     with open(run.log, "rb") as f:
@@ -69,6 +70,8 @@ def test_the_record_decodes_with_the_official_protobuf_support(run):
     assert fields == expected
     assert sum(s == "counts" for s in stored.values()) == 2
     logged = run.series.as_logged()
+    steps = fivebar.Series.logged_resolutions()
+    assert set(steps) == {n for n, _, _, d in fivebar.Series.columns() if d == "float64" and stored[n] == "float64"} - {"t"}
     # The encoder's count, in rad, from the run's own metadata.
     with open(run.log, "rb") as f:
         metadata = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
@@ -90,29 +93,59 @@ def test_the_record_decodes_with_the_official_protobuf_support(run):
             column = counts * step
             np.testing.assert_array_equal(column, ours, err_msg=name)
         elif dtype == "float64":
-            assert field.type == field.TYPE_FLOAT, name
-            # Rounded to float32 (numpy's own rounding as the reference), and so within half
-            # a float32 ulp of the series.
-            np.testing.assert_array_equal(column, ours.astype(np.float32).astype(np.float64), err_msg=name)
-            np.testing.assert_allclose(column, ours, rtol=2**-24, atol=0, err_msg=name)
+            assert field.type == field.TYPE_DOUBLE, name
+            # Rounded to the nearest multiple of the column's step (numpy's own rounding,
+            # halves to even, as the reference), and so within half a step of the series.
+            q = steps[name]
+            assert q == 2.0 ** np.round(np.log2(q)), name
+            np.testing.assert_array_equal(column, np.round(ours / q) * q, err_msg=name)
+            assert (np.abs(column - ours) <= 0.5 * q).all(), name
         else:
             assert field.type == field.TYPE_BOOL, name
             np.testing.assert_array_equal(column, ours, err_msg=name)
         np.testing.assert_array_equal(column, getattr(logged, name), err_msg=name)
 
 
+#: Foxglove's own schema of the scene, as published (with its descriptions).
+FOXGLOVE_SCENE_SCHEMA = (
+    pathlib.Path(__file__).resolve().parents[2] / "fivebar-sim" / "schemas" / "foxglove.SceneUpdate.json"
+)
+
+
+def without_descriptions(schema):
+    """A JSON Schema with its ``description`` annotations removed (a property of that name
+    kept)."""
+    if isinstance(schema, list):
+        return [without_descriptions(x) for x in schema]
+    if not isinstance(schema, dict):
+        return schema
+    out = {}
+    for key, value in schema.items():
+        if key == "description" and isinstance(value, str):
+            continue
+        if key == "properties" and isinstance(value, dict):
+            out[key] = {name: without_descriptions(v) for name, v in value.items()}
+        else:
+            out[key] = without_descriptions(value)
+    return out
+
+
 def test_every_scene_message_matches_foxglove_schema(run):
+    """The file's copy of the scene's schema is Foxglove's own without its descriptions,
+    and every scene message validates against Foxglove's own, descriptions and all."""
+    official = json.loads(FOXGLOVE_SCENE_SCHEMA.read_text())
+    cls = jsonschema.validators.validator_for(official)
+    cls.check_schema(official)
+    validator = cls(official)
     with open(run.log, "rb") as f:
         reader = make_reader(f, validate_crcs=True)
-        validator = None
         n = 0
         for schema, channel, message in reader.iter_messages(topics=["/scene"]):
-            if validator is None:
+            if n == 0:
                 doc = json.loads(schema.data)
                 assert doc["title"] == schema.name == "foxglove.SceneUpdate"
-                cls = jsonschema.validators.validator_for(doc)
-                cls.check_schema(doc)
-                validator = cls(doc)
+                assert doc == without_descriptions(official)
+                assert "description" in json.dumps(official) and "description" not in schema.data.decode()
             validator.validate(json.loads(message.data))
             n += 1
     assert n > 0

@@ -66,7 +66,7 @@ def test_read_run_equals_the_returned_series(logged, short_pd):
     steps = short_pd.steps
     every = round(short_pd.control_rate / short_pd.scene_rate)
     assert log.message_counts == {"/record": steps, "/scene": (steps - 1) // every + 1}
-    assert log.format == 5
+    assert log.format == 6
     assert log.scenario["controller"]["kind"] == "pd"
     assert log.scenario["controller"]["kp"] == short_pd.controller.kp
     assert log.scenario["control_rate"] == short_pd.control_rate

@@ -25,13 +25,20 @@ pub enum Stored {
     /// Exactly, as the encoder's whole count (a protobuf `sint64` field of its own, named
     /// `<column>_count`), the angle being `count * 2 pi / encoder_counts` with the run's
     /// `encoder_counts` (in the log's metadata): the encoder readings, which identification
-    /// differentiates (f32 would add 1/1600 of a count of noise to them). A reading off the
-    /// encoder's grid (a fault's NaN, a run without an encoder) is stored as a double in the
-    /// column's own field. A count takes 2 to 4 bytes where a double takes 8.
+    /// differentiates. A reading off the encoder's grid (a fault's NaN, a run without an
+    /// encoder) is stored as a double in the column's own field. A count takes 2 to 4 bytes
+    /// where a double takes 8.
     Counts,
-    /// As a single-precision float (7 significant digits): every other value. The plant is
-    /// itself single precision, so its states lose nothing; the log is half the size.
-    F32,
+    /// As a double rounded to the nearest multiple of `2^exp2` (ties to even; see
+    /// [`Stored::logged`]): every other value, each to a resolution far finer than the rig
+    /// can tell apart (the constants below say what each is). A power of two keeps the
+    /// rounding exact in binary and leaves the double's low bytes zero, which zstd finds:
+    /// the record takes a third less than as float32, which logs up to format 5 used (and
+    /// which still read, a float field being taken as its value).
+    Rounded {
+        /// The resolution's exponent: the step is `2^exp2`.
+        exp2: i8,
+    },
     /// As a flag.
     Bool,
     /// Not in the message: the message's MCAP log time (ns) carries it. The reader gives
@@ -40,6 +47,47 @@ pub enum Stored {
     /// its times to the nanosecond). Only the time is stored so (log format 4 on).
     LogTime,
 }
+
+impl Stored {
+    /// The step a [`Stored::Rounded`] column is stored to.
+    pub fn resolution(self) -> Option<f64> {
+        match self {
+            Self::Rounded { exp2 } => Some(2f64.powi(exp2.into())),
+            _ => None,
+        }
+    }
+
+    /// `x` as the log stores it (and the reader gives it back): rounded for a
+    /// [`Stored::Rounded`] column, else unchanged. A value too large to round (past
+    /// `2^exp2 * f64::MAX`) is kept; so are NaN and the infinities.
+    pub fn logged(self, x: f64) -> f64 {
+        match self.resolution() {
+            // The step is a power of two: the division and product are exact.
+            Some(q) if (x / q).is_finite() => (x / q).round_ties_even() * q,
+            _ => x,
+        }
+    }
+}
+
+// The resolutions of the rounded columns, each against what the rig resolves.
+/// Angles: 2^-20 rad (0.95 µrad), 1/200 of a 32,000-count encoder's count.
+const ANGLE: Stored = Stored::Rounded { exp2: -20 };
+/// Rates: 2^-12 rad/s (0.24 mrad/s), 1/320 of one count a tick at 400 Hz.
+const RATE: Stored = Stored::Rounded { exp2: -12 };
+/// Torques: 2^-18 N m (3.8 µN m), 1/262,144 of the paper's 1 N m motors.
+const TORQUE: Stored = Stored::Rounded { exp2: -18 };
+/// Positions of P: 2^-24 m (60 nm), 1/150 of the circle's tracking error under computed
+/// torque.
+const POSITION: Stored = Stored::Rounded { exp2: -24 };
+/// The tracking error and the loop gap: 2^-30 m (0.93 nm).
+const SMALL_LENGTH: Stored = Stored::Rounded { exp2: -30 };
+/// Forces at P: 2^-10 N (0.98 mN).
+const FORCE: Stored = Stored::Rounded { exp2: -10 };
+/// Whole-number codes: exactly.
+const CODE: Stored = Stored::Rounded { exp2: 0 };
+const COUNTS: Stored = Stored::Counts;
+const FLAG: Stored = Stored::Bool;
+const LOG_TIME: Stored = Stored::LogTime;
 
 /// One column of the record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -131,38 +179,8 @@ impl KindOf for bool {
     const KIND: Kind = Kind::Bool;
 }
 
-trait StoredAs {
-    const STORED: Stored;
-}
-
-impl StoredAs for f64 {
-    const STORED: Stored = Stored::F64;
-}
-
-impl StoredAs for f32 {
-    const STORED: Stored = Stored::F32;
-}
-
-impl StoredAs for bool {
-    const STORED: Stored = Stored::Bool;
-}
-
-/// The storage of a column carried by the message's log time ([`Stored::LogTime`]).
-struct LogTime;
-
-/// The storage of an encoder reading ([`Stored::Counts`]).
-struct Counts;
-
-impl StoredAs for Counts {
-    const STORED: Stored = Stored::Counts;
-}
-
-impl StoredAs for LogTime {
-    const STORED: Stored = Stored::LogTime;
-}
-
 macro_rules! record {
-    ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty => $store:ty, $unit:literal; )+) => {
+    ($( $(#[doc = $doc:literal])+ $name:ident: $ty:ty => $store:expr, $unit:literal; )+) => {
         /// One control tick's record, taken at the tick (before its torque is applied).
         /// Angles in rad, rates in rad/s, torques in N m, positions in m, forces in N; joints
         /// numbered as in the paper (1 and 3 active, 2 and 4 passive). A column missing from
@@ -215,7 +233,7 @@ macro_rules! record {
                 unit: $unit,
                 doc: concat!($($doc),+).trim_ascii(),
                 kind: <$ty as KindOf>::KIND,
-                stored: <$store as StoredAs>::STORED,
+                stored: $store,
             }, )+
         ];
     };
@@ -223,78 +241,78 @@ macro_rules! record {
 
 record! {
     /// Simulated time, s.
-    t: f64 => LogTime, "s";
+    t: f64 => LOG_TIME, "s";
     /// θ1 (active, at A), unwrapped.
-    theta1: f64 => f32, "rad";
+    theta1: f64 => ANGLE, "rad";
     /// θ3 (active, at C), unwrapped.
-    theta3: f64 => f32, "rad";
+    theta3: f64 => ANGLE, "rad";
     /// θ2 (passive, link 2 relative to link 1), wrapped to (-π, π].
-    theta2: f64 => f32, "rad";
+    theta2: f64 => ANGLE, "rad";
     /// θ4 (passive, link 4 relative to link 3), wrapped to (-π, π].
-    theta4: f64 => f32, "rad";
+    theta4: f64 => ANGLE, "rad";
     /// θ1 as the controller read it (the encoder's reading: quantized, less its zero offset).
-    theta1_meas: f64 => Counts, "rad";
+    theta1_meas: f64 => COUNTS, "rad";
     /// θ3 as the controller read it.
-    theta3_meas: f64 => Counts, "rad";
+    theta3_meas: f64 => COUNTS, "rad";
     /// True θ̇1.
-    omega1: f64 => f32, "rad/s";
+    omega1: f64 => RATE, "rad/s";
     /// True θ̇3.
-    omega3: f64 => f32, "rad/s";
+    omega3: f64 => RATE, "rad/s";
     /// θ̇1 as the controller estimated it.
-    omega1_est: f64 => f32, "rad/s";
+    omega1_est: f64 => RATE, "rad/s";
     /// θ̇3 as the controller estimated it.
-    omega3_est: f64 => f32, "rad/s";
+    omega3_est: f64 => RATE, "rad/s";
     /// Torque the law asked for at A, before saturation.
-    tau1_cmd: f64 => f32, "N m";
+    tau1_cmd: f64 => TORQUE, "N m";
     /// Torque the law asked for at C, before saturation.
-    tau3_cmd: f64 => f32, "N m";
+    tau3_cmd: f64 => TORQUE, "N m";
     /// Torque applied at A (saturated), held until the next tick.
-    tau1: f64 => f32, "N m";
+    tau1: f64 => TORQUE, "N m";
     /// Torque applied at C (saturated), held until the next tick.
-    tau3: f64 => f32, "N m";
+    tau3: f64 => TORQUE, "N m";
     /// Desired P, x.
-    pd_x: f64 => f32, "m";
+    pd_x: f64 => POSITION, "m";
     /// Desired P, y.
-    pd_y: f64 => f32, "m";
+    pd_y: f64 => POSITION, "m";
     /// Actual P (midpoint of the two chains' tips), x.
-    p_x: f64 => f32, "m";
+    p_x: f64 => POSITION, "m";
     /// Actual P, y.
-    p_y: f64 => f32, "m";
+    p_y: f64 => POSITION, "m";
     /// Tracking error |P_d - P|.
-    error: f64 => f32, "m";
+    error: f64 => SMALL_LENGTH, "m";
     /// The law fell back to its degraded form (near a singularity).
-    degraded: bool => bool, "";
+    degraded: bool => FLAG, "";
     /// The motor at A saturated.
-    saturated1: bool => bool, "";
+    saturated1: bool => FLAG, "";
     /// The motor at C saturated.
-    saturated3: bool => bool, "";
+    saturated3: bool => FLAG, "";
     /// Loop-closure gap at P (distance between the chains' tips).
-    gap: f64 => f32, "m";
+    gap: f64 => SMALL_LENGTH, "m";
     /// Force from outside acting on P (the scenario's force field), x, held over the tick.
-    f_ext_x: f64 => f32, "N";
+    f_ext_x: f64 => FORCE, "N";
     /// Force from outside acting on P, y.
-    f_ext_y: f64 => f32, "N";
+    f_ext_y: f64 => FORCE, "N";
     /// Static force the applied torques exert at P on the model, `J⁻ᵀ τ`, x (zero near a
     /// type I singularity).
-    f_cmd_x: f64 => f32, "N";
+    f_cmd_x: f64 => FORCE, "N";
     /// Static force of the applied torques at P, y.
-    f_cmd_y: f64 => f32, "N";
+    f_cmd_y: f64 => FORCE, "N";
     /// Outside force on P estimated from the torques and the observer's acceleration
     /// (`FiveBar::estimate_force`), x: unfiltered, a count's jump in acceleration shows.
-    f_est_x: f64 => f32, "N";
+    f_est_x: f64 => FORCE, "N";
     /// Estimated outside force on P, y.
-    f_est_y: f64 => f32, "N";
+    f_est_y: f64 => FORCE, "N";
     /// An injected fault (`Scenario::faults`) is active at this tick.
-    fault_active: bool => bool, "";
+    fault_active: bool => FLAG, "";
     /// The tick refused its input (e.g. a NaN reading) and commanded zero torque.
-    tick_error: bool => bool, "";
+    tick_error: bool => FLAG, "";
     /// The supervisor's mode after the tick: 0 normal (or no supervisor), 1 safe (damping
     /// only), 2 stopped (zero torque, latched), 3 blind (a stale joint run on the path's
     /// feed-forward) (`fivebar_core::SupervisorMode::code`).
-    supervisor_mode: f64 => f32, "";
+    supervisor_mode: f64 => CODE, "";
     /// The fault the supervisor detected at this tick: 0 none, 1 angle jump, 2 stale
     /// reading, 3 tracking error, 4 saturation (`fivebar_core::Fault::code`).
-    supervisor_event: f64 => f32, "";
+    supervisor_event: f64 => CODE, "";
 }
 
 impl Series {
@@ -306,5 +324,43 @@ impl Series {
     /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rounding to a column's step: to the nearest multiple, halves to the even one, and a
+    /// value that has no nearest multiple in f64 (too large, NaN, infinite) left as it is.
+    #[test]
+    fn rounded_columns_round_to_the_nearest_multiple_of_their_step() {
+        let stored = Stored::Rounded { exp2: -20 };
+        let q = 1.0 / 1_048_576.0;
+        assert_eq!(stored.resolution(), Some(q));
+        assert_eq!(stored.logged(3.4 * q), 3.0 * q);
+        assert_eq!(stored.logged(-3.6 * q), -4.0 * q);
+        assert_eq!(stored.logged(2.5 * q), 2.0 * q);
+        assert_eq!(stored.logged(3.5 * q), 4.0 * q);
+        assert_eq!(
+            stored.logged(0.1),
+            (0.1f64 * 1_048_576.0).round() / 1_048_576.0
+        );
+        assert_eq!(stored.logged(f64::MAX), f64::MAX);
+        assert_eq!(stored.logged(f64::NEG_INFINITY), f64::NEG_INFINITY);
+        assert!(stored.logged(f64::NAN).is_nan());
+        assert_eq!(Stored::Rounded { exp2: 0 }.logged(2.0), 2.0);
+        for other in [Stored::F64, Stored::Counts, Stored::Bool, Stored::LogTime] {
+            assert_eq!(other.resolution(), None);
+            assert_eq!(other.logged(0.1), 0.1);
+        }
+        // Every value column of the record is rounded, every one a power of two's step.
+        for c in COLUMNS.iter().filter(|c| c.kind == Kind::F64) {
+            match c.stored {
+                Stored::Rounded { exp2 } => assert!((-40..=0).contains(&exp2), "{}", c.name),
+                Stored::Counts | Stored::LogTime => {}
+                other => panic!("{}: {other:?}", c.name),
+            }
+        }
     }
 }

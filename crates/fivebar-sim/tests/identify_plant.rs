@@ -125,7 +125,7 @@ fn logged_excitation_identifies_the_plant_and_identified_ct_beats_nominal_ct() {
         on_identified < on_nominal,
         "identified CT {on_identified} mm is no better than nominal CT {on_nominal} mm"
     );
-    // The target: within 1.5x of the exact model's (the identify example: 0.93x).
+    // The target: within 1.5x of the exact model's (the identify example: 0.97x).
     assert!(
         on_identified < 1.5 * on_exact,
         "identified CT {on_identified} mm against exact CT {on_exact} mm"

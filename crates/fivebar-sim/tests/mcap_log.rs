@@ -136,7 +136,7 @@ fn check_descriptor(data: &[u8]) {
             let own = |ty| (c.name.to_string(), i as i32 + 1, ty, c);
             match c.stored {
                 Stored::F64 => vec![own(Type::Double)],
-                Stored::F32 => vec![own(Type::Float)],
+                Stored::Rounded { .. } => vec![own(Type::Double)],
                 Stored::Bool => vec![own(Type::Bool)],
                 Stored::Counts => vec![
                     (
@@ -290,7 +290,8 @@ fn log_reads_back_equal_to_the_series() {
         let k = per_topic.get(&m.channel.topic).map_or(0, Vec::len);
         let tick = if m.channel.topic == SCENE { 13 * k } else { k };
         assert_eq!(m.log_time, (r.series.t[tick] * 1e9).round() as u64);
-        assert_eq!(m.sequence as usize, k);
+        // No sequence numbers: the log time says which tick a message is.
+        assert_eq!(m.sequence, 0);
         per_topic
             .entry(m.channel.topic.clone())
             .or_default()
@@ -299,7 +300,7 @@ fn log_reads_back_equal_to_the_series() {
     assert_eq!(per_topic[RECORD].len(), steps);
     assert_eq!(per_topic[SCENE].len(), scenes);
     // Every record message holds each column's value at its tick as the log stores it: the
-    // time exactly, floats rounded to f32 (checked here against a rounding of its own).
+    // time exactly, values rounded to their columns' steps (checked here against the step).
     let back = read_log(&bytes).expect("reads");
     for (column, values) in r.series.clone().into_columns() {
         let read = back.series.clone().into_columns();
@@ -311,20 +312,16 @@ fn log_reads_back_equal_to_the_series() {
             (Values::F64(x), Values::F64(y), Stored::F64 | Stored::LogTime | Stored::Counts) => {
                 assert_eq!(x, y, "{}", column.name)
             }
-            (Values::F64(x), Values::F64(y), Stored::F32) => {
+            (Values::F64(x), Values::F64(y), Stored::Rounded { exp2 }) => {
+                // The nearest multiple of the column's step, built here from the exponent.
+                let q = f64::from(exp2).exp2();
                 for (k, (a, b)) in x.iter().zip(y).enumerate() {
-                    let rel = (a - b).abs() / a.abs().max(f64::MIN_POSITIVE);
                     assert!(
-                        rel <= 0.5 * f64::from(f32::EPSILON),
+                        (a - b).abs() <= 0.5 * q,
                         "{} at {k}: {a} vs {b}",
                         column.name
                     );
-                    assert_eq!(
-                        *b,
-                        f64::from(*b as f32),
-                        "{} at {k} is not an f32",
-                        column.name
-                    );
+                    assert_eq!((b / q).fract(), 0.0, "{} at {k}: {b}", column.name);
                 }
             }
             (Values::Bool(x), Values::Bool(y), Stored::Bool) => assert_eq!(x, y, "{}", column.name),
@@ -837,6 +834,17 @@ fn encoder_readings_are_stored_as_counts_and_off_grid_readings_as_doubles() {
 #[test]
 fn format_4_logs_still_read() {
     old_log_agrees_with_today(include_bytes!("data/format4.mcap"), 4);
+}
+
+/// A log of format 5 (the values as floats), written before they became rounded doubles,
+/// reads back, every value a float's, and agrees with the same run made now.
+#[test]
+fn format_5_logs_still_read() {
+    let back = old_log_agrees_with_today(include_bytes!("data/format5.mcap"), 5);
+    for x in back.series.tau1.iter().chain(&back.series.p_x) {
+        assert_eq!(*x, f64::from(*x as f32), "{x}");
+    }
+    assert!(back.series.tau1.iter().any(|x| x.abs() > 0.0));
 }
 
 /// A count in a log whose metadata gives no encoder cannot become an angle: a format error

@@ -19,7 +19,7 @@ import numpy.typing as npt
 __version__: str
 """Version of the library."""
 
-SERIES_COLUMNS: Tuple[Tuple[str, str, str, str, str], ...]
+SERIES_COLUMNS: Tuple[Tuple[str, str, str, str, str, Optional[float]], ...]
 """The run record's columns as (name, unit, meaning, dtype), in order: the one list
 :class:`fivebar.Series`, the simulator's series and its logs are made from."""
 
@@ -48,6 +48,7 @@ __all__ = [
     "ComputedTorqueGains",
     "_simulate",
     "_read_log",
+    "_as_logged",
     "SERIES_COLUMNS",
     "_scenario_from_kwargs",
     "wrap_angle",
@@ -919,6 +920,9 @@ def _read_log(
     path: Union[str, PathLike[str]],
 ) -> Tuple[Dict[str, np.ndarray], Dict[str, int], Dict[str, str], bool, int]:
     """Reads a run's MCAP log; use :func:`fivebar.read_run`."""
+
+def _as_logged(name: str, values: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """A record column's values as its log stores them; use :meth:`fivebar.Series.as_logged`."""
 
 def _fivebar_from_kwargs(kwargs: Dict[str, Any]) -> FiveBar:
     """Rebuilds a rig from its keyword arguments (used by pickle)."""

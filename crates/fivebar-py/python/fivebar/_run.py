@@ -63,19 +63,24 @@ class Series:
     @staticmethod
     def logged_dtypes() -> Dict[str, str]:
         """How an MCAP log stores each column: ``counts`` (the encoder readings, as whole
-        counts in a field ``<name>_count``: exact), ``float32`` (every other value) or
-        ``bool`` (flags); ``float64`` for the time, which the message's log time carries."""
+        counts in a field ``<name>_count``: exact), ``float64`` (every other value, rounded
+        to its :meth:`logged_resolutions`; the time exactly, which the message's log time
+        carries) or ``bool`` (flags)."""
         return {c[0]: c[4] for c in _native.SERIES_COLUMNS}
+
+    @staticmethod
+    def logged_resolutions() -> Dict[str, float]:
+        """The step each rounded column is stored to in an MCAP log (a power of two: 2**-20
+        rad for angles, 2**-18 N m for torques, ...); the columns not named are exact."""
+        return {c[0]: c[5] for c in _native.SERIES_COLUMNS if c[5] is not None}
 
     def as_logged(self) -> "Series":
         """The series as its MCAP log stores it (and :func:`read_run` gives it back): each
-        column rounded to its :meth:`logged_dtypes`, still as float64 or bool."""
-        stored = self.logged_dtypes()
+        value column rounded to the nearest multiple of its :meth:`logged_resolutions`
+        (halves to even), still as float64."""
+        steps = self.logged_resolutions()
         return Series(
-            **{
-                n: a.astype(stored[n]).astype(a.dtype) if stored[n] == "float32" else a
-                for n, a in self._arrays.items()
-            }
+            **{n: _native._as_logged(n, a) if n in steps else a for n, a in self._arrays.items()}
         )
 
     def as_dict(self) -> Dict[str, np.ndarray]:
@@ -185,7 +190,7 @@ def read_run(path: PathLike) -> RunLog:
     Reads the file front to back with the simulator's own reader, so a log cut short (a run
     killed, or stopped by an error) still gives every message of its complete chunks;
     ``complete`` is then False. The values are as the log stores them
-    (:meth:`Series.as_logged`: float32 precision but for the time). Logs of the earlier
+    (:meth:`Series.as_logged`: each value to its column's resolution). Logs of the earlier
     formats read too. A file that is not an MCAP log of this library, or one damaged before
     its end (a chunk failing its CRC), raises :class:`fivebar.SimulationError` (a
     ValueError; the message says "corrupt" for damage); a missing file,

@@ -10,7 +10,8 @@ use super::schema::{column_of, count_field_number, field_number};
 use crate::record::{COLUMNS, Column, FieldMut, Sample, Scalar, Stored};
 
 /// A sample as a `fivebar.Record` message. Values equal to zero are left out, as proto3
-/// does; a float column holds the value rounded to f32; an encoder reading on the run's
+/// does; a value column holds the value rounded to its resolution ([`Stored::Rounded`], a
+/// double on the wire; older logs' floats still read); an encoder reading on the run's
 /// encoder grid is its whole count ([`Stored::Counts`]); the time is not in it (the message's
 /// log time carries it, [`Stored::LogTime`]).
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
@@ -41,7 +42,6 @@ impl Record {
 /// out).
 enum Field {
     Double(f64),
-    Float(f32),
     Count(i64),
     Flag,
 }
@@ -50,7 +50,10 @@ impl Record {
     /// Column `c`'s field holding `v`, if it is written.
     fn field(&self, c: &Column, v: Scalar) -> Option<Field> {
         match (c.stored, v) {
-            (Stored::F32, Scalar::F64(x)) if x as f32 != 0.0 => Some(Field::Float(x as f32)),
+            (Stored::Rounded { .. }, Scalar::F64(x)) => {
+                let y = c.stored.logged(x);
+                (y != 0.0).then_some(Field::Double(y))
+            }
             (Stored::Counts, Scalar::F64(x)) => match count_of(self.encoder, x) {
                 Some(0) => None,
                 Some(n) => Some(Field::Count(n)),
@@ -82,7 +85,6 @@ impl Message for Record {
         for (tag, f) in self.fields() {
             match f {
                 Field::Double(x) => double::encode(tag, &x, buf),
-                Field::Float(x) => float::encode(tag, &x, buf),
                 Field::Count(n) => sint64::encode(tag, &n, buf),
                 Field::Flag => pbool::encode(tag, &true, buf),
             }
@@ -122,12 +124,14 @@ impl Message for Record {
             (Stored::F64 | Stored::LogTime | Stored::Counts, FieldMut::F64(x)) => {
                 double::merge(wire_type, x, buf, ctx)
             }
-            (Stored::F32, FieldMut::F64(x)) => {
+            // Up to format 5 these were floats.
+            (Stored::Rounded { .. }, FieldMut::F64(x)) if wire_type == WireType::ThirtyTwoBit => {
                 let mut y = 0f32;
                 float::merge(wire_type, &mut y, buf, ctx)?;
                 *x = f64::from(y);
                 Ok(())
             }
+            (Stored::Rounded { .. }, FieldMut::F64(x)) => double::merge(wire_type, x, buf, ctx),
             (Stored::Bool, FieldMut::Bool(b)) => pbool::merge(wire_type, b, buf, ctx),
             _ => skip_field(wire_type, tag, buf, ctx),
         }
@@ -137,7 +141,6 @@ impl Message for Record {
         self.fields()
             .map(|(tag, f)| match f {
                 Field::Double(x) => double::encoded_len(tag, &x),
-                Field::Float(x) => float::encoded_len(tag, &x),
                 Field::Count(n) => sint64::encoded_len(tag, &n),
                 Field::Flag => pbool::encoded_len(tag, &true),
             })
@@ -153,8 +156,8 @@ impl Message for Record {
 pub fn as_logged(s: &Sample) -> Sample {
     let mut out = *s;
     for (c, f) in COLUMNS.iter().zip(out.fields_mut()) {
-        if let (Stored::F32, FieldMut::F64(x)) = (c.stored, f) {
-            *x = f64::from(*x as f32);
+        if let FieldMut::F64(x) = f {
+            *x = c.stored.logged(*x);
         }
     }
     out
@@ -170,7 +173,7 @@ mod tests {
     fn count_fields_of_columns_stored_otherwise_are_skipped() {
         let index = |name: &str| COLUMNS.iter().position(|c| c.name == name).unwrap();
         let (float, flag) = (index("tau1"), index("degraded"));
-        assert_eq!(COLUMNS[float].stored, Stored::F32);
+        assert!(matches!(COLUMNS[float].stored, Stored::Rounded { .. }));
         assert_eq!(COLUMNS[flag].stored, Stored::Bool);
         let sample = Sample {
             tau1: 0.25,

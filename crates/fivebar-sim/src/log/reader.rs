@@ -158,7 +158,7 @@ pub fn read_log(bytes: &[u8]) -> Result<LogContents, SimError> {
                         serde_json::from_slice(&m.data).map_err(|e| what(&e))?
                     };
                     if format >= 4 {
-                        let t = tick_time(m.sequence, m.log_time, period);
+                        let t = tick_time(m.log_time, period);
                         for (c, f) in COLUMNS.iter().zip(s.fields_mut()) {
                             if let (Stored::LogTime, FieldMut::F64(x)) = (c.stored, f) {
                                 *x = t;

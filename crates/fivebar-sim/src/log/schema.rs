@@ -14,16 +14,44 @@ use crate::record::{COLUMNS, Stored};
 /// Foxglove's own schema of `foxglove.SceneUpdate` (@foxglove/schemas 2.1.0).
 const SCENE_SCHEMA: &str = include_str!("../../schemas/foxglove.SceneUpdate.json");
 
-/// [`SCENE_SCHEMA`] without its indentation: the same schema in 22 of its 50 kB (the
-/// summary repeats it uncompressed in every file). Made once per process: parsing it costs
-/// as much as a second of logging.
+/// [`SCENE_SCHEMA`] without its indentation and its descriptions: the same schema (a
+/// description is an annotation, which no validator or decoder reads) in 10 of its 50 kB,
+/// where the summary repeats it uncompressed in every file. Made once per process: parsing
+/// it costs as much as a second of logging.
 pub(super) fn scene_schema() -> &'static [u8] {
     static COMPACT: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
     COMPACT.get_or_init(|| {
         serde_json::from_str::<serde_json::Value>(SCENE_SCHEMA)
-            .map(|v| v.to_string().into_bytes())
+            .map(|mut v| {
+                drop_descriptions(&mut v);
+                v.to_string().into_bytes()
+            })
             .unwrap_or_else(|_| SCENE_SCHEMA.as_bytes().to_vec())
     })
+}
+
+/// Removes every `description` annotation of a JSON Schema (not a property of that name).
+fn drop_descriptions(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            if m.get("description")
+                .is_some_and(serde_json::Value::is_string)
+            {
+                m.remove("description");
+            }
+            for (key, x) in m.iter_mut() {
+                match (key.as_str(), x) {
+                    // The property names' schemas, one level down.
+                    ("properties", serde_json::Value::Object(props)) => {
+                        props.values_mut().for_each(drop_descriptions)
+                    }
+                    (_, x) => drop_descriptions(x),
+                }
+            }
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(drop_descriptions),
+        _ => {}
+    }
 }
 
 /// Full name of the record's protobuf message (and its MCAP schema's name).
@@ -57,8 +85,8 @@ pub fn count_field_name(column: &str) -> String {
 }
 
 /// The record's protobuf schema: a serialized `FileDescriptorSet` holding the message
-/// `fivebar.Record`, one field per column of [`COLUMNS`] stored in the message (float for the
-/// values, bool for flags, and for an encoder reading a `sint64` count plus a double for a
+/// `fivebar.Record`, one field per column of [`COLUMNS`] stored in the message (double for the
+/// values, each rounded to its resolution, bool for flags, and for an encoder reading a `sint64` count plus a double for a
 /// reading off the grid), with each column's unit and meaning as the field's comment. The
 /// time, which the message's log time carries, has its number and name reserved. This is
 /// what an MCAP `protobuf` schema holds; Foxglove and the official readers decode the
@@ -86,7 +114,10 @@ pub fn record_descriptor() -> Vec<u8> {
             };
             match c.stored {
                 Stored::F64 => vec![own(Type::Double, c.doc)],
-                Stored::F32 => vec![own(Type::Float, c.doc)],
+                Stored::Rounded { exp2 } => vec![own(
+                    Type::Double,
+                    &format!("{} To a multiple of 2^{exp2}.", c.doc),
+                )],
                 Stored::Bool => vec![own(Type::Bool, c.doc)],
                 Stored::Counts => vec![
                     (

@@ -184,8 +184,6 @@ struct Encoder {
     scene: Option<(u16, Scene)>,
     /// Record messages written.
     sequence: u32,
-    /// Scene messages written.
-    scenes: u32,
     per_chunk: u32,
     /// Control ticks per scene message (the scene's rate divides the control rate down).
     scene_every: u32,
@@ -209,8 +207,9 @@ impl Encoder {
             // a chunk holds one simulated second and its chunk index gives its time span, so
             // readers seek by chunk and decode it whole.
             .emit_message_indexes(false)
-            // zstd's default level: 1.3 % smaller chunks than level 1 for about the same
-            // time; level 9 saves 1.5 % more for six times the time (README, "MCAP logs").
+            // zstd's default level: level 9 makes the chunks 5 % smaller but takes about 3 ms
+            // a chunk, longer than the loop takes for a simulated second (2.6 ms), so the
+            // writer would hold the loop up.
             .compression_level(3)
             // On the writer thread itself: zstd's own workers (mcap's default) would add
             // two threads and their hand-offs for chunks of 60 kB, for the same bytes.
@@ -251,7 +250,6 @@ impl Encoder {
             record,
             scene,
             sequence: 0,
-            scenes: 0,
             per_chunk: ticks_per_chunk(s),
             scene_every: (s.control_rate / s.scene_rate.max(1e-9)).round().max(1.0) as u32,
             encoder: fivebar_core::Encoder::new(s.encoder_counts).ok(),
@@ -280,10 +278,13 @@ impl Encoder {
             .map_err(|e| log_error(&self.path, e))
     }
 
-    fn put(&mut self, channel_id: u16, sequence: u32, log_time: u64) -> Result<(), SimError> {
+    /// Writes the message in `buf`. Its sequence is 0, which MCAP reads as "no sequence
+    /// numbers": the log time says which tick a message is, and a counter that changes every
+    /// message costs zstd some 1.3 kB per simulated second.
+    fn put(&mut self, channel_id: u16, log_time: u64) -> Result<(), SimError> {
         let header = MessageHeader {
             channel_id,
-            sequence,
+            sequence: 0,
             log_time,
             publish_time: log_time,
         };
@@ -302,7 +303,7 @@ impl Encoder {
             uncounted: false,
         }
         .append_to(&mut self.buf);
-        self.put(self.record, self.sequence, log_time)?;
+        self.put(self.record, log_time)?;
         if let Some((channel, scene)) = &self.scene
             && self.sequence.is_multiple_of(self.scene_every)
         {
@@ -312,8 +313,7 @@ impl Encoder {
             scene
                 .write(&mut self.buf, x, with_path)
                 .map_err(|e| log_error(&self.path, e))?;
-            self.put(channel, self.scenes, log_time)?;
-            self.scenes += 1;
+            self.put(channel, log_time)?;
         }
         self.sequence += 1;
         let closes = self.sequence.is_multiple_of(self.per_chunk);

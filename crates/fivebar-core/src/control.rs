@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{angles2, c, check_param, finite2, nonnegative, to_f64, wrap_angle};
+use crate::util::{angles2, c, finite2, fraction, nonnegative, positive, wrap_angle};
 use crate::{Assembly, Error, FiveBar, JointPoint};
 
 /// Measured state of the active joints.
@@ -82,13 +82,7 @@ pub(crate) fn check_inputs<T: RealField + Copy>(
 
 pub(crate) fn check_limit<T: RealField + Copy>(limit: &Vector2<T>) -> Result<(), Error> {
     for v in [limit.x, limit.y] {
-        if !(v.is_finite() && v > T::zero()) {
-            return Err(Error::InvalidParameter {
-                name: "torque_limit",
-                expected: "a finite value > 0",
-                value: to_f64(v),
-            });
-        }
+        positive("torque_limit", v)?;
     }
     Ok(())
 }
@@ -150,13 +144,7 @@ impl<T: RealField + Copy> Pd<T> {
         check_gains("kd", &kd)?;
         check_gains("ki", &ki)?;
         check_limit(&limit)?;
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Error::InvalidParameter {
-                name: "dt",
-                expected: "a finite value > 0",
-                value: to_f64(dt),
-            });
-        }
+        positive("dt", dt)?;
         Ok(Self {
             kp,
             kd,
@@ -274,8 +262,7 @@ impl<T: RealField + Copy> ComputedTorque<T> {
     ///
     /// Errors: [`Error::InvalidParameter`] for a guard outside [0, 1).
     pub fn with_guard(mut self, guard: T) -> Result<Self, Error> {
-        let ok = guard.is_finite() && guard >= T::zero() && guard < T::one();
-        self.guard = check_param("guard", "a value in [0, 1)", guard, ok)?;
+        self.guard = fraction("guard", guard)?;
         Ok(self)
     }
 

@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
-use crate::util::{c, check_steps, finite_result, finite2, to_f64};
+use crate::util::{c, check_steps, finite_result, finite2, fraction, positive, to_f64};
 use crate::{
     Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, SingularityKind,
     TaskPoint, WorkingMode,
@@ -72,12 +72,8 @@ impl<T: RealField + Copy> FourierSeries<T> {
             value: to_f64(value),
         };
         let (w, d, f) = (self.base_frequency, self.duration, self.fade);
-        if !(w.is_finite() && w > T::zero()) {
-            return Err(bad("base_frequency", "a finite value > 0", w));
-        }
-        if !(d.is_finite() && d > T::zero()) {
-            return Err(bad("duration", "a finite value > 0", d));
-        }
+        positive("base_frequency", w)?;
+        positive("duration", d)?;
         if !(f.is_finite() && f >= T::zero() && f <= d * c(0.5)) {
             return Err(bad("fade", "a value in [0, duration / 2]", f));
         }
@@ -171,21 +167,15 @@ impl<T: RealField + Copy> ExcitationCheck<T> {
             expected,
             value: to_f64(value),
         };
-        if !(self.margin.is_finite() && self.margin >= T::zero() && self.margin < T::one()) {
-            return Err(bad("margin", "a value in [0, 1)", self.margin));
-        }
+        fraction("margin", self.margin)?;
         for l in self.torque_limit.iter() {
-            if !(l.is_finite() && *l > T::zero()) {
-                return Err(bad("torque_limit", "a finite value > 0", *l));
-            }
+            positive("torque_limit", *l)?;
         }
         let s = self.torque_share;
         if !(s.is_finite() && s > T::zero() && s <= T::one()) {
             return Err(bad("torque_share", "a value in (0, 1]", s));
         }
-        if !(self.step.is_finite() && self.step > T::zero()) {
-            return Err(bad("step", "a finite value > 0", self.step));
-        }
+        positive("step", self.step)?;
         Ok(())
     }
 }

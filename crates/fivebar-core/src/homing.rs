@@ -16,7 +16,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{angles2, c, to_f64};
+use crate::util::{angles2, c, finite_value, nonnegative, positive, to_f64};
 use crate::{Error, Sign};
 
 /// Settings of a [`Homing`] run. All angles are true (offset-free) angles or angle
@@ -74,53 +74,16 @@ impl<T: RealField + Copy> HomingConfig<T> {
     }
 
     fn validate(&self) -> Result<(), Error> {
-        let z = T::zero();
-        let checks = [
-            ("stop_angle_A", self.stop_angle.x, true, "a finite value"),
-            ("stop_angle_C", self.stop_angle.y, true, "a finite value"),
-            ("speed", self.speed, self.speed > z, "a finite value > 0"),
-            ("kp", self.kp, self.kp > z, "a finite value > 0"),
-            ("kd", self.kd, self.kd >= z, "a finite value >= 0"),
-            (
-                "torque_bound",
-                self.torque_bound,
-                self.torque_bound > z,
-                "a finite value > 0",
-            ),
-            (
-                "still_tolerance",
-                self.still_tolerance,
-                self.still_tolerance >= z,
-                "a finite value >= 0",
-            ),
-            (
-                "backoff",
-                self.backoff,
-                self.backoff >= z,
-                "a finite value >= 0",
-            ),
-            (
-                "timeout",
-                self.timeout,
-                self.timeout > z,
-                "a finite value > 0",
-            ),
-            (
-                "compliance",
-                self.compliance,
-                self.compliance >= z,
-                "a finite value >= 0",
-            ),
-        ];
-        for (name, v, ok, expected) in checks {
-            if !(v.is_finite() && ok) {
-                return Err(Error::InvalidParameter {
-                    name,
-                    expected,
-                    value: to_f64(v),
-                });
-            }
-        }
+        finite_value("stop_angle_A", self.stop_angle.x)?;
+        finite_value("stop_angle_C", self.stop_angle.y)?;
+        positive("speed", self.speed)?;
+        positive("kp", self.kp)?;
+        nonnegative("kd", self.kd)?;
+        positive("torque_bound", self.torque_bound)?;
+        nonnegative("still_tolerance", self.still_tolerance)?;
+        nonnegative("backoff", self.backoff)?;
+        positive("timeout", self.timeout)?;
+        nonnegative("compliance", self.compliance)?;
         if self.stall_ticks == 0 {
             return Err(Error::InvalidParameter {
                 name: "stall_ticks",
@@ -245,13 +208,7 @@ impl<T: RealField + Copy> Homing<T> {
             return Err(e);
         }
         angles2(&reading, "reading")?;
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Error::InvalidParameter {
-                name: "dt",
-                expected: "a finite value > 0",
-                value: to_f64(dt),
-            });
-        }
+        positive("dt", dt)?;
         if !self.started {
             self.started = true;
             self.reference = reading;

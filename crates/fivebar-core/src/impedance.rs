@@ -29,7 +29,7 @@
 use nalgebra::{Matrix2, RealField, Vector2};
 
 use crate::control::{check_limit, saturate};
-use crate::util::{c, finite2, to_f64};
+use crate::util::{c, check_param, finite2, to_f64};
 use crate::{
     Assembly, ControlOutput, Controller, Error, FiveBar, JointPoint, JointState, TaskPoint,
 };
@@ -216,13 +216,8 @@ impl<T: RealField + Copy> Impedance<T> {
     /// This controller with another singularity guard (dimensionless, in (0, 0.5)): the
     /// taper runs from `guard` (nothing rendered) to `2 guard` (the full law).
     pub fn with_guard(self, guard: T) -> Result<Self, Error> {
-        if !(guard.is_finite() && guard > T::zero() && guard < c(0.5)) {
-            return Err(Error::InvalidParameter {
-                name: "guard",
-                expected: "a value in (0, 0.5)",
-                value: to_f64(guard),
-            });
-        }
+        let ok = guard.is_finite() && guard > T::zero() && guard < c(0.5);
+        check_param("guard", "a value in (0, 0.5)", guard, ok)?;
         Ok(Self { guard, ..self })
     }
 

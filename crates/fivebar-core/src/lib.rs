@@ -130,7 +130,10 @@ pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
     Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
 };
-pub use util::{MAX_CHECK_STEPS, nonnegative, try_wrap_angle, wrap_angle, wrap_limit};
+pub use util::{
+    MAX_CHECK_STEPS, check_param, finite_value, fraction, nonnegative, open_fraction, positive,
+    try_wrap_angle, unit_interval, wrap_angle, wrap_limit,
+};
 
 /// The nalgebra this crate is built on, re-exported so users match its version.
 pub use nalgebra;

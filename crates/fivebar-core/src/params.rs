@@ -3,7 +3,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::Error;
-use crate::util::{c, to_f64};
+use crate::util::{c, check_param, finite_value, nonnegative, open_fraction, positive};
 
 /// Mass properties of one link (docs/conventions.md, "Dynamic parameters").
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -182,23 +182,6 @@ pub struct FiveBar<T> {
     pub(crate) left: ChainMass<T>,
 }
 
-fn check<T: RealField + Copy>(
-    name: &'static str,
-    value: T,
-    ok: bool,
-    expected: &'static str,
-) -> Result<(), Error> {
-    if value.is_finite() && ok {
-        Ok(())
-    } else {
-        Err(Error::InvalidParameter {
-            name,
-            expected,
-            value: to_f64(value),
-        })
-    }
-}
-
 /// # Construction and geometry (paper §2, Fig. 1)
 ///
 /// A validated rig, its singularity margin and the motor axes A and C.
@@ -212,17 +195,14 @@ impl<T: RealField + Copy> FiveBar<T> {
     pub fn new(params: Params<T>) -> Result<Self, Error> {
         let z = T::zero();
         let p = &params;
-        let positive = "a finite value > 0";
-        let nonneg = "a finite value >= 0";
         // The kinematics divide by the lengths: a subnormal one has an infinite reciprocal
         // (and so do zeros: a positive sign and a finite reciprocal make a length > 0).
         let length = "a finite value > 0 with a finite reciprocal";
         let len = |l: T| l.is_sign_positive() && (T::one() / l).is_finite();
-        check("l1", p.l1, len(p.l1), length)?;
-        check("l2", p.l2, len(p.l2), length)?;
-        check("l3", p.l3, len(p.l3), length)?;
-        check("l4", p.l4, len(p.l4), length)?;
-        check("d", p.d, p.d >= z, nonneg)?;
+        for (name, l) in [("l1", p.l1), ("l2", p.l2), ("l3", p.l3), ("l4", p.l4)] {
+            check_param(name, length, l, l.is_finite() && len(l))?;
+        }
+        nonnegative("d", p.d)?;
         const MASS: [&str; 4] = ["m1", "m2", "m3", "m4"];
         const COM: [&str; 4] = ["c1", "c2", "c3", "c4"];
         const INERTIA: [&str; 4] = ["J1", "J2", "J3", "J4"];
@@ -232,25 +212,20 @@ impl<T: RealField + Copy> FiveBar<T> {
                 COM.get(i).copied().unwrap_or("c"),
                 INERTIA.get(i).copied().unwrap_or("J"),
             );
-            check(m, link.mass, link.mass > z, positive)?;
-            check(cc, link.com, true, "a finite value")?;
-            check(j, link.inertia, link.inertia >= z, nonneg)?;
+            positive(m, link.mass)?;
+            finite_value(cc, link.com)?;
+            nonnegative(j, link.inertia)?;
         }
-        check("rotor_A", p.rotor.x, p.rotor.x >= z, nonneg)?;
-        check("rotor_C", p.rotor.y, p.rotor.y >= z, nonneg)?;
-        check("payload", p.payload, p.payload >= z, nonneg)?;
-        check("gravity_x", p.gravity.x, true, "a finite value")?;
-        check("gravity_y", p.gravity.y, true, "a finite value")?;
-        check("viscous_A", p.viscous.x, p.viscous.x >= z, nonneg)?;
-        check("viscous_C", p.viscous.y, p.viscous.y >= z, nonneg)?;
-        check("coulomb_A", p.coulomb.x, p.coulomb.x >= z, nonneg)?;
-        check("coulomb_C", p.coulomb.y, p.coulomb.y >= z, nonneg)?;
-        check(
-            "margin",
-            p.margin,
-            p.margin > z && p.margin < T::one(),
-            "a value in (0, 1)",
-        )?;
+        nonnegative("rotor_A", p.rotor.x)?;
+        nonnegative("rotor_C", p.rotor.y)?;
+        nonnegative("payload", p.payload)?;
+        finite_value("gravity_x", p.gravity.x)?;
+        finite_value("gravity_y", p.gravity.y)?;
+        nonnegative("viscous_A", p.viscous.x)?;
+        nonnegative("viscous_C", p.viscous.y)?;
+        nonnegative("coulomb_A", p.coulomb.x)?;
+        nonnegative("coulomb_C", p.coulomb.y)?;
+        open_fraction("margin", p.margin)?;
 
         // B runs on a circle of radius l1 about A, D on one of radius l3 about C; the loop
         // closes iff some |B - D| lies in [|l2 - l4|, l2 + l4].

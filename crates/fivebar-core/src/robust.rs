@@ -4,24 +4,11 @@
 use nalgebra::{Matrix2, RealField, Vector2};
 
 use crate::control::{angle_error, check_gains, check_inputs, check_limit, saturate};
-use crate::util::{c, to_f64};
+use crate::util::{c, positive, to_f64};
 use crate::{
     Assembly, BaseRegressor, BaseSet, BaseVector, ComputedTorque, Configuration, ControlOutput,
     Controller, Error, FiveBar, JointPoint, JointState,
 };
-
-/// Checks a control period.
-fn check_dt<T: RealField + Copy>(dt: T) -> Result<(), Error> {
-    if dt.is_finite() && dt > T::zero() {
-        Ok(())
-    } else {
-        Err(Error::InvalidParameter {
-            name: "dt",
-            expected: "a finite value > 0",
-            value: to_f64(dt),
-        })
-    }
-}
 
 /// Computed torque (the paper's law, [`ComputedTorque`]) with integral action on the outer
 /// loop:
@@ -119,7 +106,7 @@ impl<T: RealField + Copy> ComputedTorqueIntegral<T> {
         dt: T,
     ) -> Result<Self, Error> {
         check_gains("ki", &ki)?;
-        check_dt(dt)?;
+        positive("dt", dt)?;
         let ct = ComputedTorque::with_gains(model, assembly, kp, kd, limit)?;
         let share: T = c(Self::DEFAULT_INTEGRAL_SHARE);
         let integral_limit = limit.component_div(&ct.fallback_inertia) * share;
@@ -333,7 +320,7 @@ impl<T: RealField + Copy> AdaptiveComputedTorque<T> {
         dt: T,
         estimate_friction: bool,
     ) -> Result<Self, Error> {
-        check_dt(dt)?;
+        positive("dt", dt)?;
         let ct = ComputedTorque::with_gains(prior, assembly, kp, kd, limit)?;
         let root = |kp: T, kd: T| -> T {
             let disc = kd * kd - c::<T>(4.0) * kp;

@@ -3,7 +3,7 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{angles2, c, finite2, to_f64};
+use crate::util::{angles2, c, finite2, positive, to_f64};
 use crate::{Error, JointState};
 
 /// An incremental encoder: angles quantized to `counts_per_rev` counts per turn, rounded to
@@ -100,15 +100,8 @@ impl<T: RealField + Copy> TrackingObserver<T> {
     /// For a triple pole at ξ the gains are α = 1-ξ³, β = 1.5 (1-ξ)² (1+ξ), γ = 0.5 (1-ξ)³
     /// (the characteristic polynomial of the update, matched to (z-ξ)³).
     pub fn new(dt: T, bandwidth_hz: T) -> Result<Self, Error> {
-        for (name, v) in [("dt", dt), ("bandwidth_hz", bandwidth_hz)] {
-            if !(v.is_finite() && v > T::zero()) {
-                return Err(Error::InvalidParameter {
-                    name,
-                    expected: "a finite value > 0",
-                    value: to_f64(v),
-                });
-            }
-        }
+        positive("dt", dt)?;
+        positive("bandwidth_hz", bandwidth_hz)?;
         let one = T::one();
         let xi = (-T::two_pi() * bandwidth_hz * dt).exp();
         let m = one - xi;

@@ -2,7 +2,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::control::{check_inputs, check_limit, saturate};
-use crate::util::{c, to_f64, wrap_angle};
+use crate::util::{c, positive, wrap_angle};
 use crate::{ControlOutput, Controller, Error, JointPoint, JointState};
 
 /// What a [`Supervisor`] detected. `joint` and `motor` are 0 for A (θ1) and 1 for C (θ3).
@@ -181,13 +181,7 @@ impl<T: RealField + Copy> SupervisorConfig<T> {
             ("stale_motion", self.stale_motion),
             ("max_tracking_error", self.max_tracking_error),
         ] {
-            if !(v.is_finite() && v > T::zero()) {
-                return Err(Error::InvalidParameter {
-                    name,
-                    expected: "a finite value > 0",
-                    value: to_f64(v),
-                });
-            }
+            positive(name, v)?;
         }
         check_limit(&self.limit)?;
         crate::control::check_gains("damping", &self.damping)?;

@@ -16,7 +16,7 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::maths::from_count;
-use crate::util::{c, finite2, to_f64};
+use crate::util::{c, finite2, positive, unit_interval};
 use crate::{
     ControlOutput, Controller, Encoder, Error, JointPath, JointPoint, JointState, TrackingObserver,
 };
@@ -103,21 +103,8 @@ where
         dt: T,
         feedforward_lead: T,
     ) -> Result<Self, Error> {
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Error::InvalidParameter {
-                name: "dt",
-                expected: "a finite value > 0",
-                value: to_f64(dt),
-            });
-        }
-        let lead = feedforward_lead;
-        if !(lead.is_finite() && lead >= T::zero() && lead <= T::one()) {
-            return Err(Error::InvalidParameter {
-                name: "feedforward_lead",
-                expected: "a value in [0, 1]",
-                value: to_f64(lead),
-            });
-        }
+        positive("dt", dt)?;
+        let lead = unit_interval("feedforward_lead", feedforward_lead)?;
         Ok(Self {
             encoder,
             resolution: encoder.resolution(),

@@ -4,8 +4,8 @@ use nalgebra::{RealField, Vector2};
 
 use crate::kinematics::guard;
 use crate::util::{
-    c, check_param, check_steps, finite_param, finite_result, finite2, nonnegative, perp, positive,
-    to_f64, unit,
+    c, check_param, check_steps, finite_param, finite_result, finite_value, finite2, fraction,
+    nonnegative, perp, positive, to_f64, unit,
 };
 use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
 
@@ -117,12 +117,7 @@ impl<T: RealField + Copy> Circle<T> {
     pub fn checked(self) -> Result<Self, Error> {
         finite_param("center", self.center)?;
         positive("diameter", self.diameter)?;
-        check_param(
-            "speed",
-            "a finite value",
-            self.speed,
-            self.speed.is_finite(),
-        )?;
+        finite_value("speed", self.speed)?;
         positive("duration", self.duration)?;
         let phase = self.start_phase;
         let in_limit = phase.abs() <= crate::wrap_limit::<T>();
@@ -327,9 +322,7 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
         let dur = positive("duration", path.duration())?;
         positive("step", step)?;
         check_steps(dur, step)?;
-        let in_range = margin.is_finite() && margin >= T::zero() && margin < T::one();
-        let margin =
-            check_param("margin", "a value in [0, 1)", margin, in_range)?.max(rig.p.margin);
+        let margin = fraction("margin", margin)?.max(rig.p.margin);
         let refuse = |t: T, cause| Error::PathRefused {
             time: to_f64(t),
             cause,

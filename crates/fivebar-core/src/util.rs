@@ -132,8 +132,10 @@ pub(crate) fn check_steps<T: RealField + Copy>(duration: T, step: T) -> Result<(
     }
 }
 
-/// `Ok(v)` when `ok`, else [`Error::InvalidParameter`] for `name` with what it `expected`.
-pub(crate) fn check_param<T: RealField + Copy>(
+/// `Ok(v)` when `ok`, else [`Error::InvalidParameter`] for `name` with what it `expected`:
+/// the one way every setting of this crate and of the crates built on it is refused (the
+/// common ranges are the functions below).
+pub fn check_param<T: RealField + Copy>(
     name: &'static str,
     expected: &'static str,
     v: T,
@@ -150,8 +152,14 @@ pub(crate) fn check_param<T: RealField + Copy>(
     }
 }
 
-/// `Ok(v)` for a finite `v > 0`, else [`Error::InvalidParameter`] for `name`.
-pub(crate) fn positive<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+/// `Ok(v)` for a finite `v`, else [`Error::InvalidParameter`] for `name`.
+pub fn finite_value<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+    check_param(name, "a finite value", v, v.is_finite())
+}
+
+/// `Ok(v)` for a finite `v > 0`, else [`Error::InvalidParameter`] for `name`: periods,
+/// rates, limits, durations.
+pub fn positive<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
     check_param(
         name,
         "a finite value > 0",
@@ -160,8 +168,8 @@ pub(crate) fn positive<T: RealField + Copy>(name: &'static str, v: T) -> Result<
     )
 }
 
-/// `Ok(v)` for a finite `v >= 0`, else [`Error::InvalidParameter`] for `name`: the check of
-/// every gain of the crate's laws (and of the simulator's gain settings).
+/// `Ok(v)` for a finite `v >= 0`, else [`Error::InvalidParameter`] for `name`: gains,
+/// friction, tolerances.
 pub fn nonnegative<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
     check_param(
         name,
@@ -169,6 +177,27 @@ pub fn nonnegative<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, E
         v,
         v.is_finite() && v >= T::zero(),
     )
+}
+
+/// `Ok(v)` for `v` in [0, 1), else [`Error::InvalidParameter`] for `name`: a singularity
+/// margin or guard (a measure of 1 is the farthest a configuration gets from one).
+pub fn fraction<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+    let ok = v.is_finite() && v >= T::zero() && v < T::one();
+    check_param(name, "a value in [0, 1)", v, ok)
+}
+
+/// `Ok(v)` for `v` in (0, 1), else [`Error::InvalidParameter`] for `name`: a singularity
+/// margin that must keep the singularity itself out (a rig's, a simulated path's).
+pub fn open_fraction<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+    let ok = v.is_finite() && v > T::zero() && v < T::one();
+    check_param(name, "a value in (0, 1)", v, ok)
+}
+
+/// `Ok(v)` for `v` in [0, 1], else [`Error::InvalidParameter`] for `name`: a share (of a
+/// control period, of a torque limit).
+pub fn unit_interval<T: RealField + Copy>(name: &'static str, v: T) -> Result<T, Error> {
+    let ok = v.is_finite() && v >= T::zero() && v <= T::one();
+    check_param(name, "a value in [0, 1]", v, ok)
 }
 
 /// `Ok(v)` when both components of `v` are finite, else [`Error::InvalidParameter`]

@@ -587,3 +587,67 @@ fn angles_too_large_to_mean_anything_are_refused() {
         refused(homing.step(th, 0.0025).map(|_| ()), "reading", big);
     }
 }
+
+/// The crate's range checks, which every setting of the core, the simulator and the fits
+/// goes through, accept exactly their ranges (each written out here on its own), keep the
+/// value, and refuse with the parameter's name, the range and the value; in f32 too.
+#[test]
+fn range_checks_accept_exactly_their_ranges() {
+    use fivebar_core::{
+        finite_value, fraction, nonnegative, open_fraction, positive, unit_interval,
+    };
+    type Check = fn(&'static str, f64) -> Result<f64, Error>;
+    let checks: [(Check, &str, fn(f64) -> bool); 6] = [
+        (finite_value, "a finite value", |v| v.abs() < f64::INFINITY),
+        (positive, "a finite value > 0", |v| {
+            0.0 < v && v < f64::INFINITY
+        }),
+        (nonnegative, "a finite value >= 0", |v| {
+            0.0 <= v && v < f64::INFINITY
+        }),
+        (fraction, "a value in [0, 1)", |v| (0.0..1.0).contains(&v)),
+        (open_fraction, "a value in (0, 1)", |v| 0.0 < v && v < 1.0),
+        (unit_interval, "a value in [0, 1]", |v| {
+            (0.0..=1.0).contains(&v)
+        }),
+    ];
+    let values = [
+        f64::NAN,
+        f64::NEG_INFINITY,
+        -1.0,
+        -f64::MIN_POSITIVE,
+        -0.0,
+        0.0,
+        5e-324,
+        0.5,
+        1.0 - f64::EPSILON / 2.0,
+        1.0,
+        1.0 + f64::EPSILON,
+        1e300,
+        f64::MAX,
+        f64::INFINITY,
+    ];
+    for (check, range, inside) in checks {
+        for v in values {
+            match check("x", v) {
+                Ok(kept) => {
+                    assert!(inside(v), "{range}: {v} accepted");
+                    assert_eq!(kept.to_bits(), v.to_bits());
+                }
+                Err(Error::InvalidParameter {
+                    name,
+                    expected,
+                    value,
+                }) => {
+                    assert!(!inside(v), "{range}: {v} refused");
+                    assert_eq!((name, expected), ("x", range));
+                    assert!(value.to_bits() == v.to_bits() || v.is_nan() && value.is_nan());
+                }
+                Err(other) => panic!("{range}: {v}: {other:?}"),
+            }
+        }
+    }
+    // The same bounds in f32.
+    assert!(positive("x", f32::MIN_POSITIVE).is_ok() && positive("x", 0.0f32).is_err());
+    assert!(fraction("x", 0.999_999_94f32).is_ok() && fraction("x", 1.0f32).is_err());
+}

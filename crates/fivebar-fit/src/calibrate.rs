@@ -884,20 +884,21 @@ pub fn plan_poses(
     noise_std: f64,
     fit: &FitSet,
 ) -> Result<PosePlan, CalibrationError> {
-    if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
-        return Err(CalibrationError::InvalidArgument {
-            name: "margin",
-            expected: "a value in [0, 1)",
-            value: margin,
-        });
-    }
-    if !(noise_std.is_finite() && noise_std >= 0.0) {
-        return Err(CalibrationError::InvalidArgument {
-            name: "noise_std",
-            expected: "a finite value >= 0",
-            value: noise_std,
-        });
-    }
+    // The core's checks, reported as this function's arguments.
+    let argument = |r: Result<f64, fivebar_core::Error>| match r {
+        Err(fivebar_core::Error::InvalidParameter {
+            name,
+            expected,
+            value,
+        }) => Err(CalibrationError::InvalidArgument {
+            name,
+            expected,
+            value,
+        }),
+        _ => Ok(()),
+    };
+    argument(fivebar_core::fraction("margin", margin))?;
+    argument(fivebar_core::nonnegative("noise_std", noise_std))?;
     let quantities = fit.quantities();
     let nfit = quantities.len();
     if nfit == 0 {

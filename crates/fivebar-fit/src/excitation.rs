@@ -19,7 +19,7 @@ use std::fmt;
 use fivebar_core::nalgebra::{DMatrix, Vector2};
 use fivebar_core::{
     Assembly, BaseSet, Error, ExcitationCheck, FiveBar, FourierSeries, FourierTrajectory,
-    JointPath, MAX_HARMONICS, WorkingMode,
+    JointPath, MAX_HARMONICS, WorkingMode, positive,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -261,6 +261,19 @@ fn invalid(name: &'static str, expected: &'static str, value: f64) -> Excitation
     }
 }
 
+/// An option refused by one of the core's checks (`fivebar_core::positive`), as
+/// [`ExcitationError::InvalidOption`].
+fn option(r: Result<f64, fivebar_core::Error>) -> Result<f64, ExcitationError> {
+    r.map_err(|e| match e {
+        fivebar_core::Error::InvalidParameter {
+            name,
+            expected,
+            value,
+        } => invalid(name, expected, value),
+        other => ExcitationError::NoRestPoint(other),
+    })
+}
+
 /// Designs an exciting trajectory of `duration` s for `model` in `mode` and `assembly`:
 /// Fourier coefficients that minimise the condition number of the stacked, column-scaled
 /// base regressor ([`condition_number`]) while the path passes
@@ -282,12 +295,8 @@ pub fn design_excitation(
     seed: u64,
     options: &ExcitationOptions,
 ) -> Result<FourierTrajectory<f64>, ExcitationError> {
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(invalid("duration", "a finite value > 0", duration));
-    }
-    if !(torque_limit.is_finite() && torque_limit > 0.0) {
-        return Err(invalid("torque_limit", "a finite value > 0", torque_limit));
-    }
+    option(positive("duration", duration))?;
+    option(positive("torque_limit", torque_limit))?;
     let h = options.harmonics;
     if !(1..=MAX_HARMONICS).contains(&h) {
         return Err(invalid("harmonics", "1..=5", h as f64));
@@ -296,9 +305,7 @@ pub fn design_excitation(
         ("search_step", options.search_step),
         ("amplitude", options.amplitude),
     ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(invalid(name, "a finite value > 0", v));
-        }
+        option(positive(name, v))?;
     }
     let fade = options
         .fade
@@ -313,9 +320,7 @@ pub fn design_excitation(
             middle / (middle / ExcitationOptions::PERIOD).round().max(1.0)
         }
     };
-    if !(period.is_finite() && period > 0.0) {
-        return Err(invalid("period", "a finite value > 0", period));
-    }
+    option(positive("period", period))?;
     let centre = match options.centre {
         Some(c) => c,
         None => workspace_centre(model).map_err(ExcitationError::NoRestPoint)?,

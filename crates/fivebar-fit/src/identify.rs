@@ -58,7 +58,7 @@
 use std::fmt;
 
 use fivebar_core::nalgebra::{DMatrix, DVector, Vector2};
-use fivebar_core::{Assembly, BaseSet, BaseVector, Error, FiveBar, MAX_BASE};
+use fivebar_core::{Assembly, BaseSet, BaseVector, Error, FiveBar, MAX_BASE, positive};
 
 /// How [`identify`] turns a run into equations; see the module docs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -341,13 +341,13 @@ pub fn identify_with(
             reason: "must be at least 2 to estimate an acceleration",
         });
     }
-    if !(options.window.is_finite() && options.window > 0.0) {
+    if positive("window", options.window).is_err() {
         return Err(IdentifyError::InvalidOption {
             name: "window",
             reason: "must be a finite time > 0",
         });
     }
-    if !(options.rank_tolerance.is_finite() && options.rank_tolerance > 0.0) {
+    if positive("rank_tolerance", options.rank_tolerance).is_err() {
         return Err(IdentifyError::InvalidOption {
             name: "rank_tolerance",
             reason: "must be a finite value > 0",

@@ -166,31 +166,20 @@ PyCtGains {
     ) -> PyResult<Self> {
         let law = CtLaw::parse(law)?;
         let tuned = law.tuned();
-        let gains = CtGains::new(
+        let (wn, zeta) = (
             natural_frequency.unwrap_or(tuned.natural_frequency),
             damping.unwrap_or(tuned.damping),
-        )
+        );
+        let gains = match law {
+            CtLaw::Integral => CtGains::integral(wn, zeta),
+            CtLaw::Plain | CtLaw::Adaptive => CtGains::new(wn, zeta),
+        }
         .map_err(|e| crate::errors::simple(py, e, "ComputedTorqueGains"))?;
-        let g = Self {
+        Ok(Self {
             natural_frequency: gains.natural_frequency,
             damping: gains.damping,
             law,
-        };
-        // The gains the law runs on (Kp, Kd: see their getters) must be finite too.
-        let ki = match g.law {
-            CtLaw::Integral => ComputedTorqueIntegral::pole_gains(g.natural_frequency, g.damping).2,
-            CtLaw::Plain | CtLaw::Adaptive => 0.0,
-        };
-        if !(g.kp().is_finite() && g.kd().is_finite() && ki.is_finite()) {
-            return Err(invalid(
-                py,
-                "ComputedTorqueGains",
-                "natural_frequency",
-                "a value with finite gains kp, kd (and ki = natural_frequency^3 for \"integral\")",
-                g.natural_frequency,
-            ));
-        }
-        Ok(g)
+        })
     }
 }
 
@@ -464,11 +453,10 @@ PyScenario {
     ) -> PyResult<Self> {
         let f = "Scenario.point_to_point";
         // Checked as its own arguments: a PointToPoint's duration is this move_time.
-        crate::traj::positive(py, f, "move_time", move_time)?;
+        let checked = fivebar_core::positive("move_time", move_time)
+            .and_then(|_| fivebar_core::nonnegative("hold", hold));
+        checked.map_err(|e| crate::errors::simple(py, e, f))?;
         let p = crate::traj::point_to_point(py, f, start, end, move_time)?;
-        if !(hold.is_finite() && hold >= 0.0) {
-            return Err(invalid(py, f, "hold", "a finite value >= 0", hold));
-        }
         let s = Scenario::point_to_point(
             controller_spec(controller)?,
             p.start,

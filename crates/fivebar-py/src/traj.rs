@@ -6,7 +6,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use crate::convert::{Ctx, Input, mode as parse_mode, mode_tuple, numbers, run, tuple2};
-use crate::errors::{invalid, simple};
+use crate::errors::simple;
 use crate::rig::PyFiveBar;
 
 /// The task-space paths the binding knows: the simulator's own path type.
@@ -37,14 +37,6 @@ pub(crate) fn path_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Path> {
         "path must be a fivebar.Circle or a fivebar.PointToPoint, got {}",
         obj.get_type().name()?
     )))
-}
-
-pub(crate) fn positive(py: Python<'_>, func: &str, name: &'static str, v: f64) -> PyResult<f64> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(py, func, name, "a finite value > 0", v))
-    }
 }
 
 /// Three outputs: (p, v, a) or (theta, omega, alpha).

@@ -99,6 +99,26 @@ impl std::error::Error for SimError {
     }
 }
 
+impl SimError {
+    /// A setting refused by one of the core's checks (`fivebar_core::positive` and its
+    /// kind), as [`SimError::InvalidScenario`]: the simulator's settings are checked as the
+    /// core's are, by the same functions.
+    pub(crate) fn setting<T>(r: Result<T, fivebar_core::Error>) -> Result<T, SimError> {
+        r.map_err(|e| match e {
+            fivebar_core::Error::InvalidParameter {
+                name,
+                expected,
+                value,
+            } => Self::InvalidScenario {
+                name,
+                expected,
+                value,
+            },
+            other => Self::Core(other),
+        })
+    }
+}
+
 impl From<fivebar_core::Error> for SimError {
     fn from(e: fivebar_core::Error) -> Self {
         Self::Core(e)

@@ -57,11 +57,7 @@ fn bad(name: &'static str, expected: &'static str, value: f64) -> Result<(), Sim
 }
 
 fn nonneg(name: &'static str, v: f64) -> Result<(), SimError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        bad(name, "a finite value >= 0", v)
-    }
+    SimError::setting(fivebar_core::nonnegative(name, v)).map(drop)
 }
 
 fn direction(name: &'static str, v: &Vector2<f64>) -> Result<(), SimError> {

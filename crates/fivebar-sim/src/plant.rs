@@ -159,13 +159,7 @@ impl Plant {
         config: PlantConfig,
     ) -> Result<Self, SimError> {
         let rig = FiveBar::new(*params)?;
-        if !(config.dt.is_finite() && config.dt > 0.0) {
-            return Err(SimError::InvalidScenario {
-                name: "dt",
-                expected: "a finite value > 0",
-                value: config.dt,
-            });
-        }
+        SimError::setting(fivebar_core::positive("dt", config.dt))?;
         if config.solver_iterations == 0 {
             return Err(SimError::InvalidScenario {
                 name: "solver_iterations",

@@ -112,6 +112,22 @@ impl CtGains {
         Ok(g)
     }
 
+    /// Gains for the integral law ([`ControllerSpec::ComputedTorqueIntegral`]): as
+    /// [`CtGains::new`], and the law's gains (`Kp`, `Kd` and `Ki = ωn³`,
+    /// `fivebar_core::ComputedTorqueIntegral::pole_gains`) must be finite too.
+    ///
+    /// Errors: [`fivebar_core::Error::InvalidParameter`] as [`CtGains::new`], or for a
+    /// natural frequency whose integral-law gains overflow.
+    pub fn integral(natural_frequency: f64, damping: f64) -> Result<Self, fivebar_core::Error> {
+        let g = Self::new(natural_frequency, damping)?;
+        let (kp, kd, ki) =
+            fivebar_core::ComputedTorqueIntegral::<f64>::pole_gains(natural_frequency, damping);
+        let ok = kp.is_finite() && kd.is_finite() && ki.is_finite();
+        let expected = "a value with finite gains kp, kd and ki = natural_frequency^3";
+        fivebar_core::check_param("natural_frequency", expected, natural_frequency, ok)?;
+        Ok(g)
+    }
+
     /// Computed torque as tuned on the default rig's plant (crate docs, "Gains"):
     /// ωn = 50 rad/s, ζ = 1.
     pub const TUNED: Self = Self {
@@ -586,10 +602,9 @@ impl Scenario {
                 value,
             })
         };
-        let pos = "a finite value > 0";
-        if !(self.control_rate.is_finite() && self.control_rate > 0.0) {
-            return bad("control_rate", pos, self.control_rate);
-        }
+        use fivebar_core::{nonnegative, open_fraction, positive, unit_interval};
+        let check = SimError::setting::<f64>;
+        check(positive("control_rate", self.control_rate))?;
         if self.substeps == 0 {
             return bad("substeps", "an integer >= 1", 0.0);
         }
@@ -603,12 +618,8 @@ impl Scenario {
         if self.solver_iterations == 0 {
             return bad("solver_iterations", "an integer >= 1", 0.0);
         }
-        if !(self.torque_limit.is_finite() && self.torque_limit > 0.0) {
-            return bad("torque_limit", pos, self.torque_limit);
-        }
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            return bad("duration", pos, self.duration);
-        }
+        check(positive("torque_limit", self.torque_limit))?;
+        check(positive("duration", self.duration))?;
         // steps() sizes every series: a run of more ticks than memory can hold is refused
         // here, not by an allocation failure.
         if self.duration * self.control_rate > Self::MAX_STEPS {
@@ -618,28 +629,16 @@ impl Scenario {
                 self.duration,
             );
         }
-        if !(self.feedforward_lead.is_finite() && (0.0..=1.0).contains(&self.feedforward_lead)) {
-            return bad(
-                "feedforward_lead",
-                "a value in [0, 1]",
-                self.feedforward_lead,
-            );
-        }
+        check(unit_interval("feedforward_lead", self.feedforward_lead))?;
         for (name, v) in [
             ("encoder_offset_A", self.encoder_offset.x),
             ("encoder_offset_C", self.encoder_offset.y),
         ] {
-            if !v.is_finite() {
-                return bad(name, "a finite value", v);
-            }
+            check(fivebar_core::finite_value(name, v))?;
         }
         self.external_force.validate()?;
-        if !(self.scene_rate.is_finite() && self.scene_rate >= 0.0) {
-            return bad("scene_rate", "a finite value >= 0", self.scene_rate);
-        }
-        if !(self.path_margin.is_finite() && self.path_margin > 0.0 && self.path_margin < 1.0) {
-            return bad("path_margin", "a value in (0, 1)", self.path_margin);
-        }
+        check(nonnegative("scene_rate", self.scene_rate))?;
+        check(open_fraction("path_margin", self.path_margin))?;
         if !(self.score.start.is_finite()
             && self.score.end.is_finite()
             && self.score.start >= 0.0
@@ -648,12 +647,8 @@ impl Scenario {
             return bad("score", "finite, 0 <= start <= end", self.score.start);
         }
         for f in self.faults.iter().flatten() {
-            if !(f.start.is_finite() && f.start >= 0.0) {
-                return bad("faults.start", "a finite value >= 0", f.start);
-            }
-            if !(f.duration.is_finite() && f.duration > 0.0) {
-                return bad("faults.duration", pos, f.duration);
-            }
+            check(nonnegative("faults.start", f.start))?;
+            check(positive("faults.duration", f.duration))?;
             match f.kind {
                 FaultKind::EncoderGlitch { joint, counts } => {
                     if joint > 1 {
@@ -678,25 +673,15 @@ impl Scenario {
         }
         match self.velocity {
             VelocityEstimate::Observer { bandwidth_hz } => {
-                if !(bandwidth_hz.is_finite() && bandwidth_hz > 0.0) {
-                    return bad("velocity.bandwidth_hz", pos, bandwidth_hz);
-                }
+                check(positive("velocity.bandwidth_hz", bandwidth_hz))?;
             }
             VelocityEstimate::Difference | VelocityEstimate::Exact => {}
         }
         match self.controller {
             ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
-                for (name, v) in [("kp", kp), ("kd", kd), ("ki", ki)] {
-                    if !(v.is_finite() && v >= 0.0) {
-                        return bad(name, "a finite value >= 0", v);
-                    }
-                }
+                SimError::setting(PdGains::new(kp, kd, ki))?;
             }
             ControllerSpec::ComputedTorque(CtGains {
-                natural_frequency,
-                damping,
-            })
-            | ControllerSpec::ComputedTorqueIntegral(CtGains {
                 natural_frequency,
                 damping,
             })
@@ -704,14 +689,10 @@ impl Scenario {
                 natural_frequency,
                 damping,
             }) => {
-                for (name, v) in [
-                    ("natural_frequency", natural_frequency),
-                    ("damping", damping),
-                ] {
-                    if !(v.is_finite() && v >= 0.0) {
-                        return bad(name, "a finite value >= 0", v);
-                    }
-                }
+                SimError::setting(CtGains::new(natural_frequency, damping))?;
+            }
+            ControllerSpec::ComputedTorqueIntegral(g) => {
+                SimError::setting(CtGains::integral(g.natural_frequency, g.damping))?;
             }
             // The law's own constructor checks its gains (symmetric, positive semi-definite).
             ControllerSpec::Impedance(_) => {}

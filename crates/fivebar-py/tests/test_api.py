@@ -210,3 +210,87 @@ def test_every_public_member_has_a_runtime_docstring():
             if not doc or doc == type(attr).__doc__:
                 missing.append(f"{name}.{m}")
     assert not missing
+
+
+def _defaults(sig):
+    return {
+        n: p.default
+        for n, p in sig.parameters.items()
+        if p.default is not inspect.Parameter.empty and p.kind != p.VAR_KEYWORD
+    }
+
+
+def _same(a, b):
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def test_signature_defaults_are_what_omitting_them_does():
+    """Every default a signature shows (the text the stubs are checked against) is what the
+    call does when the argument is left out: the same object, or the same results, with the
+    shown values passed explicitly. A default changed in Rust but not in its signature text
+    fails here."""
+    fb = fivebar.FiveBar.default()
+    theta_a = fb.inverse_kinematics((0.02, 0.25))
+    known = {
+        "theta_a": theta_a,
+        "dtheta_a": np.array([0.3, -0.2]),
+        "ddtheta_a": np.array([1.0, 2.0]),
+        "tau_a": np.array([0.1, -0.1]),
+        "p": np.array([0.02, 0.25]),
+    }
+    checked = 0
+    for name in dir(fb):
+        method = getattr(fb, name)
+        if name.startswith("_") or not callable(method):
+            continue
+        sig = inspect.signature(method)
+        defaults = _defaults(sig)
+        required = [n for n in sig.parameters if n not in defaults]
+        if not defaults or not set(required) <= set(known):
+            continue
+        args = {n: known[n] for n in required}
+        assert _same(method(**args), method(**args, **defaults)), name
+        checked += 1
+    assert checked >= 15, checked
+
+    # Constructors and functions: (callable, required arguments, the results to compare).
+    circle = fivebar.Circle.paper(5.0)
+    state = dict(theta=theta_a, omega=(0.1, 0.0), theta_d=theta_a)
+
+    def observed(o):
+        for k in range(5):
+            o.update(theta_a + 1e-3 * k)
+        return o.update(theta_a)
+
+    cases = [
+        (fivebar.Pd, dict(kp=900.0, kd=3.5), None),
+        (fivebar.ComputedTorque, dict(model=fb), None),
+        (fivebar.ComputedTorque.critically_damped, dict(model=fb, natural_frequency=50.0), None),
+        (fivebar.AdaptiveComputedTorque, dict(model=fb), lambda c: c.step(**state).torque),
+        (fivebar.TrackingObserver, {}, observed),
+        (fivebar.Impedance, dict(model=fb, stiffness=500.0, damping=10.0), None),
+        (fivebar.JointTrajectory, dict(rig=fb, path=circle), None),
+        (fivebar.Circle, dict(center=(0.0, 0.25), diameter=0.1, speed=0.3142, duration=5.0), None),
+        (fivebar.Encoder, {}, None),
+        (fivebar.PdGains, {}, None),
+        (fivebar.ComputedTorqueGains, {}, None),
+        (fivebar.Scenario, {}, None),
+        (fivebar.excitation, dict(model=fb), None),
+        (
+            fivebar.plan_calibration_poses,
+            dict(model=fb, n=12, margin=0.1, noise=1e-4),
+            lambda plan: (plan.theta_a, plan.fitted),
+        ),
+    ]
+    for make, args, result in cases:
+        sig = class_signature(make) if inspect.isclass(make) else inspect.signature(make)
+        defaults = {k: v for k, v in _defaults(sig).items() if k not in args}
+        assert defaults, make
+        plain, explicit = make(**args), make(**args, **defaults)
+        if result is not None:
+            plain, explicit = result(plain), result(explicit)
+        assert _same(plain, explicit), (make, defaults)

@@ -7,69 +7,40 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-create_exception!(
-    fivebar,
-    FiveBarError,
-    PyValueError,
-    "Base class of every error the 5-bar model raises (a ValueError)."
-);
-create_exception!(
-    fivebar,
-    NonFiniteError,
-    FiveBarError,
-    "An input was NaN or infinite."
-);
-create_exception!(
-    fivebar,
-    InvalidParameterError,
-    FiveBarError,
-    "A parameter is outside its valid range."
-);
-create_exception!(
-    fivebar,
-    ImpossibleGeometryError,
-    InvalidParameterError,
-    "The link lengths can never close the loop, whatever the motor angles."
-);
-create_exception!(
-    fivebar,
-    UnreachableError,
-    FiveBarError,
-    "A point is outside the workspace, or the chains cannot meet for these motor angles."
-);
-create_exception!(
-    fivebar,
-    SingularError,
-    FiveBarError,
-    "A configuration is closer to a singularity than the margin allows."
-);
-create_exception!(
-    fivebar,
-    PathRefusedError,
-    FiveBarError,
-    "A trajectory was refused up front (first offending time and cause)."
-);
-create_exception!(
-    fivebar,
-    SimulationError,
-    FiveBarError,
-    "A simulation could not be set up or run."
-);
+/// The exception classes (name, base, doc), declared and registered on the module from
+/// this one list.
+macro_rules! exceptions {
+    ($($name:ident($base:ident) $doc:literal;)+) => {
+        $(create_exception!(fivebar, $name, $base, $doc);)+
 
-create_exception!(
-    fivebar,
-    IdentificationError,
-    FiveBarError,
-    "The data cannot identify the base parameters (too few samples, non-uniform time, a \
-     NaN row, mismatched lengths, a base parameter not excited)."
-);
-create_exception!(
-    fivebar,
-    CalibrationError,
-    FiveBarError,
-    "The measurements cannot calibrate the geometry (too few points, a NaN row, mismatched \
-     lengths, a quantity the poses cannot identify, no convergence)."
-);
+        /// Registers the exception classes on the module.
+        pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+            $(m.add(stringify!($name), m.py().get_type::<$name>())?;)+
+            Ok(())
+        }
+    };
+}
+
+exceptions! {
+    FiveBarError(PyValueError) "Base class of every error the 5-bar model raises (a ValueError).";
+    NonFiniteError(FiveBarError) "An input was NaN or infinite.";
+    InvalidParameterError(FiveBarError) "A parameter is outside its valid range.";
+    ImpossibleGeometryError(InvalidParameterError)
+        "The link lengths can never close the loop, whatever the motor angles.";
+    UnreachableError(FiveBarError)
+        "A point is outside the workspace, or the chains cannot meet for these motor angles.";
+    SingularError(FiveBarError)
+        "A configuration is closer to a singularity than the margin allows.";
+    PathRefusedError(FiveBarError)
+        "A trajectory was refused up front (first offending time and cause).";
+    SimulationError(FiveBarError) "A simulation could not be set up or run.";
+    IdentificationError(FiveBarError)
+        "The data cannot identify the base parameters (too few samples, non-uniform time, a \
+         NaN row, mismatched lengths, a base parameter not excited).";
+    CalibrationError(FiveBarError)
+        "The measurements cannot calibrate the geometry (too few points, a NaN row, \
+         mismatched lengths, a quantity the poses cannot identify, no convergence).";
+}
 
 /// Where an error happened, for the message and the exception's attributes.
 pub(crate) struct Site<'a> {
@@ -394,26 +365,4 @@ pub(crate) fn excitation_error(py: Python<'_>, e: ExcitationError, func: &str) -
         ExcitationError::NoFeasibleTrajectory { last, .. } => core_error_msg(py, last, msg, None),
         _ => FiveBarError::new_err(msg),
     }
-}
-
-/// Registers the exception classes on the module.
-pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
-    m.add("FiveBarError", py.get_type::<FiveBarError>())?;
-    m.add("NonFiniteError", py.get_type::<NonFiniteError>())?;
-    m.add(
-        "InvalidParameterError",
-        py.get_type::<InvalidParameterError>(),
-    )?;
-    m.add(
-        "ImpossibleGeometryError",
-        py.get_type::<ImpossibleGeometryError>(),
-    )?;
-    m.add("UnreachableError", py.get_type::<UnreachableError>())?;
-    m.add("SingularError", py.get_type::<SingularError>())?;
-    m.add("PathRefusedError", py.get_type::<PathRefusedError>())?;
-    m.add("SimulationError", py.get_type::<SimulationError>())?;
-    m.add("IdentificationError", py.get_type::<IdentificationError>())?;
-    m.add("CalibrationError", py.get_type::<CalibrationError>())?;
-    Ok(())
 }

@@ -14,7 +14,49 @@ macro_rules! pymethods_with_getters {
         $crate::pymethods_with_getters! {
         $ty { $($getters)* } $($rest)*
             fn __hash__(slf: &Bound<'_, Self>) -> PyResult<isize> {
-                slf.borrow().ctor_args(slf.py())?.hash()
+                slf.borrow().settings(slf.py())?.hash()
+            }
+        }
+    };
+    // The same from keyword arguments, for constructors that take them (`kwargs "Name" via
+    // "rebuild" |s, py| [k = expr, ...];`): `as_dict()` gives them, and pickling calls the
+    // module's function `rebuild(kwargs)`.
+    ($ty:ident { $($getters:tt)* }
+        kwargs $name:literal via $rebuild:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
+        $($rest:tt)*) => {
+        impl $ty {
+            /// The constructor's keyword arguments that rebuild this object, in order.
+            fn kwargs<'py>(&self, $py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+                let $s = self;
+                let d = pyo3::types::PyDict::new($py);
+                $(d.set_item(stringify!($k), $v)?;)+
+                Ok(d)
+            }
+
+            /// The values of [`Self::kwargs`], which equality and the hash compare.
+            fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+                Ok(self.kwargs(py)?.values().to_tuple())
+            }
+        }
+        $crate::pymethods_with_getters! {
+        $ty { $($getters)* } $($rest)*
+            /// The constructor's keyword arguments.
+            fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+                self.kwargs(py)
+            }
+            fn __reduce__<'py>(
+                &self,
+                py: Python<'py>,
+            ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, pyo3::types::PyDict>,))> {
+                let rebuild = py.import("fivebar._native")?.getattr($rebuild)?;
+                Ok((rebuild, (self.kwargs(py)?,)))
+            }
+            fn __eq__(slf: &Bound<'_, Self>, other: &Bound<'_, Self>) -> PyResult<bool> {
+                let py = slf.py();
+                slf.borrow().settings(py)?.eq(other.borrow().settings(py)?)
+            }
+            fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+                $crate::convert::repr_call($name, &[$(stringify!($k)),+], &self.settings(py)?)
             }
         }
     };
@@ -22,8 +64,9 @@ macro_rules! pymethods_with_getters {
         args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
         $($rest:tt)*) => {
         impl $ty {
-            /// The constructor's arguments that rebuild this object, in order.
-            fn ctor_args<'py>(
+            /// The constructor's arguments that rebuild this object, in order (which equality
+            /// and the hash compare).
+            fn settings<'py>(
                 &self,
                 $py: Python<'py>,
             ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
@@ -37,14 +80,14 @@ macro_rules! pymethods_with_getters {
             fn __reduce__<'py>(
                 slf: &Bound<'py, Self>,
             ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
-                Ok((slf.get_type().into_any(), slf.borrow().ctor_args(slf.py())?))
+                Ok((slf.get_type().into_any(), slf.borrow().settings(slf.py())?))
             }
             fn __eq__(slf: &Bound<'_, Self>, other: &Bound<'_, Self>) -> PyResult<bool> {
                 let py = slf.py();
-                slf.borrow().ctor_args(py)?.eq(other.borrow().ctor_args(py)?)
+                slf.borrow().settings(py)?.eq(other.borrow().settings(py)?)
             }
             fn __repr__(slf: &Bound<'_, Self>) -> PyResult<String> {
-                let args = slf.borrow().ctor_args(slf.py())?;
+                let args = slf.borrow().settings(slf.py())?;
                 $crate::convert::repr_call($name, &[$(stringify!($k)),+], &args)
             }
         }

@@ -10,7 +10,6 @@ use crate::convert::{
     single_outputs, to_int, tuple2, two_numbers,
 };
 use crate::errors::simple;
-use crate::traj::hash_floats;
 
 /// The rig: geometry and dynamic parameters, validated on construction.
 #[pyclass(module = "fivebar._native", name = "FiveBar", frozen)]
@@ -43,31 +42,6 @@ impl PyFiveBar {
     fn link<F: Fn(&Link<f64>) -> f64>(&self, f: F) -> (f64, f64, f64, f64) {
         let [a, b, c, d] = &self.params().links;
         (f(a), f(b), f(c), f(d))
-    }
-
-    /// The constructor's keyword arguments that rebuild this rig.
-    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let p = self.params();
-        let d = PyDict::new(py);
-        for (k, v) in [
-            ("l1", p.l1),
-            ("l2", p.l2),
-            ("l3", p.l3),
-            ("l4", p.l4),
-            ("d", p.d),
-        ] {
-            d.set_item(k, v)?;
-        }
-        d.set_item("m", self.link(|l| l.mass))?;
-        d.set_item("c", self.link(|l| l.com))?;
-        d.set_item("J", self.link(|l| l.inertia))?;
-        d.set_item("rotor", tuple2(&p.rotor))?;
-        d.set_item("payload", p.payload)?;
-        d.set_item("gravity", tuple2(&p.gravity))?;
-        d.set_item("viscous", tuple2(&p.viscous))?;
-        d.set_item("coulomb", tuple2(&p.coulomb))?;
-        d.set_item("margin", p.margin)?;
-        Ok(d)
     }
 
     /// A function of the configuration at `theta_a` and `M` more pair inputs, over a point
@@ -172,10 +146,12 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
 
 /// The rig's `#[pymethods]`: its getters, one method per row of functions of the
 /// configuration at `theta_a` (and more pairs, named), through [`PyFiveBar::at_q`] with one
-/// output of the shape given, then the other methods as written.
+/// output of the shape given, then the other methods as written (`settings`: the arms of
+/// `pymethods_with_getters!` that follow the getters).
 macro_rules! rig_methods {
     (
         $ty:ident getters { $($getters:tt)* }
+        settings { $($settings:tt)* }
         at_q { $(
             $(#[doc = $doc:literal])+
             $name:ident $ts:literal ($($more:ident),*) -> [$($dim:literal),+] = $f:expr;
@@ -184,6 +160,7 @@ macro_rules! rig_methods {
     ) => {
         crate::pymethods_with_getters! {
             $ty { $($getters)* }
+            $($settings)*
             $(
                 $(#[doc = $doc])+
                 #[pyo3(signature = (theta_a, $($more,)* assembly = None), text_signature = $ts)]
@@ -235,6 +212,24 @@ PyFiveBar getters {
     margin -> f64 = |s| s.params().margin;
     /// Motor axis A = (d/2, 0).
     a -> (f64, f64) = |s| tuple2(&s.inner.a());
+}
+settings {
+    hashable kwargs "FiveBar" via "_fivebar_from_kwargs" |s, py| [
+        l1 = s.l1(),
+        l2 = s.l2(),
+        l3 = s.l3(),
+        l4 = s.l4(),
+        d = s.d(),
+        m = s.m(),
+        c = s.c(),
+        J = s.inertia(),
+        rotor = s.rotor(),
+        payload = s.payload(),
+        gravity = s.gravity(),
+        viscous = s.viscous(),
+        coulomb = s.coulomb(),
+        margin = s.margin(),
+    ];
 }
 at_q {
     /// Jacobian J (2x2): pdot = J @ theta_a_dot.
@@ -355,11 +350,6 @@ at_q {
         )
     }
 
-    /// The constructor's keyword arguments for this rig.
-    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.kwargs(py)
-    }
-
     /// Link inertias about their centres of mass, kg m^2.
     #[getter(J)]
     fn inertia(&self) -> (f64, f64, f64, f64) {
@@ -369,53 +359,6 @@ at_q {
     #[getter(C)]
     fn axis_c(&self) -> (f64, f64) {
         tuple2(&self.inner.c())
-    }
-
-    fn __repr__(&self) -> String {
-        let p = self.params();
-        let q = |t: (f64, f64, f64, f64)| format!("({}, {}, {}, {})", t.0, t.1, t.2, t.3);
-        let r = |v: &Vector2<f64>| format!("({}, {})", v.x, v.y);
-        format!(
-            "FiveBar({}, {}, {}, {}, {}, m={}, c={}, J={}, rotor={}, payload={}, gravity={}, \
-             viscous={}, coulomb={}, margin={})",
-            p.l1,
-            p.l2,
-            p.l3,
-            p.l4,
-            p.d,
-            q(self.m()),
-            q(self.c()),
-            q(self.inertia()),
-            r(&p.rotor),
-            p.payload,
-            r(&p.gravity),
-            r(&p.viscous),
-            r(&p.coulomb),
-            p.margin
-        )
-    }
-
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
-
-    fn __hash__(&self) -> u64 {
-        let p = self.params();
-        let mut v = vec![p.l1, p.l2, p.l3, p.l4, p.d, p.payload, p.margin];
-        v.extend(p.links.iter().flat_map(|l| [l.mass, l.com, l.inertia]));
-        v.extend(
-            [p.rotor, p.gravity, p.viscous, p.coulomb]
-                .iter()
-                .flat_map(|x| [x.x, x.y]),
-        );
-        hash_floats(&v)
-    }
-
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Any<'py>, (Bound<'py, PyDict>,))> {
-        let rebuild = py
-            .import("fivebar._native")?
-            .getattr("_fivebar_from_kwargs")?;
-        Ok((rebuild, (self.kwargs(py)?,)))
     }
 
     /// P and the passive angles for active angles theta_a.

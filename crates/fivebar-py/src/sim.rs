@@ -309,6 +309,25 @@ PyScenario {
     /// Number of control ticks (samples of every series).
     steps -> usize = |s| s.inner.steps();
 }
+    kwargs "Scenario" via "_scenario_from_kwargs" |s, py| [
+        plant = s.plant(py)?,
+        model = s.model(py)?,
+        trajectory = s.trajectory(py)?,
+        mode = s.mode(),
+        path_margin = s.path_margin(),
+        controller = s.controller(py)?,
+        torque_limit = s.torque_limit(),
+        control_rate = s.control_rate(),
+        substeps = s.substeps(),
+        solver_iterations = s.solver_iterations(),
+        encoder_counts = s.encoder_counts(),
+        velocity = s.velocity(),
+        observer_bandwidth_hz = s.observer_bandwidth_hz(),
+        feedforward_lead = s.feedforward_lead(),
+        scene_rate = s.scene_rate(),
+        duration = s.duration(),
+        score = s.score(),
+    ];
     #[new]
     #[pyo3(signature = (*, plant = None, model = None, trajectory = None, mode = None,
         path_margin = None, controller = None, torque_limit = None, control_rate = None,
@@ -495,11 +514,6 @@ PyScenario {
         )
     }
 
-    /// The constructor's keyword arguments for this scenario.
-    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.kwargs(py)
-    }
-
     /// The real rig the physics engine simulates.
     #[getter]
     fn plant(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
@@ -537,60 +551,12 @@ PyScenario {
             _ => None,
         }
     }
-
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let kw = self.kwargs(py)?;
-        let mut parts = Vec::new();
-        for (k, v) in kw.iter() {
-            parts.push(format!("{}={}", k.str()?, v.repr()?));
-        }
-        Ok(format!("Scenario({})", parts.join(", ")))
-    }
-
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
-        let rebuild = py
-            .import("fivebar._native")?
-            .getattr("_scenario_from_kwargs")?;
-        Ok((rebuild, (self.kwargs(py)?,)))
-    }
 }
 
 fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
     FiveBar::new(*p)
         .map(|inner| PyFiveBar { inner })
         .map_err(|e| crate::errors::simple(py, e, "Scenario"))
-}
-
-impl PyScenario {
-    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = &self.inner;
-        let d = PyDict::new(py);
-        d.set_item("plant", rig(py, &s.plant)?)?;
-        d.set_item("model", rig(py, &s.model)?)?;
-        d.set_item("trajectory", path_to_py(s.trajectory, py)?)?;
-        d.set_item("mode", mode_tuple(s.mode))?;
-        d.set_item("path_margin", s.path_margin)?;
-        d.set_item("controller", controller_py(py, s.controller)?)?;
-        d.set_item("torque_limit", s.torque_limit)?;
-        d.set_item("control_rate", s.control_rate)?;
-        d.set_item("substeps", s.substeps)?;
-        d.set_item("solver_iterations", s.solver_iterations)?;
-        d.set_item("encoder_counts", s.encoder_counts)?;
-        d.set_item("velocity", self.velocity())?;
-        d.set_item("observer_bandwidth_hz", self.observer_bandwidth_hz())?;
-        d.set_item("feedforward_lead", s.feedforward_lead)?;
-        d.set_item("scene_rate", s.scene_rate)?;
-        d.set_item("duration", s.duration)?;
-        d.set_item("score", (s.score.start, s.score.end))?;
-        Ok(d)
-    }
 }
 
 /// Rebuilds a scenario from its keyword arguments (the pickle path).

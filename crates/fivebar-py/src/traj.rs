@@ -146,16 +146,6 @@ PyCircle {
     }
 }
 
-/// Hash of floats that agrees with their equality (-0.0 and 0.0 alike).
-pub(crate) fn hash_floats(v: &[f64]) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    for x in v {
-        (x + 0.0).to_bits().hash(&mut h);
-    }
-    h.finish()
-}
-
 /// A checked straight move from `start` to `end` in `duration` s.
 pub(crate) fn point_to_point(
     py: Python<'_>,

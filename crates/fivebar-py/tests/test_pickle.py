@@ -103,8 +103,9 @@ def test_sweep_over_processes():
     assert shares[0] < shares[1] < shares[2]
 
 
-SETTINGS = ["circle", "line", "joint trajectory", "pd", "computed torque", "encoder",
-            "pd gains", "ct gains", "impedance"]
+SETTINGS = ["rig", "asymmetric rig", "circle", "line", "joint trajectory", "pd",
+            "computed torque", "encoder", "pd gains", "ct gains", "impedance", "scenario",
+            "mismatch scenario"]
 
 
 @pytest.mark.parametrize("name", SETTINGS)

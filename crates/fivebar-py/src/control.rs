@@ -75,17 +75,11 @@ PyControlOutput {
     saturated -> (bool, bool) = |s| (s.inner.saturated[0], s.inner.saturated[1]);
     /// The law fell back to its degraded form near a singularity.
     degraded -> bool = |s| s.inner.degraded;
-}
     /// Torques to apply at A and C, N m, within the limits.
-    #[getter]
-    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array2(py, &self.inner.torque)
-    }
+    torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
     /// The law's torques before saturation, N m.
-    #[getter]
-    fn demanded<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array2(py, &self.inner.demanded)
-    }
+    demanded -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.demanded);
+}
 
     fn __repr__(&self) -> String {
         let o = &self.inner;
@@ -197,6 +191,8 @@ PyComputedTorque {
     assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
     /// Singularity measure below which the law degrades.
     guard -> f64 = |s| s.inner.guard;
+    /// The controller's model of the rig.
+    model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.model };
 }
     args "ComputedTorque" |s, py| [
         model = s.model(),
@@ -252,13 +248,6 @@ PyComputedTorque {
         .map_err(|e| simple(py, e, "ComputedTorque.critically_damped"))
     }
 
-    /// The controller's model of the rig.
-    #[getter]
-    fn model(&self) -> PyFiveBar {
-        PyFiveBar {
-            inner: self.inner.model,
-        }
-    }
 }
 
 /// An incremental encoder: angles quantized to counts.
@@ -417,6 +406,14 @@ PyAdaptiveComputedTorque {
     assembly -> i8 = |s| s.inner.ct.assembly.sign().as_i8();
     /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
+    /// The current estimate of the K base parameters.
+    base_parameters -> Bound<'py, PyAny> =
+        |s, py| base_array(py, &s.inner.base_parameters(), s.inner.set.k());
+    /// The prior's base parameters (where `reset` returns).
+    prior_parameters -> Bound<'py, PyAny> =
+        |s, py| base_array(py, &s.inner.prior_parameters(), s.inner.set.k());
+    /// The prior rig.
+    model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.ct.model };
 }
     controller "AdaptiveComputedTorque.step", "One control step (as `ComputedTorque.step`), updating the estimate.", "Back to the prior's base parameters.";
     #[new]
@@ -447,24 +444,6 @@ PyAdaptiveComputedTorque {
         )
         .map(|inner| Self { inner })
         .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
-    }
-
-    /// The current estimate of the K base parameters.
-    #[getter]
-    fn base_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        base_array(py, &self.inner.base_parameters(), self.inner.set.k())
-    }
-    /// The prior's base parameters (where `reset` returns).
-    #[getter]
-    fn prior_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        base_array(py, &self.inner.prior_parameters(), self.inner.set.k())
-    }
-    /// The prior rig.
-    #[getter]
-    fn model(&self) -> PyFiveBar {
-        PyFiveBar {
-            inner: self.inner.ct.model,
-        }
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -41,12 +41,10 @@ PyIdentification {
     samples_used -> usize = |s| s.inner.samples_used;
     /// Whether the friction terms were identified.
     friction -> bool = |s| s.inner.base_set.friction();
-}
     /// The identified rig; raises the core's error when no physically consistent rig has
     /// these base parameters.
-    #[getter]
-    fn model(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
-        self.inner
+    model -> PyResult<PyFiveBar> = |s, py| {
+        s.inner
             .model
             .map(|inner| PyFiveBar { inner })
             .map_err(|e| {
@@ -57,27 +55,23 @@ PyIdentification {
                     None,
                 )
             })
-    }
+    };
     /// The K base parameters, SI units.
-    #[getter]
-    fn base_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        self.inner
+    base_parameters -> Bound<'py, PyAny> = |s, py| {
+        s.inner
             .base_parameters
             .clone()
             .into_pyarray(py)
             .into_any()
-    }
+    };
     /// Their standard deviations.
-    #[getter]
-    fn std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        self.inner.std.clone().into_pyarray(py).into_any()
-    }
+    std -> Bound<'py, PyAny> = |s, py| s.inner.std.clone().into_pyarray(py).into_any();
     /// Residual standard deviation per motor (A, C), N m.
-    #[getter]
-    fn residual_std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        let [a, c] = self.inner.residual_std;
+    residual_std -> Bound<'py, PyAny> = |s, py| {
+        let [a, c] = s.inner.residual_std;
         vec![a, c].into_pyarray(py).into_any()
-    }
+    };
+}
 
     fn __repr__(&self) -> String {
         let i = &self.inner;
@@ -186,30 +180,18 @@ PyCalibration {
     condition -> f64 = |s| s.inner.condition;
     /// Levenberg-Marquardt iterations used.
     iterations -> usize = |s| s.inner.iterations;
-}
     /// The fitted rig (inertial terms the nominal's).
-    #[getter]
-    fn model(&self) -> PyFiveBar {
-        PyFiveBar {
-            inner: self.inner.rig,
-        }
-    }
+    model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.rig };
     /// Encoder offsets (A, C), rad: true theta_a = reading + offsets.
-    #[getter]
-    fn offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array2(py, &self.inner.offsets)
-    }
+    offsets -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.offsets);
     /// The outside frame (x0, y0, phi): p_robot = R(phi) p_outside + (x0, y0).
-    #[getter]
-    fn frame(&self) -> (f64, f64, f64) {
-        let f = self.inner.frame;
+    frame -> (f64, f64, f64) = |s| {
+        let f = s.inner.frame;
         (f.x0, f.y0, f.phi)
-    }
+    };
     /// Standard deviation of each fitted quantity by name, m or rad.
-    #[getter]
-    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        by_name(py, &self.inner.fitted, &self.inner.std)
-    }
+    std -> PyResult<Bound<'py, PyDict>> = |s, py| by_name(py, &s.inner.fitted, &s.inner.std);
+}
 
     fn __repr__(&self) -> String {
         let c = &self.inner;
@@ -264,22 +246,14 @@ PyPosePlan {
     fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
     /// Condition number of the column-scaled Jacobian of the plan.
     condition -> f64 = |s| s.inner.condition;
-}
     /// Motor angles of each pose on the nominal rig (N, 2), rad.
-    #[getter]
-    fn theta_a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        table(py, &self.inner.theta_a)
-    }
+    theta_a -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.theta_a);
     /// P at each pose on the nominal rig (N, 2), m, robot frame.
-    #[getter]
-    fn p<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        table(py, &self.inner.p)
-    }
+    p -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.p);
     /// Expected standard deviation of each fitted quantity by name, m or rad.
-    #[getter]
-    fn expected_std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        by_name(py, &self.inner.fitted, &self.inner.expected_std)
-    }
+    expected_std -> PyResult<Bound<'py, PyDict>> =
+        |s, py| by_name(py, &s.inner.fitted, &s.inner.expected_std);
+}
 
     fn __len__(&self) -> usize {
         self.inner.theta_a.len()
@@ -343,6 +317,20 @@ PyExcitation {
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
     /// The assembly mode the path keeps.
     assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
+    /// The rest angles (start and end), rad.
+    offset -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.series().offset);
+    /// Sine coefficients per harmonic (H, 2), rad.
+    sin -> PyResult<Bound<'py, PyAny>> = |s, py| {
+        let rows: Vec<[f64; 2]> = s.inner.series().sin.iter().map(|v| [v.x, v.y]).collect();
+        table(py, &rows)
+    };
+    /// Cosine coefficients per harmonic (H, 2), rad.
+    cos -> PyResult<Bound<'py, PyAny>> = |s, py| {
+        let rows: Vec<[f64; 2]> = s.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
+        table(py, &rows)
+    };
+    /// The rig it was checked on.
+    rig -> PyFiveBar = |s| PyFiveBar { inner: *s.inner.rig() };
 }
     /// Desired motor angles, rates and accelerations at time(s) t.
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
@@ -356,31 +344,6 @@ PyExcitation {
     /// Position, velocity and acceleration of P at time(s) t.
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "Excitation.task", t, |t| self.inner.task(t))
-    }
-
-    /// The rest angles (start and end), rad.
-    #[getter]
-    fn offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array2(py, &self.inner.series().offset)
-    }
-    /// Sine coefficients per harmonic (H, 2), rad.
-    #[getter]
-    fn sin<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let rows: Vec<[f64; 2]> = self.inner.series().sin.iter().map(|v| [v.x, v.y]).collect();
-        table(py, &rows)
-    }
-    /// Cosine coefficients per harmonic (H, 2), rad.
-    #[getter]
-    fn cos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let rows: Vec<[f64; 2]> = self.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
-        table(py, &rows)
-    }
-    /// The rig it was checked on.
-    #[getter]
-    fn rig(&self) -> PyFiveBar {
-        PyFiveBar {
-            inner: *self.inner.rig(),
-        }
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

@@ -30,17 +30,11 @@ crate::pymethods_with_getters! {
 PyHomingOutput {
     /// The phase after this step.
     phase -> &'static str = |s| phase_name(s.inner.phase);
-}
     /// Torques to apply at A and C, N m, within the torque bound.
-    #[getter]
-    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array2(py, &self.inner.torque)
-    }
+    torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
     /// The offsets (A, C), rad (true angle = reading + offset), once both are found.
-    #[getter]
-    fn offsets<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
-        self.inner.offsets.map(|o| array2(py, &o))
-    }
+    offsets -> Option<Bound<'py, PyAny>> = |s, py| s.inner.offsets.map(|o| array2(py, &o));
+}
 
     fn __repr__(&self) -> String {
         let t = &self.inner.torque;
@@ -84,6 +78,10 @@ PyHoming {
     stall_ticks -> u32 = |s| s.config.stall_ticks;
     /// Longest approach of one motor, s.
     timeout -> f64 = |s| s.config.timeout;
+    /// The offsets (A, C), rad, once both are found (else None).
+    offsets -> Option<Bound<'py, PyAny>> = |s, py| s.inner.offsets().map(|o| array2(py, &o));
+    /// Direction of approach of each motor (-1 or +1).
+    direction -> (i8, i8) = |s| (s.config.direction[0].as_i8(), s.config.direction[1].as_i8());
 }
     #[new]
     #[pyo3(signature = (stop_angle, direction, torque_bound, *, speed = None, kp = None, kd = None,
@@ -145,17 +143,4 @@ PyHoming {
             .map_err(|e| simple(py, e, "Homing.step"))
     }
 
-    /// The offsets (A, C), rad, once both are found (else None).
-    #[getter]
-    fn offsets<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyAny>> {
-        self.inner.offsets().map(|o| array2(py, &o))
-    }
-    /// Direction of approach of each motor (-1 or +1).
-    #[getter]
-    fn direction(&self) -> (i8, i8) {
-        (
-            self.config.direction[0].as_i8(),
-            self.config.direction[1].as_i8(),
-        )
-    }
 }

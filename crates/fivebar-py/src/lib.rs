@@ -3,8 +3,9 @@
 //! A thin layer: numpy arrays in, numpy arrays out, every batch looped in Rust with the GIL
 //! released, and the core's errors turned into exceptions in one place (`errors`).
 
-/// A `#[pymethods]` block whose plain getters are one line each: `name -> Type = |s| expr;`
-/// (with their doc comments), followed by the block's other items as written.
+/// A `#[pymethods]` block whose getters are one line each: `name -> Type = |s| expr;`, or
+/// `|s, py|` for one that builds a Python object (with their doc comments), followed by the
+/// block's other items as written.
 #[macro_export]
 macro_rules! pymethods_with_getters {
     // An object of settings, rebuilt from its constructor's arguments: `args "Name" |s, py|
@@ -94,13 +95,10 @@ macro_rules! pymethods_with_getters {
     };
     // A joint-space controller: `step` and `reset` delegate to the core's `Controller`
     // (`label` names the method in errors), then the rest as below.
-    ($ty:ident {
-        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident| $e:expr;)*
-    } controller $label:literal, $step_doc:literal, $reset_doc:literal; $($rest:tt)*) => {
+    ($ty:ident { $($getters:tt)* }
+        controller $label:literal, $step_doc:literal, $reset_doc:literal; $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
-        $ty {
-            $($(#[doc = $doc])* $name -> $ret = |$s| $e;)*
-        }
+        $ty { $($getters)* }
             #[doc = $step_doc]
             #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
             fn step(
@@ -132,14 +130,16 @@ macro_rules! pymethods_with_getters {
         }
     };
     ($ty:ident {
-        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident| $e:expr;)*
+        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident $(, $py:ident)?| $e:expr;)*
     } $($rest:tt)*) => {
         #[pyo3::pymethods]
         impl $ty {
             $(
                 $(#[doc = $doc])*
                 #[getter]
-                fn $name(&self) -> $ret {
+                // `'py` is for the `|s, py|` form's return type.
+                #[allow(clippy::extra_unused_lifetimes)]
+                fn $name<'py>(&self $(, $py: Python<'py>)?) -> $ret {
                     let $s = self;
                     $e
                 }

@@ -38,6 +38,8 @@ PyPdGains {
     kd -> f64 = |s| s.kd;
     /// Integral gain, N m/(rad s).
     ki -> f64 = |s| s.ki;
+    /// "PD", or "PID" with an integral gain.
+    name -> &'static str = |s| ControllerSpec::Pd(PdGains { kp: s.kp, kd: s.kd, ki: s.ki }).name();
 }
     hashable args "PdGains" |s, py| [kp = s.kp, kd = s.kd, ki = s.ki];
     #[new]
@@ -51,16 +53,6 @@ PyPdGains {
             kd: g.kd,
             ki: g.ki,
         })
-    }
-    /// "PD", or "PID" with an integral gain.
-    #[getter]
-    fn name(&self) -> &'static str {
-        ControllerSpec::Pd(PdGains {
-            kp: self.kp,
-            kd: self.kd,
-            ki: self.ki,
-        })
-        .name()
     }
 }
 
@@ -308,6 +300,29 @@ PyScenario {
     physics_step -> f64 = |s| s.inner.physics_step();
     /// Number of control ticks (samples of every series).
     steps -> usize = |s| s.inner.steps();
+    /// The real rig the physics engine simulates.
+    plant -> PyResult<PyFiveBar> = |s, py| rig(py, &s.inner.plant);
+    /// The controller's model of the rig.
+    model -> PyResult<PyFiveBar> = |s, py| rig(py, &s.inner.model);
+    /// The path of P (a Circle or a PointToPoint).
+    trajectory -> PyResult<Bound<'py, PyAny>> = |s, py| path_to_py(s.inner.trajectory, py);
+    /// The control law and its gains.
+    controller -> PyResult<Bound<'py, PyAny>> = |s, py| controller_py(py, s.inner.controller);
+    /// How the controller gets the joint rates: "observer", "difference" or "exact".
+    velocity -> &'static str = |s| {
+        match s.inner.velocity {
+            VelocityEstimate::Observer { .. } => "observer",
+            VelocityEstimate::Difference => "difference",
+            VelocityEstimate::Exact => "exact",
+        }
+    };
+    /// Bandwidth of the tracking observer, Hz (None unless velocity is "observer").
+    observer_bandwidth_hz -> Option<f64> = |s| {
+        match s.inner.velocity {
+            VelocityEstimate::Observer { bandwidth_hz } => Some(bandwidth_hz),
+            _ => None,
+        }
+    };
 }
     kwargs "Scenario" via "_scenario_from_kwargs" |s, py| [
         plant = s.plant(py)?,
@@ -514,43 +529,6 @@ PyScenario {
         )
     }
 
-    /// The real rig the physics engine simulates.
-    #[getter]
-    fn plant(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
-        rig(py, &self.inner.plant)
-    }
-    /// The controller's model of the rig.
-    #[getter]
-    fn model(&self, py: Python<'_>) -> PyResult<PyFiveBar> {
-        rig(py, &self.inner.model)
-    }
-    /// The path of P (a Circle or a PointToPoint).
-    #[getter]
-    fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        path_to_py(self.inner.trajectory, py)
-    }
-    /// The control law and its gains.
-    #[getter]
-    fn controller<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        controller_py(py, self.inner.controller)
-    }
-    /// How the controller gets the joint rates: "observer", "difference" or "exact".
-    #[getter]
-    fn velocity(&self) -> &'static str {
-        match self.inner.velocity {
-            VelocityEstimate::Observer { .. } => "observer",
-            VelocityEstimate::Difference => "difference",
-            VelocityEstimate::Exact => "exact",
-        }
-    }
-    /// Bandwidth of the tracking observer, Hz (None unless velocity is "observer").
-    #[getter]
-    fn observer_bandwidth_hz(&self) -> Option<f64> {
-        match self.inner.velocity {
-            VelocityEstimate::Observer { bandwidth_hz } => Some(bandwidth_hz),
-            _ => None,
-        }
-    }
 }
 
 fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {

@@ -80,6 +80,12 @@ PyImpedance {
     compensation -> &'static str = |s| compensation_name(s.inner.compensation);
     /// The singularity guard.
     guard -> f64 = |s| s.inner.guard();
+    /// The controller's model of the rig.
+    model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.model };
+    /// Stiffness K (2, 2), N/m.
+    stiffness -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.stiffness());
+    /// Damping D (2, 2), N s/m.
+    damping -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.damping());
 }
     args "Impedance" |s, py| [
         model = s.model(),
@@ -158,21 +164,4 @@ PyImpedance {
         TaskController::reset(&mut self.inner);
     }
 
-    /// The controller's model of the rig.
-    #[getter]
-    fn model(&self) -> PyFiveBar {
-        PyFiveBar {
-            inner: self.inner.model,
-        }
-    }
-    /// Stiffness K (2, 2), N/m.
-    #[getter]
-    fn stiffness<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        matrix_array(py, self.inner.stiffness())
-    }
-    /// Damping D (2, 2), N s/m.
-    #[getter]
-    fn damping<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        matrix_array(py, self.inner.damping())
-    }
 }

@@ -215,6 +215,10 @@ PyJointTrajectory {
     margin -> f64 = |s| s.margin;
     /// The check's time step, s.
     step -> f64 = |s| s.step;
+    /// The rig the path was checked on.
+    rig -> PyFiveBar = |s| PyFiveBar { inner: *s.inner.rig() };
+    /// The task-space path.
+    path -> PyResult<Bound<'py, PyAny>> = |s, py| path_to_py(*s.inner.path(), py);
 }
     args "JointTrajectory" |s, py| [
         rig = s.rig(),
@@ -270,16 +274,4 @@ PyJointTrajectory {
         })
     }
 
-    /// The rig the path was checked on.
-    #[getter]
-    fn rig(&self) -> PyFiveBar {
-        PyFiveBar {
-            inner: *self.inner.rig(),
-        }
-    }
-    /// The task-space path.
-    #[getter]
-    fn path<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        path_to_py(*self.inner.path(), py)
-    }
 }

@@ -380,13 +380,11 @@ PyScenario {
             s.model = *m.inner.params();
         }
         if let Some(t) = trajectory {
-            s.trajectory = path_from_py(t)?;
-            s.duration = s.trajectory.duration();
+            s = s.with_trajectory(path_from_py(t)?);
         }
         if let Some(d) = duration {
-            s.duration = d;
+            s = s.with_duration(d);
         }
-        s.score = ScoreWindow::default_for(&s.trajectory, s.duration);
         if let Some(w) = score {
             let [start, end] = numbers::<2>(w, "score")?;
             s.score = ScoreWindow { start, end };
@@ -398,15 +396,11 @@ PyScenario {
             let v: i64 = integer(v, name, "an integer in [0, 2^32)")?;
             u32::try_from(v).map_err(|_| invalid(py, f, name, "an integer in [0, 2^32)", v as f64))
         };
-        if let Some(v) = path_margin {
-            s.path_margin = v;
+        // The plain numbers, each left at the paper's value when not given.
+        macro_rules! set {
+            ($($field:ident),+) => { $(if let Some(v) = $field { s.$field = v; })+ };
         }
-        if let Some(v) = torque_limit {
-            s.torque_limit = v;
-        }
-        if let Some(v) = control_rate {
-            s.control_rate = v;
-        }
+        set!(path_margin, torque_limit, control_rate, feedforward_lead, scene_rate);
         if let Some(v) = substeps {
             s.substeps = count(v, "substeps")?;
         }
@@ -439,12 +433,6 @@ PyScenario {
                 )));
             }
         };
-        if let Some(v) = feedforward_lead {
-            s.feedforward_lead = v;
-        }
-        if let Some(v) = scene_rate {
-            s.scene_rate = v;
-        }
         s.validate().map_err(|e| sim_error(py, e, f))?;
         Ok(Self { inner: s })
     }

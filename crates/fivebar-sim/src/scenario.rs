@@ -547,6 +547,16 @@ impl Scenario {
         }
     }
 
+    /// This scenario run for `duration` s, its scoring window the default for its path
+    /// over that time ([`ScoreWindow::default_for`]).
+    pub fn with_duration(self, duration: f64) -> Self {
+        Self {
+            duration,
+            score: ScoreWindow::default_for(&self.trajectory, duration),
+            ..self
+        }
+    }
+
     /// This scenario with `fault` in its first free slot. Errors: all
     /// [`MAX_FAULTS`] slots taken ([`SimError::InvalidScenario`], `"faults"`).
     pub fn with_fault(mut self, fault: FaultSpec) -> Result<Self, SimError> {

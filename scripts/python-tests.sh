@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the Python module `fivebar` into a virtualenv at .venv and runs its pytest suite.
-# Works on a fresh clone with only python3 (>= 3.9) and cargo: everything else comes from PyPI.
+# Works on a fresh clone with only python3 (>= 3.10) and cargo: everything else comes from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -2,7 +2,6 @@
 
 import ast
 import inspect
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -75,14 +74,9 @@ def test_spec_signatures(method, params):
 
 
 def class_signature(cls):
-    """inspect.signature of a compiled class. Under the stable ABI, Python < 3.10 gives
-    classes no text signature: there the check cannot be made."""
-    try:
-        return inspect.signature(cls)
-    except ValueError:
-        if sys.version_info < (3, 10):
-            pytest.skip("no class signatures under abi3 before Python 3.10")
-        raise
+    """inspect.signature of a compiled class (the stable ABI gives classes their text
+    signature from Python 3.10, the module's oldest)."""
+    return inspect.signature(cls)
 
 
 def test_constructor_keywords_are_keyword_only():

@@ -242,21 +242,14 @@ pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
 /// the variant's fields as attributes.
 pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> PyErr {
     let msg = format!("{func}: {e}");
-    let (cause, index) = match e {
-        IdentifyError::Core { row, source } => return core_error_msg(py, source, msg, Some(row)),
-        IdentifyError::TooFewSamples { .. } => ("too_few_samples", None),
-        IdentifyError::LengthMismatch { .. } => ("length_mismatch", None),
-        IdentifyError::NonUniformTime { index, .. } => ("non_uniform_time", Some(index)),
-        IdentifyError::NonFinite { row, .. } => ("non_finite", Some(row)),
-        IdentifyError::InvalidOption { .. } => ("invalid_option", None),
-        IdentifyError::NotExcited { .. } => ("not_excited", None),
-        _ => ("other", None),
-    };
+    if let IdentifyError::Core { row, source } = e {
+        return core_error_msg(py, source, msg, Some(row));
+    }
     let err = IdentificationError::new_err(msg);
-    attrs!(err, py; cause, index);
-    match e {
+    let (cause, index) = match e {
         IdentifyError::TooFewSamples { got, need } => {
             attrs!(err, py; got, need);
+            ("too_few_samples", None)
         }
         IdentifyError::LengthMismatch {
             what,
@@ -264,20 +257,34 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
             expected,
         } => {
             attrs!(err, py; what, len, expected);
+            ("length_mismatch", None)
         }
-        IdentifyError::NonUniformTime { step, expected, .. } => {
+        IdentifyError::NonUniformTime {
+            index,
+            step,
+            expected,
+        } => {
             attrs!(err, py; step, expected);
+            ("non_uniform_time", Some(index))
         }
-        IdentifyError::NonFinite { what, .. } => set(&err, py, "what", what),
-        IdentifyError::InvalidOption { name, .. } => set(&err, py, "name", name),
+        IdentifyError::NonFinite { what, row } => {
+            set(&err, py, "what", what);
+            ("non_finite", Some(row))
+        }
+        IdentifyError::InvalidOption { name, .. } => {
+            set(&err, py, "name", name);
+            ("invalid_option", None)
+        }
         IdentifyError::NotExcited {
             name,
             relative_singular_value,
         } => {
             attrs!(err, py; name, relative_singular_value);
+            ("not_excited", None)
         }
-        _ => {}
-    }
+        _ => ("other", None),
+    };
+    attrs!(err, py; cause, index);
     err
 }
 
@@ -286,7 +293,7 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
 /// and the variant's fields as attributes.
 pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyErr {
     let msg = format!("{func}: {e}");
-    let (cause, index) = match e {
+    match e {
         CalError::ForwardKinematics { row, source } => {
             return core_error_msg(py, source, msg, Some(row));
         }
@@ -301,47 +308,51 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
             attrs!(err, py; name, expected, value);
             return err;
         }
-        CalError::TooFewPoints { .. } => ("too_few_points", None),
-        CalError::LengthMismatch { .. } => ("length_mismatch", None),
-        CalError::NonFinite { row, .. } => ("non_finite", Some(row)),
-        CalError::NothingToFit => ("nothing_to_fit", None),
-        CalError::UnknownQuantity { .. } => ("unknown_quantity", None),
-        CalError::Unidentifiable { .. } => ("unidentifiable", None),
-        CalError::NotConverged { .. } => ("not_converged", None),
-        CalError::WrongMode { row } => ("wrong_mode", Some(row)),
-        CalError::NotEnoughPoses { .. } => ("not_enough_poses", None),
-        _ => ("other", None),
-    };
+        _ => {}
+    }
     let err = CalibrationError::new_err(msg);
-    attrs!(err, py; cause, index);
-    match e {
+    let (cause, index) = match e {
         CalError::TooFewPoints {
             given,
             needed,
             fitted,
         } => {
             attrs!(err, py; given, needed, fitted);
+            ("too_few_points", None)
         }
         CalError::LengthMismatch { theta_a, p } => {
             attrs!(err, py; theta_a, p);
+            ("length_mismatch", None)
         }
-        CalError::NonFinite { what, .. } => set(&err, py, "what", what),
-        CalError::UnknownQuantity { name } => set(&err, py, "name", name),
+        CalError::NonFinite { what, row } => {
+            set(&err, py, "what", what);
+            ("non_finite", Some(row))
+        }
+        CalError::NothingToFit => ("nothing_to_fit", None),
+        CalError::UnknownQuantity { name } => {
+            set(&err, py, "name", name);
+            ("unknown_quantity", None)
+        }
         CalError::Unidentifiable { quantity, rcond } => {
             set(&err, py, "name", quantity.name());
             set(&err, py, "rcond", rcond);
+            ("unidentifiable", None)
         }
         CalError::NotConverged { iterations, rms } => {
             attrs!(err, py; iterations, rms);
+            ("not_converged", None)
         }
+        CalError::WrongMode { row } => ("wrong_mode", Some(row)),
         CalError::NotEnoughPoses {
             requested,
             available,
         } => {
             attrs!(err, py; requested, available);
+            ("not_enough_poses", None)
         }
-        _ => {}
-    }
+        _ => ("other", None),
+    };
+    attrs!(err, py; cause, index);
     err
 }
 

@@ -896,3 +896,58 @@ fn a_count_without_an_encoder_is_refused() {
         other => panic!("expected a format error, got {other:?}"),
     }
 }
+
+/// Every flag column is stored: samples with each flag set alone, all of them, and none,
+/// written through a `RunLog` as a loop of one's own would, read back as they were (the
+/// field present exactly for a set flag, as proto3 leaves false out).
+#[test]
+fn flags_are_stored_and_read_back() {
+    use fivebar_sim::record::{FieldMut, Sample};
+    let flags: Vec<usize> = COLUMNS
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.stored == Stored::Bool)
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(flags.len(), 5);
+    let s = Scenario::paper(ControllerSpec::COMPUTED_TORQUE);
+    let mut samples = Vec::new();
+    for k in 0..flags.len() + 2 {
+        let mut x = Sample {
+            t: k as f64 / s.control_rate,
+            ..Default::default()
+        };
+        for (j, f) in x.fields_mut().into_iter().enumerate() {
+            if let FieldMut::Bool(b) = f {
+                // Sample k sets flag k alone; the next sets them all; the last none.
+                let n = flags.iter().position(|&i| i == j).expect("a flag");
+                *b = k == n || k == flags.len();
+            }
+        }
+        samples.push(x);
+    }
+    let path = temp("flags.mcap");
+    let mut log = fivebar_sim::log::RunLog::create(&path, &s).expect("log");
+    for x in &samples {
+        log.write(x).expect("write");
+    }
+    log.finish().expect("finish");
+    let bytes = std::fs::read(&path).expect("log");
+    for (m, x) in record_messages(&bytes).iter().zip(&samples) {
+        let set: Vec<u32> = flags
+            .iter()
+            .filter(|&&i| matches!(x.values()[i], fivebar_sim::record::Scalar::Bool(true)))
+            .map(|&i| i as u32 + 1)
+            .collect();
+        let present: Vec<u32> = wire_fields(m)
+            .into_iter()
+            .map(|(tag, _)| tag)
+            .filter(|tag| flags.contains(&(*tag as usize - 1)))
+            .collect();
+        assert_eq!(present, set);
+    }
+    let back = read_log(&bytes).expect("reads");
+    for (k, x) in samples.iter().enumerate() {
+        assert_eq!(back.series.get(k).expect("tick"), *x, "sample {k}");
+    }
+}

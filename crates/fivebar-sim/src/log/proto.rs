@@ -50,7 +50,8 @@ impl Record {
     /// Column `c`'s field holding `v`, if it is written.
     fn field(&self, c: &Column, v: Scalar) -> Option<Field> {
         match (c.stored, v) {
-            (Stored::Rounded { .. }, Scalar::F64(x)) => {
+            // A double exactly (`logged` keeps it) or rounded to its column's step.
+            (Stored::F64 | Stored::Rounded { .. }, Scalar::F64(x)) => {
                 let y = c.stored.logged(x);
                 (y != 0.0).then_some(Field::Double(y))
             }
@@ -59,7 +60,6 @@ impl Record {
                 Some(n) => Some(Field::Count(n)),
                 None => Some(Field::Double(x)),
             },
-            (Stored::F64, Scalar::F64(x)) if x != 0.0 => Some(Field::Double(x)),
             (Stored::Bool, Scalar::Bool(true)) => Some(Field::Flag),
             _ => None,
         }

@@ -209,6 +209,7 @@ pub(crate) fn out_of_range(obj: &Bound<'_, PyAny>, name: &str, range: &str) -> P
 /// The one conversion from a simulator error: core errors as above, bad settings as
 /// `InvalidParameterError`, the rest as `SimulationError`, each with its fields as attributes.
 pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
+    let msg = format!("{func}: {e}");
     let err = match e {
         SimError::Core(c) => return simple(py, c, func),
         SimError::Identify(ie) => return identify_error(py, ie, func),
@@ -217,21 +218,24 @@ pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
             expected,
             value,
         } => {
-            let err = InvalidParameterError::new_err(format!("{func}: {e}"));
-            attrs!(err, py; name, expected, value);
-            err
+            let e = Error::InvalidParameter {
+                name,
+                expected,
+                value,
+            };
+            return core_error_msg(py, e, msg, None);
         }
         SimError::Log { ref path, .. } => {
-            let err = SimulationError::new_err(format!("{func}: {e}"));
+            let err = SimulationError::new_err(msg);
             set(&err, py, "path", path.clone());
             err
         }
         SimError::PlantDiverged { time, gap } => {
-            let err = SimulationError::new_err(format!("{func}: {e}"));
+            let err = SimulationError::new_err(msg);
             attrs!(err, py; time, gap);
             err
         }
-        _ => SimulationError::new_err(format!("{func}: {e}")),
+        _ => SimulationError::new_err(msg),
     };
     set(&err, py, "index", None::<usize>);
     err
@@ -303,10 +307,12 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
             expected,
             value,
         } => {
-            let err = InvalidParameterError::new_err(msg);
-            set(&err, py, "index", None::<usize>);
-            attrs!(err, py; name, expected, value);
-            return err;
+            let e = Error::InvalidParameter {
+                name,
+                expected,
+                value,
+            };
+            return core_error_msg(py, e, msg, None);
         }
         _ => {}
     }
@@ -367,10 +373,12 @@ pub(crate) fn excitation_error(py: Python<'_>, e: ExcitationError, func: &str) -
             expected,
             value,
         } => {
-            let err = InvalidParameterError::new_err(msg);
-            set(&err, py, "index", None::<usize>);
-            attrs!(err, py; name, expected, value);
-            err
+            let e = Error::InvalidParameter {
+                name,
+                expected,
+                value,
+            };
+            core_error_msg(py, e, msg, None)
         }
         ExcitationError::NoRestPoint(source) => core_error_msg(py, source, msg, None),
         ExcitationError::NoFeasibleTrajectory { last, .. } => core_error_msg(py, last, msg, None),

@@ -597,13 +597,14 @@ fn range_checks_accept_exactly_their_ranges() {
         finite_value, fraction, nonnegative, open_fraction, positive, unit_interval,
     };
     type Check = fn(&'static str, f64) -> Result<f64, Error>;
-    let checks: [(Check, &str, fn(f64) -> bool); 6] = [
+    type Inside = fn(f64) -> bool;
+    let checks: [(Check, &str, Inside); 6] = [
         (finite_value, "a finite value", |v| v.abs() < f64::INFINITY),
         (positive, "a finite value > 0", |v| {
             0.0 < v && v < f64::INFINITY
         }),
         (nonnegative, "a finite value >= 0", |v| {
-            0.0 <= v && v < f64::INFINITY
+            (0.0..f64::INFINITY).contains(&v)
         }),
         (fraction, "a value in [0, 1)", |v| (0.0..1.0).contains(&v)),
         (open_fraction, "a value in (0, 1)", |v| 0.0 < v && v < 1.0),

@@ -33,7 +33,7 @@ pub enum Stored {
     /// [`Stored::logged`]): every other value, each to a resolution far finer than the rig
     /// can tell apart (the constants below say what each is). A power of two keeps the
     /// rounding exact in binary and leaves the double's low bytes zero, which zstd finds:
-    /// the record takes a third less than as float32, which logs up to format 5 used (and
+    /// the record takes about 30 % less than as float32, which logs up to format 5 used (and
     /// which still read, a float field being taken as its value).
     Rounded {
         /// The resolution's exponent: the step is `2^exp2`.

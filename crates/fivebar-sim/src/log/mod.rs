@@ -18,7 +18,7 @@
 //! finer than the rig resolves (`Stored::Rounded`: 2^-20 rad for angles, 2^-18 N m for
 //! torques, 2^-24 m for P; [`crate::record::Stored`]); flags as bools; zeros are left out,
 //! as proto3 does. The rounding leaves each double's low bytes zero, which zstd finds: a
-//! simulated second's record takes a third less than as float32 (format 5), and everything
+//! simulated second's record takes about 30 % less than as float32 (format 5), and everything
 //! in it stays a plain number in physical units, plotted as it is in Foxglove. The time is
 //! no field: the message's log time is the tick's time to the nanosecond, and the reader
 //! gives back the runner's exact value from it (`Stored::LogTime`); messages carry no

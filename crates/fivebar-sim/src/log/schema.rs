@@ -85,9 +85,10 @@ pub fn count_field_name(column: &str) -> String {
 }
 
 /// The record's protobuf schema: a serialized `FileDescriptorSet` holding the message
-/// `fivebar.Record`, one field per column of [`COLUMNS`] stored in the message (double for the
-/// values, each rounded to its resolution, bool for flags, and for an encoder reading a `sint64` count plus a double for a
-/// reading off the grid), with each column's unit and meaning as the field's comment. The
+/// `fivebar.Record`, one field per column of [`COLUMNS`] stored in the message (double for
+/// the values, each rounded to its resolution, bool for flags, and for an encoder reading a
+/// `sint64` count plus a double for a reading off the grid), with each column's unit and
+/// meaning as the field's comment. The
 /// time, which the message's log time carries, has its number and name reserved. This is
 /// what an MCAP `protobuf` schema holds; Foxglove and the official readers decode the
 /// messages from it.

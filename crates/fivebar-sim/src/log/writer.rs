@@ -182,8 +182,8 @@ struct Encoder {
     buf: Vec<u8>,
     record: u16,
     scene: Option<(u16, Scene)>,
-    /// Record messages written.
-    sequence: u32,
+    /// Record messages (ticks) written.
+    ticks: u32,
     per_chunk: u32,
     /// Control ticks per scene message (the scene's rate divides the control rate down).
     scene_every: u32,
@@ -249,7 +249,7 @@ impl Encoder {
             buf: Vec::with_capacity(4096),
             record,
             scene,
-            sequence: 0,
+            ticks: 0,
             per_chunk: ticks_per_chunk(s),
             scene_every: (s.control_rate / s.scene_rate.max(1e-9)).round().max(1.0) as u32,
             encoder: fivebar_core::Encoder::new(s.encoder_counts).ok(),
@@ -305,18 +305,18 @@ impl Encoder {
         .append_to(&mut self.buf);
         self.put(self.record, log_time)?;
         if let Some((channel, scene)) = &self.scene
-            && self.sequence.is_multiple_of(self.scene_every)
+            && self.ticks.is_multiple_of(self.scene_every)
         {
             let channel = *channel;
             // The first scene of every chunk.
-            let with_path = self.sequence % self.per_chunk < self.scene_every;
+            let with_path = self.ticks % self.per_chunk < self.scene_every;
             scene
                 .write(&mut self.buf, x, with_path)
                 .map_err(|e| log_error(&self.path, e))?;
             self.put(channel, log_time)?;
         }
-        self.sequence += 1;
-        let closes = self.sequence.is_multiple_of(self.per_chunk);
+        self.ticks += 1;
+        let closes = self.ticks.is_multiple_of(self.per_chunk);
         if closes {
             self.writer.flush().map_err(|e| log_error(&self.path, e))?;
         }

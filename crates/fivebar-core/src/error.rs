@@ -13,6 +13,21 @@ pub enum SingularityKind {
     TypeII,
 }
 
+impl SingularityKind {
+    /// Every kind, in the order of [`crate::Singularity`]'s fields.
+    pub const ALL: [Self; 3] = [Self::TypeIRight, Self::TypeILeft, Self::TypeII];
+
+    /// A name for programs (bindings, logs): `"type1_right"`, `"type1_left"` or `"type2"`, the
+    /// field of [`crate::Singularity`] that measures it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TypeIRight => "type1_right",
+            Self::TypeILeft => "type1_left",
+            Self::TypeII => "type2",
+        }
+    }
+}
+
 impl fmt::Display for SingularityKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -55,6 +70,21 @@ pub enum PathCause {
         /// The most the path may ask of that motor, N m.
         allowed: f64,
     },
+}
+
+impl PathCause {
+    /// A name for programs (bindings, logs): `"unreachable"`, `"singular"`,
+    /// `"assembly_change"`, `"non_finite"`, `"mode_change"` or `"torque_limit"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Unreachable => "unreachable",
+            Self::Singular { .. } => "singular",
+            Self::AssemblyChange => "assembly_change",
+            Self::NonFinite => "non_finite",
+            Self::ModeChange => "mode_change",
+            Self::TorqueLimit { .. } => "torque_limit",
+        }
+    }
 }
 
 /// Everything that can go wrong in `fivebar-core`. Numerical failure is a value, never a panic.

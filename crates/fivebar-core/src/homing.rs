@@ -109,6 +109,21 @@ pub enum HomingPhase {
     Failed,
 }
 
+impl HomingPhase {
+    /// A name for programs (bindings, logs): `"approach_A"`, `"back_off_A"`, `"approach_C"`,
+    /// `"back_off_C"`, `"done"` or `"failed"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Approach(0) => "approach_A",
+            Self::Approach(_) => "approach_C",
+            Self::BackOff(0) => "back_off_A",
+            Self::BackOff(_) => "back_off_C",
+            Self::Done => "done",
+            Self::Failed => "failed",
+        }
+    }
+}
+
 /// What one homing step returns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HomingOutput<T> {

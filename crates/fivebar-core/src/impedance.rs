@@ -69,6 +69,25 @@ pub enum Compensation {
     Dynamics,
 }
 
+impl Compensation {
+    /// Every compensation, lightest first.
+    pub const ALL: [Self; 3] = [Self::None, Self::GravityFriction, Self::Dynamics];
+
+    /// A name for programs (bindings, logs): `"none"`, `"gravity_friction"` or `"dynamics"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::GravityFriction => "gravity_friction",
+            Self::Dynamics => "dynamics",
+        }
+    }
+
+    /// The compensation of that [`name`](Self::name), if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
 /// Task-space impedance control through `Jᵀ` (see the module documentation for the law and
 /// its behaviour at singularities).
 ///

@@ -17,6 +17,18 @@ pub struct Link<T> {
     pub inertia: T,
 }
 
+impl<T: RealField + Copy> Link<T> {
+    /// A uniform slender bar of mass `mass` and length `length`: the centre of mass mid-link,
+    /// J = m l²/12.
+    pub fn slender(mass: T, length: T) -> Self {
+        Self {
+            mass,
+            com: length / c(2.0),
+            inertia: mass * length * length / c(12.0),
+        }
+    }
+}
+
 /// Which open chain carries the payload after the virtual cut at P.
 ///
 /// A modelling choice only: the active torques do not depend on it (a tested property).
@@ -65,63 +77,41 @@ pub struct Params<T> {
 }
 
 impl<T: RealField + Copy> Params<T> {
+    /// The singularity margin of [`Params::default_rig`] and [`Params::with_bars`].
+    pub const DEFAULT_MARGIN: f64 = 1e-6;
+
     /// The project's default rig (see the README, "Default rig"): d = 0.15 m,
     /// l = (0.20, 0.25, 0.20, 0.25) m, aluminium-bar links of 0.3/0.2 kg with the centre of
     /// mass mid-link and J = m l²/12, rotor inertia 1e-4 kg m², horizontal, frictionless.
     pub fn default_rig() -> Self {
-        let bar = |m: f64, l: f64| Link {
-            mass: c(m),
-            com: c(l / 2.0),
-            inertia: c(m * l * l / 12.0),
-        };
         Self {
-            l1: c(0.20),
-            l2: c(0.25),
-            l3: c(0.20),
-            l4: c(0.25),
-            d: c(0.15),
-            links: [
-                bar(0.3, 0.20),
-                bar(0.2, 0.25),
-                bar(0.3, 0.20),
-                bar(0.2, 0.25),
-            ],
             rotor: Vector2::repeat(c(1e-4)),
-            payload: T::zero(),
-            payload_chain: Chain::Right,
-            gravity: Vector2::zeros(),
-            viscous: Vector2::zeros(),
-            coulomb: Vector2::zeros(),
-            margin: c(1e-6),
+            ..Self::with_bars(
+                [0.20, 0.25, 0.20, 0.25].map(c),
+                c(0.15),
+                [0.3, 0.2, 0.3, 0.2].map(c),
+            )
         }
     }
 
     /// A rig with the given lengths and slender-bar links of the given masses (centre of mass
     /// mid-link, J = m l²/12), no rotor, payload, gravity or friction.
     pub fn with_bars(l: [T; 4], d: T, m: [T; 4]) -> Self {
-        let twelve: T = c(12.0);
-        let two: T = c(2.0);
-        let bar = |m: T, l: T| Link {
-            mass: m,
-            com: l / two,
-            inertia: m * l * l / twelve,
-        };
         let [l1, l2, l3, l4] = l;
-        let [m1, m2, m3, m4] = m;
         Self {
             l1,
             l2,
             l3,
             l4,
             d,
-            links: [bar(m1, l1), bar(m2, l2), bar(m3, l3), bar(m4, l4)],
+            links: core::array::from_fn(|i| Link::slender(m[i], l[i])),
             rotor: Vector2::zeros(),
             payload: T::zero(),
             payload_chain: Chain::Right,
             gravity: Vector2::zeros(),
             viscous: Vector2::zeros(),
             coulomb: Vector2::zeros(),
-            margin: c(1e-6),
+            margin: c(Self::DEFAULT_MARGIN),
         }
     }
 }

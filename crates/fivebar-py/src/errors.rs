@@ -1,6 +1,6 @@
 //! The exception classes and the one place where core errors become Python exceptions.
 
-use fivebar_core::{Error, PathCause, SingularityKind};
+use fivebar_core::{Error, PathCause};
 use fivebar_sim::SimError;
 use fivebar_sim::fivebar_fit::{CalibrationError as CalError, ExcitationError, IdentifyError};
 use pyo3::create_exception;
@@ -50,15 +50,6 @@ pub(crate) struct Site<'a> {
     pub index: Option<usize>,
     /// The offending input, already formatted (e.g. `"p = [0.5, 0.9], mode (1, -1)"`).
     pub input: String,
-}
-
-/// Python name of a singularity kind (also used in `Singularity` results).
-pub(crate) fn kind_name(kind: SingularityKind) -> &'static str {
-    match kind {
-        SingularityKind::TypeIRight => "type1_right",
-        SingularityKind::TypeILeft => "type1_left",
-        SingularityKind::TypeII => "type2",
-    }
 }
 
 /// Sets attributes named as the variables that hold them.
@@ -123,37 +114,28 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
             measure,
             margin,
         } => {
-            set(&err, py, "kind", kind_name(kind));
+            set(&err, py, "kind", kind.name());
             attrs!(err, py; measure, margin);
         }
         Error::PathRefused { time, cause } => {
             set(&err, py, "time", time);
-            let (name, kind, measure, margin) = match cause {
-                PathCause::Unreachable => ("unreachable", None, None, None),
+            let (kind, measure, margin) = match cause {
                 PathCause::Singular {
                     kind,
                     measure,
                     margin,
-                } => (
-                    "singular",
-                    Some(kind_name(kind)),
-                    Some(measure),
-                    Some(margin),
-                ),
-                PathCause::AssemblyChange => ("assembly_change", None, None, None),
-                PathCause::NonFinite => ("non_finite", None, None, None),
-                PathCause::ModeChange => ("mode_change", None, None, None),
+                } => (Some(kind.name()), Some(measure), Some(margin)),
                 PathCause::TorqueLimit {
                     motor,
                     torque,
                     allowed,
                 } => {
                     attrs!(err, py; motor, torque, allowed);
-                    ("torque_limit", None, None, None)
+                    (None, None, None)
                 }
-                _ => ("other", None, None, None),
+                _ => (None, None, None),
             };
-            set(&err, py, "cause", name);
+            set(&err, py, "cause", cause.name());
             attrs!(err, py; kind, measure, margin);
         }
         _ => {}

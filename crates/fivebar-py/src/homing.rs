@@ -1,24 +1,12 @@
 //! `fivebar.Homing`: the homing state machine against hard stops, one step a tick.
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Homing, HomingConfig, HomingOutput, HomingPhase, Sign};
+use fivebar_core::{Homing, HomingConfig, HomingOutput, Sign};
 use pyo3::prelude::*;
 
 use crate::control::{one_pair, tuple2};
 use crate::convert::{array2, integer, numbers};
 use crate::errors::{invalid, simple};
-
-/// Python name of a phase.
-fn phase_name(p: HomingPhase) -> &'static str {
-    match p {
-        HomingPhase::Approach(0) => "approach_A",
-        HomingPhase::Approach(_) => "approach_C",
-        HomingPhase::BackOff(0) => "back_off_A",
-        HomingPhase::BackOff(_) => "back_off_C",
-        HomingPhase::Done => "done",
-        HomingPhase::Failed => "failed",
-    }
-}
 
 /// What one homing step returns.
 #[pyclass(module = "fivebar._native", name = "HomingOutput", frozen)]
@@ -29,7 +17,7 @@ pub(crate) struct PyHomingOutput {
 crate::pymethods_with_getters! {
 PyHomingOutput {
     /// The phase after this step.
-    phase -> &'static str = |s| phase_name(s.inner.phase);
+    phase -> &'static str = |s| s.inner.phase.name();
     /// Torques to apply at A and C, N m, within the torque bound.
     torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
     /// The offsets (A, C), rad (true angle = reading + offset), once both are found.
@@ -67,7 +55,7 @@ fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
 crate::pymethods_with_getters! {
 PyHoming {
     /// The phase the run is in.
-    phase -> &'static str = |s| phase_name(s.inner.phase());
+    phase -> &'static str = |s| s.inner.phase().name();
     /// True angles of the stops (A, C), rad.
     stop_angle -> (f64, f64) = |s| tuple2(&s.config.stop_angle);
     /// Torque bound while homing, N m.

@@ -191,6 +191,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::_read_log, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_as_logged, m)?)?;
     m.add("SERIES_COLUMNS", sim::series_columns(m.py())?)?;
+    let kinds = fivebar_core::SingularityKind::ALL.map(|k| k.name());
+    m.add(
+        "SINGULARITY_KINDS",
+        pyo3::types::PyTuple::new(m.py(), kinds)?,
+    )?;
     m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
     m.add_class::<fit::PyIdentification>()?;

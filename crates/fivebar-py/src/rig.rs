@@ -291,36 +291,25 @@ at_q {
         coulomb: Opt<'_, '_>,
         margin: f64,
     ) -> PyResult<Self> {
-        let l = [l1, l2, l3, l4];
-        let m = numbers::<4>(m, "m")?;
+        // Unless given, the links are uniform slender bars.
+        let mut params = Params::with_bars([l1, l2, l3, l4], d, numbers::<4>(m, "m")?);
         let four = |o: Opt<'_, '_>, name| o.map(|o| numbers::<4>(o, name)).transpose();
-        // Defaults describe uniform slender bars: centre of mass mid-link, J = m l^2 / 12.
-        let c = four(c, "c")?.unwrap_or(l.map(|x| x / 2.0));
-        let j = four(J, "J")?.unwrap_or(std::array::from_fn(|i| m[i] * l[i] * l[i] / 12.0));
         let pair = |o: Opt<'_, '_>, name| -> PyResult<Vector2<f64>> {
             let v = o.map(|o| numbers::<2>(o, name)).transpose()?;
             Ok(v.map_or(Vector2::zeros(), Vector2::from))
         };
-        let links = std::array::from_fn(|i| Link {
-            mass: m[i],
-            com: c[i],
-            inertia: j[i],
-        });
-        let params = Params {
-            l1,
-            l2,
-            l3,
-            l4,
-            d,
-            links,
-            rotor: pair(rotor, "rotor")?,
-            payload,
-            payload_chain: Default::default(),
-            gravity: pair(gravity, "gravity")?,
-            viscous: pair(viscous, "viscous")?,
-            coulomb: pair(coulomb, "coulomb")?,
-            margin,
-        };
+        if let Some(c) = four(c, "c")? {
+            params.links.iter_mut().zip(c).for_each(|(l, c)| l.com = c);
+        }
+        if let Some(j) = four(J, "J")? {
+            params.links.iter_mut().zip(j).for_each(|(l, j)| l.inertia = j);
+        }
+        params.rotor = pair(rotor, "rotor")?;
+        params.payload = payload;
+        params.gravity = pair(gravity, "gravity")?;
+        params.viscous = pair(viscous, "viscous")?;
+        params.coulomb = pair(coulomb, "coulomb")?;
+        params.margin = margin;
         FiveBar::new(params)
             .map(|inner| Self { inner })
             .map_err(|e| simple(py, e, "FiveBar"))

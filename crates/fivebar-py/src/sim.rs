@@ -188,9 +188,6 @@ impl PyCtGains {
     }
 }
 
-/// The string kinds `controller` takes, each with the simulator's tuned gains.
-const CONTROLLER_KINDS: &str = "\"pd\", \"pid\", \"computed_torque\", \"computed_torque_integral\", \"adaptive\", \"impedance\"";
-
 fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
     let Some(obj) = obj else {
         return Ok(ControllerSpec::COMPUTED_TORQUE);
@@ -206,23 +203,21 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
     if let Ok(g) = obj.cast::<PyCtGains>() {
         return Ok(g.get().spec());
     }
+    let kinds = || {
+        let names = ControllerSpec::TUNED.map(|(name, _)| format!("{name:?}"));
+        names.join(", ")
+    };
     if let Ok(s) = obj.extract::<String>() {
-        return match s.to_ascii_lowercase().as_str() {
-            "pd" => Ok(ControllerSpec::PD),
-            "pid" => Ok(ControllerSpec::PID),
-            "ct" | "computed_torque" => Ok(ControllerSpec::COMPUTED_TORQUE),
-            "ct+i" | "computed_torque_integral" => Ok(ControllerSpec::COMPUTED_TORQUE_INTEGRAL),
-            "adaptive" => Ok(ControllerSpec::ADAPTIVE),
-            "impedance" => Ok(ControllerSpec::IMPEDANCE),
-            _ => Err(PyValueError::new_err(format!(
-                "controller must be one of {CONTROLLER_KINDS}, a PdGains or a \
-                 ComputedTorqueGains, got {s:?}"
-            ))),
-        };
+        return ControllerSpec::tuned(&s).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "controller must be one of {}, a PdGains or a ComputedTorqueGains, got {s:?}",
+                kinds()
+            ))
+        });
     }
     Err(PyTypeError::new_err(format!(
-        "controller must be a PdGains or a ComputedTorqueGains (or one of \
-         {CONTROLLER_KINDS}), got {}",
+        "controller must be a PdGains or a ComputedTorqueGains (or one of {}), got {}",
+        kinds(),
         obj.get_type().name()?
     )))
 }
@@ -309,20 +304,9 @@ PyScenario {
     /// The control law and its gains.
     controller -> PyResult<Bound<'py, PyAny>> = |s, py| controller_py(py, s.inner.controller);
     /// How the controller gets the joint rates: "observer", "difference" or "exact".
-    velocity -> &'static str = |s| {
-        match s.inner.velocity {
-            VelocityEstimate::Observer { .. } => "observer",
-            VelocityEstimate::Difference => "difference",
-            VelocityEstimate::Exact => "exact",
-        }
-    };
+    velocity -> &'static str = |s| s.inner.velocity.kind();
     /// Bandwidth of the tracking observer, Hz (None unless velocity is "observer").
-    observer_bandwidth_hz -> Option<f64> = |s| {
-        match s.inner.velocity {
-            VelocityEstimate::Observer { bandwidth_hz } => Some(bandwidth_hz),
-            _ => None,
-        }
-    };
+    observer_bandwidth_hz -> Option<f64> = |s| s.inner.velocity.bandwidth_hz();
 }
     kwargs "Scenario" via "_scenario_from_kwargs" |s, py| [
         plant = s.plant(py)?,
@@ -410,29 +394,16 @@ PyScenario {
         if let Some(v) = encoder_counts {
             s.encoder_counts = count(v, "encoder_counts")?;
         }
-        let bandwidth = match s.velocity {
-            VelocityEstimate::Observer { bandwidth_hz } => bandwidth_hz,
-            _ => VelocityEstimate::OBSERVER_BANDWIDTH_HZ,
-        };
-        let bandwidth = observer_bandwidth_hz.unwrap_or(bandwidth);
-        s.velocity = match velocity {
-            None => match s.velocity {
-                VelocityEstimate::Observer { .. } => VelocityEstimate::Observer {
-                    bandwidth_hz: bandwidth,
-                },
-                other => other,
-            },
-            Some("observer") => VelocityEstimate::Observer {
-                bandwidth_hz: bandwidth,
-            },
-            Some("difference") => VelocityEstimate::Difference,
-            Some("exact") => VelocityEstimate::Exact,
-            Some(other) => {
-                return Err(PyValueError::new_err(format!(
-                    "velocity must be \"observer\", \"difference\" or \"exact\", got {other:?}"
-                )));
-            }
-        };
+        let bandwidth = s.velocity.bandwidth_hz();
+        let bandwidth = observer_bandwidth_hz
+            .or(bandwidth)
+            .unwrap_or(VelocityEstimate::OBSERVER_BANDWIDTH_HZ);
+        let kind = velocity.unwrap_or(s.velocity.kind());
+        s.velocity = VelocityEstimate::from_kind(kind, bandwidth).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "velocity must be \"observer\", \"difference\" or \"exact\", got {kind:?}"
+            ))
+        })?;
         s.validate().map_err(|e| sim_error(py, e, f))?;
         Ok(Self { inner: s })
     }

@@ -13,15 +13,6 @@ use crate::convert::{Gain, assembly as parse_assembly, gain};
 use crate::errors::simple;
 use crate::rig::PyFiveBar;
 
-/// Python name of a compensation (also accepted by the constructor).
-fn compensation_name(c: Compensation) -> &'static str {
-    match c {
-        Compensation::None => "none",
-        Compensation::GravityFriction => "gravity_friction",
-        Compensation::Dynamics => "dynamics",
-    }
-}
-
 /// `compensate` as given: True (gravity and friction), False (none), or a name.
 fn parse_compensation(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Compensation> {
     let Some(obj) = obj else {
@@ -36,15 +27,13 @@ fn parse_compensation(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Compensation> 
         });
     }
     if let Ok(s) = obj.cast::<PyString>() {
-        return match s.to_cow()?.as_ref() {
-            "none" => Ok(Compensation::None),
-            "gravity_friction" => Ok(Compensation::GravityFriction),
-            "dynamics" => Ok(Compensation::Dynamics),
-            other => Err(PyValueError::new_err(format!(
-                "compensate must be True, False, \"none\", \"gravity_friction\" or \
-                 \"dynamics\", got {other:?}"
-            ))),
-        };
+        let s = s.to_cow()?;
+        return Compensation::from_name(&s).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "compensate must be True, False, \"none\", \"gravity_friction\" or \"dynamics\", \
+                 got {s:?}"
+            ))
+        });
     }
     Err(PyTypeError::new_err(format!(
         "compensate must be a bool or a name, got {}",
@@ -77,7 +66,7 @@ PyImpedance {
     /// Assembly mode the rig runs in.
     assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
     /// What of the rig's dynamics is compensated: "none", "gravity_friction", "dynamics".
-    compensation -> &'static str = |s| compensation_name(s.inner.compensation);
+    compensation -> &'static str = |s| s.inner.compensation.name();
     /// The singularity guard.
     guard -> f64 = |s| s.inner.guard();
     /// The controller's model of the rig.

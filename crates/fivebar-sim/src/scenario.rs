@@ -211,6 +211,27 @@ impl ControllerSpec {
     /// Adaptive computed torque with [`CtGains::TUNED`]'s outer loop.
     pub const ADAPTIVE: Self = Self::AdaptiveComputedTorque(CtGains::TUNED);
 
+    /// The tuned laws by the names [`ControllerSpec::tuned`] takes.
+    pub const TUNED: [(&'static str, Self); 6] = [
+        ("pd", Self::PD),
+        ("pid", Self::PID),
+        ("computed_torque", Self::COMPUTED_TORQUE),
+        ("computed_torque_integral", Self::COMPUTED_TORQUE_INTEGRAL),
+        ("adaptive", Self::ADAPTIVE),
+        ("impedance", Self::IMPEDANCE),
+    ];
+
+    /// The tuned law of that name in [`ControllerSpec::TUNED`], or of that short
+    /// [`name`](Self::name) (`"ct"`, `"ct+i"`), in any case.
+    pub fn tuned(name: &str) -> Option<Self> {
+        Self::TUNED
+            .into_iter()
+            .find(|(key, law)| {
+                key.eq_ignore_ascii_case(name) || law.name().eq_ignore_ascii_case(name)
+            })
+            .map(|(_, law)| law)
+    }
+
     /// A short name for tables and logs: `"PD"`, `"PID"`, `"CT"`, `"CT+I"`, `"Adaptive CT"`
     /// or `"Impedance"`.
     pub fn name(&self) -> &'static str {
@@ -268,6 +289,34 @@ pub enum VelocityEstimate {
 impl VelocityEstimate {
     /// The tracking observer's tuned bandwidth, Hz (crate docs, "Gains").
     pub const OBSERVER_BANDWIDTH_HZ: f64 = 100.0;
+
+    /// A name for programs (bindings, logs): `"observer"`, `"difference"` or `"exact"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Observer { .. } => "observer",
+            Self::Difference => "difference",
+            Self::Exact => "exact",
+        }
+    }
+
+    /// The estimate of that [`kind`](Self::kind), an observer's at `bandwidth_hz`.
+    pub fn from_kind(kind: &str, bandwidth_hz: f64) -> Option<Self> {
+        [
+            Self::Observer { bandwidth_hz },
+            Self::Difference,
+            Self::Exact,
+        ]
+        .into_iter()
+        .find(|v| v.kind() == kind)
+    }
+
+    /// The observer's bandwidth, Hz (None for the other estimates).
+    pub fn bandwidth_hz(&self) -> Option<f64> {
+        match self {
+            Self::Observer { bandwidth_hz } => Some(*bandwidth_hz),
+            _ => None,
+        }
+    }
 
     /// The estimate each law does best with on the default rig (crate docs, "Gains"): PD
     /// (stiff, so a filter's lag destabilises it) takes the backward difference; computed

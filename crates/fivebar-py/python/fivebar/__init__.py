@@ -31,6 +31,7 @@ its subclasses :class:`NonFiniteError`, :class:`InvalidParameterError`,
 ``ValueError``; values that are not real numbers raise ``TypeError``.
 """
 
+from ._native import SINGULARITY_KINDS as _SINGULARITY_KINDS
 from ._native import (
     AdaptiveComputedTorque,
     Calibration,
@@ -91,7 +92,7 @@ WORKING_MODES = tuple(PAPER_MODES.values())
 ASSEMBLY_MODES = (-1, 1)
 """Both assembly modes; -1 (P on the far side of the line B-D from the base) is the usual one."""
 
-SINGULARITY_KINDS = ("type1_right", "type1_left", "type2")
+SINGULARITY_KINDS = _SINGULARITY_KINDS
 """Column order of :meth:`FiveBar.singularity` and the values of ``SingularError.kind``."""
 
 __all__ = [

@@ -20,8 +20,12 @@ __version__: str
 """Version of the library."""
 
 SERIES_COLUMNS: Tuple[Tuple[str, str, str, str, str, Optional[float]], ...]
-"""The run record's columns as (name, unit, meaning, dtype), in order: the one list
-:class:`fivebar.Series`, the simulator's series and its logs are made from."""
+"""The run record's columns as (name, unit, meaning, dtype, stored, resolution), in order: the
+one list :class:`fivebar.Series`, the simulator's series and its logs are made from."""
+
+SINGULARITY_KINDS: Tuple[str, str, str]
+"""The core's names of the singularity kinds, in the column order of
+:meth:`FiveBar.singularity`."""
 
 __all__ = [
     "FiveBarError",
@@ -50,6 +54,7 @@ __all__ = [
     "_read_log",
     "_as_logged",
     "SERIES_COLUMNS",
+    "SINGULARITY_KINDS",
     "_scenario_from_kwargs",
     "wrap_angle",
     "_fivebar_from_kwargs",

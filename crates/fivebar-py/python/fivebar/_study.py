@@ -6,7 +6,7 @@ import concurrent.futures as cf
 import contextlib
 import os
 import sys
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from typing import (
     TYPE_CHECKING,
     Any,
@@ -22,7 +22,7 @@ from typing import (
 import numpy as np
 
 from . import _native
-from ._run import Series, simulate
+from ._run import Series, Summary, simulate
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -95,15 +95,8 @@ def scenario_columns(scenario: "_native.Scenario") -> Dict[str, Any]:
     return out
 
 
-_SUMMARY_FLOATS = (
-    "rms_error_mm",
-    "max_error_mm",
-    "peak_torque",
-    "rms_torque",
-    "saturation_fraction",
-    "degraded_fraction",
-    "max_gap",
-)
+# The summary's figures, as its dataclass lists them (the window and counts spread below).
+_SUMMARY_FLOATS = tuple(f.name for f in fields(Summary) if f.type == "float")
 
 
 def _summary_columns(summary: Optional[Dict[str, Any]]) -> Dict[str, Any]:

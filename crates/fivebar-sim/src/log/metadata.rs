@@ -7,7 +7,7 @@ use serde_json::{Value, json};
 
 use super::LOG_FORMAT;
 use crate::ForceField;
-use crate::scenario::{ControllerSpec, Scenario, TrajectorySpec, VelocityEstimate};
+use crate::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 
 /// The rig's parameters as JSON (SI units).
 pub fn params_json(p: &Params<f64>) -> Value {
@@ -65,7 +65,7 @@ pub fn scenario_json(s: &Scenario) -> Value {
         }),
         ControllerSpec::Impedance(g) => json!({
             "kind": "impedance", "stiffness": g.stiffness, "damping": g.damping,
-            "compensation": format!("{:?}", g.compensation),
+            "compensation": g.compensation.name(),
         }),
     };
     let stop = |r: Option<[f64; 2]>| r.map_or(Value::Null, |[lo, hi]| json!([lo, hi]));
@@ -93,12 +93,9 @@ pub fn scenario_json(s: &Scenario) -> Value {
             "stiffness": stiffness, "damping": damping,
         }),
     };
-    let velocity = match s.velocity {
-        VelocityEstimate::Observer { bandwidth_hz } => {
-            json!({"kind": "observer", "bandwidth_hz": bandwidth_hz})
-        }
-        VelocityEstimate::Difference => json!({"kind": "difference"}),
-        VelocityEstimate::Exact => json!({"kind": "exact"}),
+    let velocity = match s.velocity.bandwidth_hz() {
+        Some(bandwidth_hz) => json!({"kind": s.velocity.kind(), "bandwidth_hz": bandwidth_hz}),
+        None => json!({"kind": s.velocity.kind()}),
     };
     json!({
         "plant": params_json(&s.plant),

@@ -8,7 +8,7 @@ use common::{
     MIN_MEASURE, Rng, Worst, cases, each_case, own_fk, params_f32, params_f64, sample_config, unit,
 };
 use fivebar_core::nalgebra::{Matrix2, Vector2};
-use fivebar_core::{Assembly, Chain, Configuration, FiveBar, Params, wrap_angle};
+use fivebar_core::{Assembly, Chain, Configuration, FiveBar, Link, Params, wrap_angle};
 
 /// Positions that carry mass, and the absolute link angles, from the test's own FK.
 struct Bodies {
@@ -490,4 +490,26 @@ fn f32_agrees_with_f64() {
     jac.finish();
     id.finish();
     fdy.finish();
+}
+
+#[test]
+fn slender_link_obeys_the_parallel_axis_theorem() {
+    // The bar's inertia about its proximal end by summing thin slices (midpoint rule), then
+    // moved to the centre of mass by the parallel-axis theorem: an independent J = m l²/12.
+    for (m, l) in [(0.3, 0.2), (0.2, 0.25), (1.7, 0.05)] {
+        let n = 10_000;
+        let dm = m / n as f64;
+        let about_end: f64 = (0..n)
+            .map(|i| dm * ((i as f64 + 0.5) * l / n as f64).powi(2))
+            .sum();
+        let link = Link::slender(m, l);
+        assert_eq!(link.mass, m);
+        assert!((link.com - l / 2.0).abs() < 1e-15);
+        let expected = about_end - m * (l / 2.0).powi(2);
+        assert!(
+            (link.inertia - expected).abs() < 1e-7 * expected,
+            "{} vs {expected}",
+            link.inertia
+        );
+    }
 }

@@ -652,3 +652,28 @@ fn range_checks_accept_exactly_their_ranges() {
     assert!(positive("x", f32::MIN_POSITIVE).is_ok() && positive("x", 0.0f32).is_err());
     assert!(fraction("x", 0.999_999_94f32).is_ok() && fraction("x", 1.0f32).is_err());
 }
+
+#[test]
+fn names_for_programs_are_distinct_and_read_back() {
+    use fivebar_core::{Compensation, HomingPhase};
+    let kinds = SingularityKind::ALL.map(|k| k.name());
+    // The fields of `Singularity`, in its order (docs/conventions.md, "Singularities").
+    assert_eq!(kinds, ["type1_right", "type1_left", "type2"]);
+    for c in Compensation::ALL {
+        assert_eq!(Compensation::from_name(c.name()), Some(c));
+    }
+    assert_eq!(Compensation::from_name("Dynamics"), None);
+    assert_eq!(Compensation::from_name(""), None);
+    let phases = [
+        HomingPhase::Approach(0),
+        HomingPhase::BackOff(0),
+        HomingPhase::Approach(1),
+        HomingPhase::BackOff(1),
+        HomingPhase::Done,
+        HomingPhase::Failed,
+    ]
+    .map(|p| p.name());
+    for (i, a) in phases.iter().enumerate() {
+        assert!(phases[i + 1..].iter().all(|b| a != b), "{a} twice");
+    }
+}

@@ -245,3 +245,35 @@ fn gain_constructors_keep_valid_gains_and_name_the_bad_one() {
         "natural_frequency"
     );
 }
+
+#[test]
+fn tuned_laws_and_rate_estimates_are_found_by_name() {
+    for (name, law) in ControllerSpec::TUNED {
+        assert_eq!(ControllerSpec::tuned(name), Some(law), "{name}");
+        assert_eq!(
+            ControllerSpec::tuned(&name.to_uppercase()),
+            Some(law),
+            "{name}"
+        );
+    }
+    // The short names of the tables, too.
+    assert_eq!(
+        ControllerSpec::tuned("ct"),
+        Some(ControllerSpec::COMPUTED_TORQUE)
+    );
+    let integral = ControllerSpec::COMPUTED_TORQUE_INTEGRAL;
+    assert_eq!(ControllerSpec::tuned("CT+I"), Some(integral));
+    for unknown in ["", "p", "computed torque", "pd "] {
+        assert_eq!(ControllerSpec::tuned(unknown), None, "{unknown:?}");
+    }
+    let estimates = [
+        VelocityEstimate::Observer { bandwidth_hz: 37.5 },
+        VelocityEstimate::Difference,
+        VelocityEstimate::Exact,
+    ];
+    for v in estimates {
+        let bandwidth = v.bandwidth_hz().unwrap_or(37.5);
+        assert_eq!(VelocityEstimate::from_kind(v.kind(), bandwidth), Some(v));
+    }
+    assert_eq!(VelocityEstimate::from_kind("Observer", 100.0), None);
+}

@@ -291,7 +291,7 @@ PyEncoder {
         let [out] = run(py, "Encoder.counts", &v, Ctx::None, [&[]], |i| {
             enc.counts(v[0].scalar(i)).map(|c| [c as f64])
         })?;
-        to_int(out, !v[0].is_batch())
+        to_int(out)
     }
 
     /// The angle(s) in radians that count(s) stand for.

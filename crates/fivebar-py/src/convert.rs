@@ -408,10 +408,46 @@ fn arrays<const P: usize>(v: Vec<Bound<'_, PyAny>>) -> PyResult<[Bound<'_, PyAny
         .map_err(|_| PyValueError::new_err("internal: wrong number of outputs"))
 }
 
-/// A float array as int64 (a Python int for a single point): -1/+1 modes, counts.
-pub(crate) fn to_int<'py>(out: Bound<'py, PyAny>, single: bool) -> PyResult<Bound<'py, PyAny>> {
+/// The outputs of a call: the one array, or a tuple of them.
+pub(crate) fn one_or_tuple<'py, const P: usize>(
+    py: Python<'py>,
+    outs: [Bound<'py, PyAny>; P],
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut outs = outs.into_iter();
+    if P == 1
+        && let Some(out) = outs.next()
+    {
+        return Ok(out);
+    }
+    Ok(PyTuple::new(py, outs)?.into_any())
+}
+
+/// The number of axes of an output array.
+fn ndim(out: &Bound<'_, PyAny>) -> PyResult<usize> {
+    Ok(out.cast::<numpy::PyUntypedArray>()?.ndim())
+}
+
+/// A float array as int64, a Python int for a single point (no axes): modes, counts.
+pub(crate) fn to_int(out: Bound<'_, PyAny>) -> PyResult<Bound<'_, PyAny>> {
+    let single = ndim(&out)? == 0;
+    item_if(out.call_method1("astype", ("int64",))?, single)
+}
+
+/// A float array of 0 and 1 as bool, a Python bool for a single point (no axes).
+pub(crate) fn to_bool(out: Bound<'_, PyAny>) -> PyResult<Bound<'_, PyAny>> {
+    let single = ndim(&out)? == 0;
+    item_if(out.call_method1("astype", ("bool",))?, single)
+}
+
+/// A float array of pairs as int64, a tuple of two ints for a single point (one axis).
+pub(crate) fn int_pairs(out: Bound<'_, PyAny>) -> PyResult<Bound<'_, PyAny>> {
+    let single = ndim(&out)? == 1;
     let ints = out.call_method1("astype", ("int64",))?;
-    item_if(ints, single)
+    if single {
+        let v: Vec<i64> = ints.extract()?;
+        return Ok(PyTuple::new(out.py(), v)?.into_any());
+    }
+    Ok(ints)
 }
 
 /// `out.item()` for a single point (a Python scalar), else `out`.

@@ -6,8 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{
-    Ctx, Input, assembly as parse_assembly, item_if, mode as parse_mode, numbers, run,
-    single_outputs, to_int, tuple2, two_numbers,
+    Ctx, Input, assembly as parse_assembly, mode as parse_mode, numbers, run, single_outputs,
+    tuple2, two_numbers,
 };
 use crate::errors::simple;
 
@@ -112,7 +112,7 @@ impl PyFiveBar {
         mode: Opt<'_, 'py>,
         shape: &[usize],
         f: F,
-    ) -> PyResult<(Any<'py>, bool)>
+    ) -> PyResult<Any<'py>>
     where
         F: Fn(&FiveBar<f64>, Vector2<f64>, WorkingMode) -> Result<[f64; K], Error> + Sync,
     {
@@ -123,14 +123,14 @@ impl PyFiveBar {
             && let Ok(row) = f(rig, Vector2::from(p), wm)
         {
             let [out] = single_outputs(py, [shape], &row);
-            return Ok((out, true));
+            return Ok(out);
         }
         let pts = Input::pairs(p, "p")?;
         let v = [pts.view()];
         let [out] = run(py, func, &v, Ctx::Mode(wm), [shape], |i| {
             f(rig, v[0].pair(i), wm)
         })?;
-        Ok((out, !v[0].is_batch()))
+        Ok(out)
     }
 }
 
@@ -144,9 +144,11 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
         .call(PyTuple::empty(py), Some(kwargs))
 }
 
-/// The rig's `#[pymethods]`: its getters, one method per row of functions of the
-/// configuration at `theta_a` (and more pairs, named), through [`PyFiveBar::at_q`] with one
-/// output of the shape given, then the other methods as written (`settings`: the arms of
+/// The rig's `#[pymethods]`: its getters, then one method per row of functions of the
+/// configuration at `theta_a` (and more pairs, named) through [`PyFiveBar::at_q`], and of
+/// the point `p` in a working mode through [`PyFiveBar::at_p`], with outputs of the shapes
+/// given (a tuple of them for more than one) and, after `as`, a conversion of the output
+/// from `convert`; then the other methods as written (`settings`: the arms of
 /// `pymethods_with_getters!` that follow the getters).
 macro_rules! rig_methods {
     (
@@ -154,7 +156,12 @@ macro_rules! rig_methods {
         settings { $($settings:tt)* }
         at_q { $(
             $(#[doc = $doc:literal])+
-            $name:ident $ts:literal ($($more:ident),*) -> [$($dim:literal),+] = $f:expr;
+            $name:ident $ts:literal ($($more:ident),*) -> $([$($dim:literal),*])+
+                $(as $conv:ident)? = $f:expr;
+        )* }
+        at_p { $(
+            $(#[doc = $pdoc:literal])+
+            $pname:ident -> [$($pdim:literal),*] $(as $pconv:ident)? = $pf:expr;
         )* }
         $($rest:tt)*
     ) => {
@@ -173,7 +180,24 @@ macro_rules! rig_methods {
                 ) -> PyResult<Any<'py>> {
                     let more = [$((stringify!($more), $more)),*];
                     let func = concat!("FiveBar.", stringify!($name));
-                    let [out] = self.at_q(py, func, theta_a, more, assembly, [&[$($dim),+]], $f)?;
+                    let out = self.at_q(py, func, theta_a, more, assembly, [$(&[$($dim),*]),+], $f)?;
+                    let out = crate::convert::one_or_tuple(py, out)?;
+                    $(let out = crate::convert::$conv(out)?;)?
+                    Ok(out)
+                }
+            )*
+            $(
+                $(#[doc = $pdoc])+
+                #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
+                fn $pname<'py>(
+                    &self,
+                    py: Python<'py>,
+                    p: Arg<'_, 'py>,
+                    mode: Opt<'_, 'py>,
+                ) -> PyResult<Any<'py>> {
+                    let func = concat!("FiveBar.", stringify!($pname));
+                    let out = self.at_p(py, func, p, mode, &[$($pdim),*], $pf)?;
+                    $(let out = crate::convert::$pconv(out)?;)?
                     Ok(out)
                 }
             )*
@@ -269,6 +293,45 @@ at_q {
         let s = q.singularity();
         Ok([s.type1_right, s.type1_left, s.type2])
     };
+    /// P and the passive angles for active angles theta_a.
+    forward_kinematics "($self, theta_a, assembly=-1)" () -> [2] [2] = |_, q, []| {
+        let tp = q.theta_p();
+        Ok([q.p.x, q.p.y, tp.x, tp.y])
+    };
+    /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
+    reduced_model "($self, theta_a, dtheta_a, assembly=-1)" (dtheta_a) -> [2, 2] [2] =
+        |r, q, [w]| {
+            let m = r.reduced_model(q, w)?;
+            let [a, b, c, d] = rows2(&m.ma);
+            Ok([a, b, c, d, m.ha.x, m.ha.y])
+        };
+    /// Working mode (right, left) of the configuration at theta_a.
+    working_mode "($self, theta_a, assembly=-1)" () -> [2] as int_pairs = |_, q, []| {
+        let m = q.working_mode();
+        Ok([f64::from(m.right.as_i8()), f64::from(m.left.as_i8())])
+    };
+}
+at_p {
+    /// Active angles that put P at p in the working mode.
+    inverse_kinematics -> [2] = |r, p, m| r.inverse_kinematics(p, m).map(xy);
+    /// Whether each point is inside the workspace of the working mode (a mask; never raises
+    /// for unreachable points).
+    reachable -> [] as to_bool = |r, p, m| match r.inverse_kinematics(p, m) {
+        Ok(_) => Ok([1.0]),
+        Err(Error::Unreachable) => Ok([0.0]),
+        Err(e) => Err(e),
+    };
+    /// Singularity measures (as `singularity`) of the configuration that puts P at p in
+    /// the working mode.
+    singularity_at -> [3] = |r, p, m| {
+        let s = r.ik_configuration(p, m)?.singularity();
+        Ok([s.type1_right, s.type1_left, s.type2])
+    };
+    /// Assembly mode (-1 or +1) of the configuration that puts P at p in the working mode.
+    assembly_at -> [] as to_int = |r, p, m| {
+        let sign = r.ik_configuration(p, m)?.assembly().sign();
+        Ok([f64::from(sign.as_i8())])
+    };
 }
     #[new]
     #[pyo3(signature = (l1, l2, l3, l4, d, *, m, c = None, J = None, rotor = None,
@@ -350,87 +413,6 @@ at_q {
         tuple2(&self.inner.c())
     }
 
-    /// P and the passive angles for active angles theta_a.
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn forward_kinematics<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<(Any<'py>, Any<'py>)> {
-        let [p, tp] = self.at_q(
-            py,
-            "FiveBar.forward_kinematics",
-            theta_a,
-            [],
-            assembly,
-            [&[2], &[2]],
-            |_, q, []| {
-                let tp = q.theta_p();
-                Ok([q.p.x, q.p.y, tp.x, tp.y])
-            },
-        )?;
-        Ok((p, tp))
-    }
-
-    /// Active angles that put P at p in the working mode.
-    #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
-    fn inverse_kinematics<'py>(
-        &self,
-        py: Python<'py>,
-        p: Arg<'_, 'py>,
-        mode: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let f = |r: &FiveBar<f64>, p, m| r.inverse_kinematics(p, m).map(xy);
-        Ok(self
-            .at_p(py, "FiveBar.inverse_kinematics", p, mode, &[2], f)?
-            .0)
-    }
-
-    /// Whether each point is inside the workspace of the working mode (a mask; never raises
-    /// for unreachable points).
-    #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
-    fn reachable<'py>(
-        &self,
-        py: Python<'py>,
-        p: Arg<'_, 'py>,
-        mode: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let (out, single) = self.at_p(py, "FiveBar.reachable", p, mode, &[], |r, p, m| match r
-            .inverse_kinematics(p, m)
-        {
-            Ok(_) => Ok([1.0]),
-            Err(Error::Unreachable) => Ok([0.0]),
-            Err(e) => Err(e),
-        })?;
-        item_if(out.call_method1("astype", ("bool",))?, single)
-    }
-
-    /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
-    #[pyo3(signature = (theta_a, dtheta_a, assembly = None), text_signature = "($self, theta_a, dtheta_a, assembly=-1)")]
-    fn reduced_model<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        dtheta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<(Any<'py>, Any<'py>)> {
-        let [m, h] = self.at_q(
-            py,
-            "FiveBar.reduced_model",
-            theta_a,
-            [("dtheta_a", dtheta_a)],
-            assembly,
-            [&[2, 2], &[2]],
-            |r, q, [w]| {
-                let m = r.reduced_model(q, w)?;
-                let [a, b, c, d] = rows2(&m.ma);
-                Ok([a, b, c, d, m.ha.x, m.ha.y])
-            },
-        )?;
-        Ok((m, h))
-    }
-
     /// Friction torque at the active joints, viscous * omega + coulomb * sign(omega).
     fn friction<'py>(&self, py: Python<'py>, dtheta_a: Arg<'_, 'py>) -> PyResult<Any<'py>> {
         let w = Input::pairs(dtheta_a, "dtheta_a")?;
@@ -446,64 +428,5 @@ at_q {
         Ok(f)
     }
 
-    /// Singularity measures (as `singularity`) of the configuration that puts P at p in
-    /// the working mode.
-    #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
-    fn singularity_at<'py>(
-        &self,
-        py: Python<'py>,
-        p: Arg<'_, 'py>,
-        mode: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let f = |r: &FiveBar<f64>, p, m| {
-            let s = r.ik_configuration(p, m)?.singularity();
-            Ok([s.type1_right, s.type1_left, s.type2])
-        };
-        Ok(self.at_p(py, "FiveBar.singularity_at", p, mode, &[3], f)?.0)
-    }
 
-    /// Assembly mode (-1 or +1) of the configuration that puts P at p in the working mode.
-    #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
-    fn assembly_at<'py>(
-        &self,
-        py: Python<'py>,
-        p: Arg<'_, 'py>,
-        mode: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let f = |r: &FiveBar<f64>, p, m| {
-            Ok([f64::from(
-                r.ik_configuration(p, m)?.assembly().sign().as_i8(),
-            )])
-        };
-        let (out, single) = self.at_p(py, "FiveBar.assembly_at", p, mode, &[], f)?;
-        to_int(out, single)
-    }
-
-    /// Working mode (right, left) of the configuration at theta_a.
-    #[pyo3(signature = (theta_a, assembly = None), text_signature = "($self, theta_a, assembly=-1)")]
-    fn working_mode<'py>(
-        &self,
-        py: Python<'py>,
-        theta_a: Arg<'_, 'py>,
-        assembly: Opt<'_, 'py>,
-    ) -> PyResult<Any<'py>> {
-        let [m] = self.at_q(
-            py,
-            "FiveBar.working_mode",
-            theta_a,
-            [],
-            assembly,
-            [&[2]],
-            |_, q, []| {
-                let m = q.working_mode();
-                Ok([f64::from(m.right.as_i8()), f64::from(m.left.as_i8())])
-            },
-        )?;
-        let ints = m.call_method1("astype", ("int64",))?;
-        if ints.getattr("ndim")?.extract::<usize>()? == 1 {
-            let v: Vec<i64> = ints.extract()?;
-            return Ok(PyTuple::new(py, v)?.into_any());
-        }
-        Ok(ints)
-    }
 }

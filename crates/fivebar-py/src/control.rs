@@ -377,6 +377,19 @@ pub(crate) struct PyAdaptiveComputedTorque {
     pub(crate) inner: AdaptiveComputedTorque<f64>,
 }
 
+impl PyAdaptiveComputedTorque {
+    /// The current estimate of the K base parameters.
+    fn estimate(&self) -> Vec<f64> {
+        let k = self.inner.set.k();
+        self.inner
+            .base_parameters()
+            .iter()
+            .take(k)
+            .copied()
+            .collect()
+    }
+}
+
 fn base_array<'py>(
     py: Python<'py>,
     v: &fivebar_core::BaseVector<f64>,
@@ -415,6 +428,17 @@ PyAdaptiveComputedTorque {
     /// The prior rig.
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.ct.model };
 }
+    // The pickle carries the estimate too, which `__setstate__` restores: a learnt law
+    // resumes where it was.
+    args "AdaptiveComputedTorque" |s, py| [
+        model = s.model(),
+        kp = s.kp(),
+        kd = s.kd(),
+        limit = s.limit(),
+        assembly = s.assembly(),
+        dt = s.dt(),
+        friction = s.friction(),
+    ] state |s| s.estimate();
     controller "AdaptiveComputedTorque.step", "One control step (as `ComputedTorque.step`), updating the estimate.", "Back to the prior's base parameters.";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),
@@ -444,51 +468,6 @@ PyAdaptiveComputedTorque {
         )
         .map(|inner| Self { inner })
         .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
-    }
-
-    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {
-        self.inner == other.inner
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "AdaptiveComputedTorque(<model>, kp={:?}, kd={:?}, limit={:?}, assembly={}, dt={}, \
-             friction={})",
-            self.kp(),
-            self.kd(),
-            self.limit(),
-            self.assembly(),
-            self.inner.dt,
-            py_bool(self.friction())
-        )
-    }
-
-    /// Pickles the settings and the current estimate, which `__setstate__` restores: a
-    /// learnt law resumes where it was.
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (PyFiveBar, (f64, f64), (f64, f64), (f64, f64), i8, f64, bool),
-        Vec<f64>,
-    )> {
-        let me = slf.borrow();
-        let k = me.inner.set.k();
-        let estimate = me.inner.base_parameters().iter().take(k).copied().collect();
-        Ok((
-            slf.get_type().into_any(),
-            (
-                me.model(),
-                me.kp(),
-                me.kd(),
-                me.limit(),
-                me.assembly(),
-                me.inner.dt,
-                me.friction(),
-            ),
-            estimate,
-        ))
     }
 
     /// Restores an estimate of the K base parameters (what `__reduce__` saved). ValueError

@@ -61,8 +61,11 @@ macro_rules! pymethods_with_getters {
             }
         }
     };
+    // `args ... [...] state |s| expr;`: the pickle also carries `expr`, the state that the
+    // class's own `__setstate__` restores (a controller's learnt estimate).
     ($ty:ident { $($getters:tt)* }
-        args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
+        args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?]
+        $(state |$ss:ident| $state:expr)?;
         $($rest:tt)*) => {
         impl $ty {
             /// The constructor's arguments that rebuild this object, in order (which equality
@@ -78,10 +81,18 @@ macro_rules! pymethods_with_getters {
         }
         $crate::pymethods_with_getters! {
         $ty { $($getters)* } $($rest)*
-            fn __reduce__<'py>(
-                slf: &Bound<'py, Self>,
-            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
-                Ok((slf.get_type().into_any(), slf.borrow().settings(slf.py())?))
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+                let py = slf.py();
+                let me = slf.borrow();
+                pyo3::types::PyTuple::new(py, [
+                    slf.get_type().into_any(),
+                    me.settings(py)?.into_any(),
+                    $({
+                        use pyo3::IntoPyObjectExt;
+                        let $ss = &*me;
+                        ($state).into_bound_py_any(py)?
+                    },)?
+                ])
             }
             fn __eq__(slf: &Bound<'_, Self>, other: &Bound<'_, Self>) -> PyResult<bool> {
                 let py = slf.py();

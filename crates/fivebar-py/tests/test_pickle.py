@@ -104,7 +104,7 @@ def test_sweep_over_processes():
 
 
 SETTINGS = ["rig", "asymmetric rig", "circle", "line", "joint trajectory", "pd",
-            "computed torque", "encoder", "pd gains", "ct gains", "impedance", "scenario",
+            "computed torque", "encoder", "pd gains", "ct gains", "impedance", "adaptive", "scenario",
             "mismatch scenario"]
 
 

@@ -15,7 +15,7 @@ use fivebar_sim::{CtGains, PdGains};
 use crate::inputs::{Rng, SET, samples, walk};
 
 /// The control period of the paper's experiment, s.
-const DT: f64 = 1.0 / 400.0;
+const DT: f64 = fivebar_core::paper::CONTROL_PERIOD;
 
 fn to_f32(v: &Vector2<f64>) -> Vector2<f32> {
     convert(*v)

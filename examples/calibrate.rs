@@ -196,7 +196,7 @@ fn home(truth: &Params<f64>, enc: &Encoders, assembly: Assembly) -> Res<(Vector2
     let mut plant =
         Plant::new(truth, start, assembly, PlantConfig::default())?.with_stops(stops)?;
     let mut homing = Homing::new(HomingConfig::new(stop, dir, HOMING_BOUND))?;
-    let dt = 1.0 / 400.0;
+    let dt = fivebar_core::paper::CONTROL_PERIOD;
     let mut give = [0.0; 2];
     let mut phase = homing.phase();
     for _ in 0..(20.0 / dt) as usize {
@@ -236,7 +236,7 @@ fn measure(
     camera: &mut Camera,
 ) -> Res<(Rows, usize)> {
     let mode = WorkingMode::OUTWARD;
-    let dt = 1.0 / 400.0;
+    let dt = fivebar_core::paper::CONTROL_PERIOD;
     let centre = nominal.inverse_kinematics(Vector2::from(CENTRE), mode)?;
     // The plant starts at rest where the corrected readings say the centre is.
     let mut plant = Plant::new(

@@ -129,8 +129,9 @@ fn main() -> ExitCode {
     ];
     println!(
         "Paper's circle, computed torque, each fault from t = {START} s for {DURATION} s \
-         ({} ticks at 400 Hz).\n",
-        (DURATION * 400.0).round()
+         ({} ticks at {} Hz).\n",
+        (DURATION * Scenario::PAPER_CONTROL_RATE).round(),
+        Scenario::PAPER_CONTROL_RATE
     );
     println!(
         "| fault | supervised | detected | supervisor did | peak error from fault on (mm) | \

@@ -124,8 +124,8 @@ fn run(rate: f64, k: f64) -> Result<Outcome, SimError> {
             solver_iterations: 2,
         },
     )?;
-    let encoder = Encoder::new(32_000)?;
-    let mut observer = TrackingObserver::new(dt, 100.0)?;
+    let encoder = Encoder::new(Encoder::PAPER_COUNTS)?;
+    let mut observer = TrackingObserver::new(dt, fivebar_core::paper::OBSERVER_BANDWIDTH_HZ)?;
     let zero = Matrix2::zeros();
     let mut wall = Impedance::with_matrices(model, asm, zero, zero, Vector2::repeat(LIMIT))?;
     let spring = NORMAL * NORMAL.transpose() * k;

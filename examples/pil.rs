@@ -20,7 +20,8 @@ use std::time::Duration;
 
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
-    Circle, ComputedTorque, Encoder, FiveBar, JointTrajectory, Rates, Tick, TrackingObserver,
+    Circle, ComputedTorque, Encoder, FiveBar, JointTrajectory, PATH_MARGIN, Rates, Tick,
+    TrackingObserver, paper,
 };
 use fivebar_sim::log::RunLog;
 use fivebar_sim::{
@@ -43,18 +44,30 @@ type Answer = (Vector2<f64>, u8);
 type Tick32 = Tick<f32, JointTrajectory<f32, Circle<f32>>, ComputedTorque<f32>>;
 
 fn host_tick(s: &Scenario, duration: f64) -> Result<Tick32, String> {
-    let dt = 1.0 / 400.0;
+    let dt = paper::CONTROL_PERIOD;
     let path = JointTrajectory::new(
         FiveBar::<f32>::default_rig(),
         Circle::paper(duration as f32),
         s.mode,
-        0.05,
+        PATH_MARGIN as f32,
         (dt * 0.5) as f32,
     )
     .map_err(|e| e.to_string())?;
-    let ct = ComputedTorque::new(FiveBar::default_rig(), path.assembly(), 50.0, 1.0, 1.0)
+    let (wn, zeta, limit) = (
+        paper::CT_NATURAL_FREQUENCY,
+        paper::CT_DAMPING,
+        paper::TORQUE_LIMIT,
+    );
+    let ct = ComputedTorque::new(
+        FiveBar::default_rig(),
+        path.assembly(),
+        wn as f32,
+        zeta as f32,
+        limit as f32,
+    )
+    .map_err(|e| e.to_string())?;
+    let obs = TrackingObserver::new(dt as f32, paper::OBSERVER_BANDWIDTH_HZ as f32)
         .map_err(|e| e.to_string())?;
-    let obs = TrackingObserver::new(dt as f32, 100.0).map_err(|e| e.to_string())?;
     Tick::new(
         Encoder::default(),
         Rates::Observer(obs),

@@ -90,7 +90,10 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img", help="where the PNG goes")
     ap.add_argument("--duration", type=float, default=20.0, help="simulated time, s")
     ap.add_argument(
-        "--counts", type=int, default=32000, help="encoder counts/rev of the second column (0: none)"
+        "--counts",
+        type=int,
+        default=fivebar.Encoder().counts_per_rev,
+        help="encoder counts/rev of the second column (0: none; default the paper's)",
     )
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)

@@ -8,7 +8,7 @@
 use fivebar_core::nalgebra::{self, RealField, Vector2};
 use fivebar_core::{
     Assembly, Circle, ComputedTorque, Controller, Encoder, FiveBar, JointPoint, JointState,
-    JointTrajectory, Rates, Tick, TrackingObserver, WorkingMode,
+    JointTrajectory, PATH_MARGIN, Rates, Tick, TrackingObserver, WorkingMode, paper,
 };
 
 /// Most outputs a case has.
@@ -22,7 +22,7 @@ pub const F64_TOL: f64 = 1e-12;
 pub const F32_TOL: f64 = 1e-5;
 
 /// Control period of the paper's experiment, s.
-pub const DT: f64 = 1.0 / 400.0;
+pub const DT: f64 = paper::CONTROL_PERIOD;
 
 /// What a case computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -103,9 +103,10 @@ pub fn rig<T: RealField + Copy>() -> FiveBar<T> {
 /// The assembly mode of the paper's circle on the default rig.
 pub const ASSEMBLY: Assembly = Assembly::Negative;
 
-/// The paper's computed-torque law (ωn = 50 rad/s, ζ = 1, 1 N m motors).
+/// The paper's computed-torque law as tuned (ωn = 50 rad/s, ζ = 1, 1 N m motors).
 pub fn ct<T: RealField + Copy>() -> Option<ComputedTorque<T>> {
-    ComputedTorque::new(rig(), ASSEMBLY, r(50.0), r(1.0), r(1.0)).ok()
+    let (wn, zeta) = (r(paper::CT_NATURAL_FREQUENCY), r(paper::CT_DAMPING));
+    ComputedTorque::new(rig(), ASSEMBLY, wn, zeta, r(paper::TORQUE_LIMIT)).ok()
 }
 
 /// The paper's circle over 3 s, checked in joint space in the outward mode.
@@ -114,13 +115,13 @@ pub fn path<T: RealField + Copy>() -> Option<JointTrajectory<T, Circle<T>>> {
 }
 
 /// The paper's circle lasting `duration` s (ramps included), checked as the simulator's
-/// runner checks it: outward mode, margin 0.05, every half period.
+/// runner checks it: outward mode, the usual margin, every half period.
 pub fn path_for<T: RealField + Copy>(duration: f64) -> Option<JointTrajectory<T, Circle<T>>> {
     JointTrajectory::new(
         rig(),
         Circle::paper(r(duration)),
         WorkingMode::OUTWARD,
-        r(0.05),
+        r(PATH_MARGIN),
         r(DT * 0.5),
     )
     .ok()
@@ -137,7 +138,7 @@ pub fn tick<T: RealField + Copy>() -> Option<PaperTick<T>> {
 
 /// A fresh [`PaperTick`] on the circle lasting `duration` s.
 pub fn tick_for<T: RealField + Copy>(duration: f64) -> Option<PaperTick<T>> {
-    let obs = TrackingObserver::new(r(DT), r(100.0)).ok()?;
+    let obs = TrackingObserver::new(r(DT), r(paper::OBSERVER_BANDWIDTH_HZ)).ok()?;
     Tick::new(
         Encoder::default(),
         Rates::Observer(obs),

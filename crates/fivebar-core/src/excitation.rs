@@ -3,11 +3,10 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::kinematics::guard;
 use crate::util::{c, check_steps, finite_result, finite2, fraction, positive, to_f64};
 use crate::{
-    Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, SingularityKind,
-    TaskPoint, WorkingMode,
+    Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, TaskPoint,
+    WorkingMode,
 };
 
 /// Most harmonics a [`FourierSeries`] carries (fixed-size arrays, no heap).
@@ -286,23 +285,7 @@ fn check_point<T: RealField + Copy>(
     let q = rig
         .forward_kinematics(j.theta, assembly)
         .map_err(|_| PathCause::Unreachable)?;
-    let m = q.singularity();
-    for (kind, measure) in [
-        (SingularityKind::TypeIRight, m.type1_right),
-        (SingularityKind::TypeILeft, m.type1_left),
-        (SingularityKind::TypeII, m.type2),
-    ] {
-        if let Err(Error::Singular {
-            measure, margin, ..
-        }) = guard(kind, measure, margin)
-        {
-            return Err(PathCause::Singular {
-                kind,
-                measure,
-                margin,
-            });
-        }
-    }
+    q.singularity().check(margin)?;
     if q.assembly() != assembly {
         return Err(PathCause::AssemblyChange);
     }

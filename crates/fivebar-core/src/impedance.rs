@@ -220,7 +220,7 @@ impl<T: RealField + Copy> Impedance<T> {
             stiffness,
             damping,
             limit,
-            guard: c(0.02),
+            guard: c(crate::ComputedTorque::<T>::DEFAULT_GUARD),
         })
     }
 

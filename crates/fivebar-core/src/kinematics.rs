@@ -4,7 +4,7 @@
 use nalgebra::{RealField, Vector2, Vector4};
 
 use crate::util::{angles2, c, cross, finite2, to_f64, unit, wrap_angle};
-use crate::{Chain, Error, FiveBar, SingularityKind};
+use crate::{Chain, Error, FiveBar, PathCause, SingularityKind};
 
 /// +1 or -1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -145,6 +145,33 @@ pub struct Singularity<T> {
 }
 
 impl<T: RealField + Copy> Singularity<T> {
+    /// The three measures with their kinds, in the order of [`SingularityKind::ALL`].
+    pub fn measures(&self) -> [(SingularityKind, T); 3] {
+        [
+            (SingularityKind::TypeIRight, self.type1_right),
+            (SingularityKind::TypeILeft, self.type1_left),
+            (SingularityKind::TypeII, self.type2),
+        ]
+    }
+
+    /// Whether every measure is at or above `margin`: else the first that is not (a NaN one
+    /// too), as the cause of a path's refusal ([`PathCause::Singular`]).
+    pub fn check(&self, margin: T) -> Result<(), PathCause> {
+        for (kind, measure) in self.measures() {
+            if let Err(Error::Singular {
+                measure, margin, ..
+            }) = guard(kind, measure, margin)
+            {
+                return Err(PathCause::Singular {
+                    kind,
+                    measure,
+                    margin,
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The smaller of the two type I measures, with its kind (a tie goes to the right chain).
     pub fn type1(&self) -> (SingularityKind, T) {
         if self.type1_right <= self.type1_left {

@@ -50,7 +50,8 @@
 //! | 19 | 3.2 | the computed-torque law through W | [`ComputedTorque`]. **Typo**: `W⁻¹` is read as `Wᵀ` (W is 4x2; eq. 11) |
 //!
 //! The paper numbers no eq. 6. Its experiment (§4): [`Circle::paper`], [`Pd`] against
-//! [`ComputedTorque`], [`Encoder`]'s default of 32,000 counts a turn.
+//! [`ComputedTorque`], [`Encoder`]'s default of 32,000 counts a turn; its rate, limits and
+//! the settings the project runs it with, once for every crate: [`paper`].
 //!
 //! # Beyond the paper
 //!
@@ -94,6 +95,7 @@ pub mod homing;
 pub mod impedance;
 mod kinematics;
 mod maths;
+pub mod paper;
 mod params;
 pub mod regressor;
 mod robust;
@@ -128,7 +130,8 @@ pub use supervisor::{Fault, Supervisor, SupervisorConfig, SupervisorMode, Superv
 #[doc(inline)]
 pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
-    Circle, JointPath, JointPoint, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory,
+    Circle, JointPath, JointPoint, JointTrajectory, PATH_MARGIN, PointToPoint, TaskPoint,
+    TaskTrajectory,
 };
 pub use util::{
     MAX_CHECK_STEPS, check_param, finite_value, fraction, nonnegative, open_fraction, positive,

@@ -98,13 +98,19 @@ impl<T: RealField + Copy> Params<T> {
     /// mid-link, J = m l²/12), no rotor, payload, gravity or friction.
     pub fn with_bars(l: [T; 4], d: T, m: [T; 4]) -> Self {
         let [l1, l2, l3, l4] = l;
+        let [m1, m2, m3, m4] = m;
         Self {
             l1,
             l2,
             l3,
             l4,
             d,
-            links: core::array::from_fn(|i| Link::slender(m[i], l[i])),
+            links: [
+                Link::slender(m1, l1),
+                Link::slender(m2, l2),
+                Link::slender(m3, l3),
+                Link::slender(m4, l4),
+            ],
             rotor: Vector2::zeros(),
             payload: T::zero(),
             payload_chain: Chain::Right,

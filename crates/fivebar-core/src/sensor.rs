@@ -24,8 +24,8 @@ impl Default for Encoder {
 }
 
 impl Encoder {
-    /// The paper's encoders: 32,000 counts per revolution.
-    pub const PAPER_COUNTS: u32 = 32_000;
+    /// The paper's encoders: 32,000 counts per revolution ([`crate::paper::ENCODER_COUNTS`]).
+    pub const PAPER_COUNTS: u32 = crate::paper::ENCODER_COUNTS;
 
     /// An encoder with `counts_per_rev` counts a turn. Errors: zero counts.
     pub fn new(counts_per_rev: u32) -> Result<Self, Error> {

@@ -2,12 +2,11 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::kinematics::guard;
 use crate::util::{
     c, check_param, check_steps, finite_param, finite_result, finite_value, finite2, fraction,
     nonnegative, perp, positive, to_f64, unit,
 };
-use crate::{Assembly, Error, FiveBar, PathCause, SingularityKind, WorkingMode};
+use crate::{Assembly, Error, FiveBar, PathCause, WorkingMode};
 
 /// A point of a task-space trajectory: position, velocity and acceleration of P.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,15 +74,19 @@ pub struct Circle<T> {
 }
 
 impl<T: RealField + Copy> Circle<T> {
+    /// The ramp of the paper's circle, s: the speed ramps up and down in half a second.
+    pub const PAPER_RAMP: f64 = 0.5;
+
     /// The paper's experiment on the default rig: 0.1 m circle about (0, 0.25) at
-    /// 0.3142 m/s, starting at the bottom, ramp 0.5 s, for `duration` seconds.
+    /// 0.3142 m/s, starting at the bottom, ramp [`Circle::PAPER_RAMP`], for `duration`
+    /// seconds.
     pub fn paper(duration: T) -> Self {
         Self {
             center: Vector2::new(T::zero(), c(0.25)),
             diameter: c(0.1),
             speed: c(0.3142),
             start_phase: -T::frac_pi_2(),
-            ramp: c(0.5),
+            ramp: c(Self::PAPER_RAMP),
             duration,
         }
     }
@@ -290,6 +293,10 @@ impl<T: RealField + Copy> FiveBar<T> {
     }
 }
 
+/// The usual singularity margin of a path (dimensionless): a useful distance from every
+/// singularity, the simulator's default.
+pub const PATH_MARGIN: f64 = 0.05;
+
 /// A task-space trajectory checked and turned into joint space for one working mode.
 ///
 /// [`JointTrajectory::new`] walks the whole path up front and refuses it with the first
@@ -307,7 +314,8 @@ pub struct JointTrajectory<T, Tr> {
 impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
     /// Checks `path` at every `step` seconds from 0 to its duration (and at the end) in
     /// `mode`, with singularity measures required to stay at or above `margin`
-    /// (dimensionless; e.g. 0.05 keeps a useful distance, the rig's own margin is the floor).
+    /// (dimensionless; [`PATH_MARGIN`] keeps a useful distance, the rig's own margin is the
+    /// floor).
     ///
     /// Errors: [`Error::PathRefused`] with the first bad time and its cause;
     /// [`Error::InvalidParameter`] for a non-positive step or duration, a duration of more
@@ -344,25 +352,8 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
                 Ok(q) => q,
                 Err(_) => return Err(refuse(t, PathCause::Unreachable)),
             };
-            let m = q.singularity();
-            for (kind, measure) in [
-                (SingularityKind::TypeIRight, m.type1_right),
-                (SingularityKind::TypeILeft, m.type1_left),
-                (SingularityKind::TypeII, m.type2),
-            ] {
-                if let Err(Error::Singular {
-                    measure, margin, ..
-                }) = guard(kind, measure, margin)
-                {
-                    return Err(refuse(
-                        t,
-                        PathCause::Singular {
-                            kind,
-                            measure,
-                            margin,
-                        },
-                    ));
-                }
+            if let Err(cause) = q.singularity().check(margin) {
+                return Err(refuse(t, cause));
             }
             let here = q.assembly();
             match assembly {

@@ -254,3 +254,54 @@ fn inverse_jacobian_inverts_and_matches_ik() {
     inv.finish();
     fdw.finish();
 }
+
+#[test]
+fn singularity_check_refuses_the_first_measure_below_the_margin() {
+    use fivebar_core::{PathCause, Singularity, SingularityKind};
+    let mut rng = common::Rng::new(7);
+    for _ in 0..2000 {
+        let s = Singularity {
+            type1_right: rng.uniform(0.0, 1.0),
+            type1_left: rng.uniform(0.0, 1.0),
+            type2: rng.uniform(0.0, 1.0),
+        };
+        let margin = rng.uniform(0.0, 1.0);
+        // The first field below the margin, in the struct's order, spelled out.
+        let expected = if s.type1_right < margin {
+            Some((SingularityKind::TypeIRight, s.type1_right))
+        } else if s.type1_left < margin {
+            Some((SingularityKind::TypeILeft, s.type1_left))
+        } else if s.type2 < margin {
+            Some((SingularityKind::TypeII, s.type2))
+        } else {
+            None
+        };
+        match (s.check(margin), expected) {
+            (Ok(()), None) => {}
+            (
+                Err(PathCause::Singular {
+                    kind,
+                    measure,
+                    margin: m,
+                }),
+                Some((k, v)),
+            ) => {
+                assert_eq!((kind, measure, m), (k, v, margin));
+            }
+            (got, want) => panic!("{s:?} at {margin}: {got:?}, expected {want:?}"),
+        }
+    }
+    let nan = Singularity {
+        type1_right: 0.5,
+        type1_left: f64::NAN,
+        type2: 0.5,
+    };
+    let refused = nan.check(0.01);
+    assert!(matches!(
+        refused,
+        Err(PathCause::Singular {
+            kind: SingularityKind::TypeILeft,
+            ..
+        })
+    ));
+}

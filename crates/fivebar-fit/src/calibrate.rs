@@ -1011,8 +1011,7 @@ fn candidates(
             if q.assembly() != assembly {
                 continue;
             }
-            let s = q.singularity();
-            if s.type1_right < margin || s.type1_left < margin || s.type2 < margin {
+            if q.singularity().check(margin).is_err() {
                 continue;
             }
             // The forward kinematics of those angles must give the point back (the branch

@@ -26,7 +26,7 @@ pub(crate) const DEFAULT_KP: f64 = CtGains::TUNED.kp();
 /// See [`DEFAULT_LIMIT`].
 pub(crate) const DEFAULT_KD: f64 = CtGains::TUNED.kd();
 /// See [`DEFAULT_LIMIT`].
-pub(crate) const DEFAULT_DT: f64 = 1.0 / Scenario::PAPER_CONTROL_RATE;
+pub(crate) const DEFAULT_DT: f64 = fivebar_core::paper::CONTROL_PERIOD;
 /// The computed-torque laws' singularity guard.
 const DEFAULT_GUARD: f64 = ComputedTorque::<f64>::DEFAULT_GUARD;
 

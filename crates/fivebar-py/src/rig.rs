@@ -290,8 +290,7 @@ at_q {
     /// Singularity measures [type1_right |sin theta2|, type1_left |sin theta4|,
     /// type2 |sin(phi4 - phi2)|] of the configuration at theta_a.
     singularity "($self, theta_a, assembly=-1)" () -> [3] = |_, q, []| {
-        let s = q.singularity();
-        Ok([s.type1_right, s.type1_left, s.type2])
+        Ok(q.singularity().measures().map(|(_, m)| m))
     };
     /// P and the passive angles for active angles theta_a.
     forward_kinematics "($self, theta_a, assembly=-1)" () -> [2] [2] = |_, q, []| {
@@ -324,8 +323,7 @@ at_p {
     /// Singularity measures (as `singularity`) of the configuration that puts P at p in
     /// the working mode.
     singularity_at -> [3] = |r, p, m| {
-        let s = r.ik_configuration(p, m)?.singularity();
-        Ok([s.type1_right, s.type1_left, s.type2])
+        Ok(r.ik_configuration(p, m)?.singularity().measures().map(|(_, m)| m))
     };
     /// Assembly mode (-1 or +1) of the configuration that puts P at p in the working mode.
     assembly_at -> [] as to_int = |r, p, m| {

@@ -113,7 +113,8 @@ PyCircle {
         ramp = s.inner.ramp,
     ];
     #[new]
-    #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = 0.5))]
+    #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = Circle::<f64>::PAPER_RAMP),
+        text_signature = "(center, diameter, speed, duration, start_phase=None, ramp=0.5)")]
     fn new(
         py: Python<'_>,
         center: &Bound<'_, PyAny>,
@@ -123,8 +124,8 @@ PyCircle {
         start_phase: Option<f64>,
         ramp: f64,
     ) -> PyResult<Self> {
-        // Default: start at the bottom of the circle, as the paper's experiment does.
-        let start_phase = start_phase.unwrap_or(-std::f64::consts::FRAC_PI_2);
+        // Default: start where the paper's circle does, at the bottom.
+        let start_phase = start_phase.unwrap_or(Circle::paper(duration).start_phase);
         let center = Vector2::from(numbers::<2>(center, "center")?);
         Circle::new(center, diameter, speed, duration, start_phase, ramp)
             .map(|inner| Self { inner })
@@ -228,7 +229,7 @@ PyJointTrajectory {
         step = s.step,
     ];
     #[new]
-    #[pyo3(signature = (rig, path, mode = None, margin = 0.05, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
+    #[pyo3(signature = (rig, path, mode = None, margin = fivebar_core::PATH_MARGIN, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
         py: Python<'_>,
         rig: PyRef<'_, PyFiveBar>,

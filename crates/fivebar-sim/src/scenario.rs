@@ -131,8 +131,8 @@ impl CtGains {
     /// Computed torque as tuned on the default rig's plant (crate docs, "Gains"):
     /// ωn = 50 rad/s, ζ = 1.
     pub const TUNED: Self = Self {
-        natural_frequency: 50.0,
-        damping: 1.0,
+        natural_frequency: fivebar_core::paper::CT_NATURAL_FREQUENCY,
+        damping: fivebar_core::paper::CT_DAMPING,
     };
 
     /// Computed torque with integral action as tuned on the default rig's plant against the
@@ -288,7 +288,7 @@ pub enum VelocityEstimate {
 
 impl VelocityEstimate {
     /// The tracking observer's tuned bandwidth, Hz (crate docs, "Gains").
-    pub const OBSERVER_BANDWIDTH_HZ: f64 = 100.0;
+    pub const OBSERVER_BANDWIDTH_HZ: f64 = fivebar_core::paper::OBSERVER_BANDWIDTH_HZ;
 
     /// A name for programs (bindings, logs): `"observer"`, `"difference"` or `"exact"`.
     pub fn kind(&self) -> &'static str {
@@ -455,7 +455,8 @@ pub struct Scenario {
     pub trajectory: TrajectorySpec,
     /// Working mode the rig runs in (elbow signs). The usual one: elbows outward.
     pub mode: WorkingMode,
-    /// Smallest singularity measure the path may reach (dimensionless). Default 0.05.
+    /// Smallest singularity measure the path may reach (dimensionless). Default
+    /// [`fivebar_core::PATH_MARGIN`].
     pub path_margin: f64,
     /// The control law and its gains.
     pub controller: ControllerSpec,
@@ -513,10 +514,10 @@ impl Scenario {
     pub const SCENE_RATE: f64 = 30.0;
 
     /// The paper's motors' torque limit, N m.
-    pub const PAPER_TORQUE_LIMIT: f64 = 1.0;
+    pub const PAPER_TORQUE_LIMIT: f64 = fivebar_core::paper::TORQUE_LIMIT;
 
     /// The paper's control rate, Hz.
-    pub const PAPER_CONTROL_RATE: f64 = 400.0;
+    pub const PAPER_CONTROL_RATE: f64 = fivebar_core::paper::CONTROL_RATE;
 
     /// The paper's encoders, counts per revolution ([`fivebar_core::Encoder::PAPER_COUNTS`]).
     pub const PAPER_ENCODER_COUNTS: u32 = fivebar_core::Encoder::PAPER_COUNTS;
@@ -541,7 +542,7 @@ impl Scenario {
             model: rig,
             trajectory: TrajectorySpec::Circle(circle),
             mode: WorkingMode::OUTWARD,
-            path_margin: 0.05,
+            path_margin: fivebar_core::PATH_MARGIN,
             controller,
             torque_limit: Self::PAPER_TORQUE_LIMIT,
             control_rate: Self::PAPER_CONTROL_RATE,

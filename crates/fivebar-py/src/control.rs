@@ -247,7 +247,6 @@ PyComputedTorque {
         .map(|inner| Self { inner })
         .map_err(|e| simple(py, e, "ComputedTorque.critically_damped"))
     }
-
 }
 
 /// An incremental encoder: angles quantized to counts.

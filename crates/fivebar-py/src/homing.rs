@@ -130,5 +130,4 @@ PyHoming {
             .map(|inner| PyHomingOutput { inner })
             .map_err(|e| simple(py, e, "Homing.step"))
     }
-
 }

@@ -487,7 +487,6 @@ PyScenario {
             "setting",
         )
     }
-
 }
 
 fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {

@@ -152,5 +152,4 @@ PyImpedance {
     fn reset(&mut self) {
         TaskController::reset(&mut self.inner);
     }
-
 }

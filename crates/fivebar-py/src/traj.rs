@@ -274,5 +274,4 @@ PyJointTrajectory {
             self.inner.path().sample(t)
         })
     }
-
 }

@@ -513,3 +513,26 @@ fn slender_link_obeys_the_parallel_axis_theorem() {
         );
     }
 }
+
+#[test]
+fn default_rig_is_the_documented_one() {
+    // The README's "The default rig", spelled out: uniform bars, horizontal,
+    // frictionless, 1e-4 kg m² rotors, no payload.
+    let p = Params::<f64>::default_rig();
+    let lengths = [0.20, 0.25, 0.20, 0.25];
+    assert_eq!([p.l1, p.l2, p.l3, p.l4], lengths);
+    assert_eq!(p.d, 0.15);
+    for ((link, m), l) in p.links.iter().zip([0.3, 0.2, 0.3, 0.2]).zip(lengths) {
+        assert_eq!(link.mass, m);
+        assert!((link.com - l / 2.0).abs() < 1e-15);
+        assert!((link.inertia - m * l * l / 12.0).abs() < 1e-15);
+    }
+    assert_eq!(p.rotor, Vector2::repeat(1e-4));
+    assert_eq!(p.payload, 0.0);
+    assert_eq!(
+        (p.gravity, p.viscous, p.coulomb),
+        (Vector2::zeros(), Vector2::zeros(), Vector2::zeros())
+    );
+    assert_eq!(p.margin, 1e-6);
+    assert_eq!(p.payload_chain, Chain::Right);
+}

@@ -659,6 +659,34 @@ fn names_for_programs_are_distinct_and_read_back() {
     let kinds = SingularityKind::ALL.map(|k| k.name());
     // The fields of `Singularity`, in its order (docs/conventions.md, "Singularities").
     assert_eq!(kinds, ["type1_right", "type1_left", "type2"]);
+    use fivebar_core::PathCause;
+    let causes = [
+        PathCause::Unreachable,
+        PathCause::Singular {
+            kind: SingularityKind::TypeII,
+            measure: 0.01,
+            margin: 0.05,
+        },
+        PathCause::AssemblyChange,
+        PathCause::NonFinite,
+        PathCause::ModeChange,
+        PathCause::TorqueLimit {
+            motor: 1,
+            torque: 0.9,
+            allowed: 0.6,
+        },
+    ]
+    .map(|c| c.name());
+    // The documented names (PathCause::name), which the Python module's `cause` carries.
+    let documented = [
+        "unreachable",
+        "singular",
+        "assembly_change",
+        "non_finite",
+        "mode_change",
+        "torque_limit",
+    ];
+    assert_eq!(causes, documented);
     for c in Compensation::ALL {
         assert_eq!(Compensation::from_name(c.name()), Some(c));
     }

@@ -271,9 +271,55 @@ fn tuned_laws_and_rate_estimates_are_found_by_name() {
         VelocityEstimate::Difference,
         VelocityEstimate::Exact,
     ];
+    assert_eq!(
+        estimates.map(|v| v.bandwidth_hz()),
+        [Some(37.5), None, None]
+    );
     for v in estimates {
-        let bandwidth = v.bandwidth_hz().unwrap_or(37.5);
-        assert_eq!(VelocityEstimate::from_kind(v.kind(), bandwidth), Some(v));
+        assert_eq!(VelocityEstimate::from_kind(v.kind(), 37.5), Some(v));
     }
     assert_eq!(VelocityEstimate::from_kind("Observer", 100.0), None);
+}
+
+#[test]
+fn a_new_path_or_duration_brings_its_own_scoring_window() {
+    use fivebar_core::{Circle, PointToPoint};
+    use fivebar_sim::ScoreWindow;
+    let s = Scenario::paper(ControllerSpec::PD);
+    let line = PointToPoint::new(Vector2::new(-0.03, 0.22), Vector2::new(0.03, 0.27), 1.5).unwrap();
+    let moved = s.with_trajectory(TrajectorySpec::PointToPoint(line));
+    assert_eq!(moved.trajectory, TrajectorySpec::PointToPoint(line));
+    assert_eq!(moved.duration, 1.5);
+    assert_eq!(
+        moved.score,
+        ScoreWindow {
+            start: 0.0,
+            end: 1.5
+        }
+    );
+    assert_eq!((moved.controller, moved.plant), (s.controller, s.plant));
+    let held = moved.with_duration(2.5);
+    assert_eq!((held.trajectory, held.duration), (moved.trajectory, 2.5));
+    assert_eq!(
+        held.score,
+        ScoreWindow {
+            start: 0.0,
+            end: 2.5
+        }
+    );
+    // A circle's window: one turn after its ramp up to its ramp down, clipped to the run.
+    let circle = Circle::paper(10.0);
+    let turn = std::f64::consts::TAU * (circle.diameter / 2.0) / circle.speed;
+    let round = s.with_trajectory(TrajectorySpec::Circle(circle));
+    assert_eq!(round.duration, 10.0);
+    assert!((round.score.start - (circle.ramp + turn)).abs() < 1e-12);
+    assert_eq!(round.score.end, 10.0 - circle.ramp);
+    let short = round.with_duration(1.0);
+    assert_eq!(
+        short.score,
+        ScoreWindow {
+            start: 1.0,
+            end: 1.0
+        }
+    );
 }

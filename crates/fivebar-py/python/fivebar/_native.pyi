@@ -1261,6 +1261,8 @@ class AdaptiveComputedTorque:
     still. Outer loop ``kp`` (1/s^2), ``kd`` (1/s) and ``limit`` (N m), numbers or pairs;
     ``dt`` the control period, s; ``friction`` whether friction is estimated too (else
     the prior's). Picklable with its current estimate: a learnt law resumes where it was.
+    Compares equal, as :class:`Pd` does, to a law of the same settings, whatever either has
+    learnt; its repr is the constructor call.
 
     Raises :class:`InvalidParameterError` for bad gains, limit or period.
     """

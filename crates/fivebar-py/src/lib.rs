@@ -207,6 +207,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "SINGULARITY_KINDS",
         pyo3::types::PyTuple::new(m.py(), kinds)?,
     )?;
+    // In the paper's order (its Table 1, Mode 1..4).
+    let modes = fivebar_core::WorkingMode::ALL.map(convert::mode_tuple);
+    m.add("WORKING_MODES", pyo3::types::PyTuple::new(m.py(), modes)?)?;
     m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
     m.add_class::<fit::PyIdentification>()?;

@@ -32,6 +32,7 @@ its subclasses :class:`NonFiniteError`, :class:`InvalidParameterError`,
 """
 
 from ._native import SINGULARITY_KINDS as _SINGULARITY_KINDS
+from ._native import WORKING_MODES as _WORKING_MODES
 from ._native import (
     AdaptiveComputedTorque,
     Calibration,
@@ -80,14 +81,14 @@ from ._study import (
     study_engine,
 )
 
-OUTWARD = (1, -1)
-"""Working mode with both elbows outward, (right, left) = (+1, -1): the paper's Mode 1."""
+WORKING_MODES = _WORKING_MODES
+"""All four working modes as pairs (right, left), in the paper's order (its Table 1)."""
 
-PAPER_MODES = {1: (1, -1), 2: (1, 1), 3: (-1, -1), 4: (-1, 1)}
+PAPER_MODES = dict(enumerate(WORKING_MODES, start=1))
 """The paper's Mode 1..4 (its Table 1) as working-mode pairs (right, left)."""
 
-WORKING_MODES = tuple(PAPER_MODES.values())
-"""All four working modes, in the paper's order."""
+OUTWARD = PAPER_MODES[1]
+"""Working mode with both elbows outward, (right, left) = (+1, -1): the paper's Mode 1."""
 
 ASSEMBLY_MODES = (-1, 1)
 """Both assembly modes; -1 (P on the far side of the line B-D from the base) is the usual one."""

@@ -27,6 +27,9 @@ SINGULARITY_KINDS: Tuple[str, str, str]
 """The core's names of the singularity kinds, in the column order of
 :meth:`FiveBar.singularity`."""
 
+WORKING_MODES: Tuple[Tuple[int, int], Tuple[int, int], Tuple[int, int], Tuple[int, int]]
+"""The core's four working modes as pairs (right, left), in the paper's order (Mode 1..4)."""
+
 __all__ = [
     "FiveBarError",
     "NonFiniteError",
@@ -55,6 +58,7 @@ __all__ = [
     "_as_logged",
     "SERIES_COLUMNS",
     "SINGULARITY_KINDS",
+    "WORKING_MODES",
     "_scenario_from_kwargs",
     "wrap_angle",
     "_fivebar_from_kwargs",

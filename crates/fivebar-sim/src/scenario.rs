@@ -102,13 +102,9 @@ impl CtGains {
             natural_frequency,
             damping,
         };
-        if !(g.kp().is_finite() && g.kd().is_finite()) {
-            return Err(fivebar_core::Error::InvalidParameter {
-                name: "natural_frequency",
-                expected: "a value with finite gains kp, kd",
-                value: natural_frequency,
-            });
-        }
+        let ok = g.kp().is_finite() && g.kd().is_finite();
+        let expected = "a value with finite gains kp, kd";
+        fivebar_core::check_param("natural_frequency", expected, natural_frequency, ok)?;
         Ok(g)
     }
 

@@ -31,7 +31,7 @@ const VISCOUS: f64 = 0.01;
 /// The plant's Coulomb friction at both motors, N m.
 const COULOMB: f64 = 0.02;
 /// Length of the excitation, s.
-const EXCITATION_S: f64 = 20.0;
+const EXCITATION_S: f64 = fivebar_sim::fivebar_fit::EXCITATION_DURATION;
 /// Singularity margin of the excitation, four times the design's default. Near a type II
 /// singularity the torque a motion needs grows without bound: at the default margin the
 /// path, within 60 % of the limit on the nominal model, saturates the heavier plant there,

@@ -274,6 +274,10 @@ fn option(r: Result<f64, fivebar_core::Error>) -> Result<f64, ExcitationError> {
     })
 }
 
+/// A typical length of an excitation run, s: four of [`ExcitationOptions::PERIOD`]'s base
+/// periods, fades included. The Python `excitation`'s default and the examples' length.
+pub const EXCITATION_DURATION: f64 = 20.0;
+
 /// Designs an exciting trajectory of `duration` s for `model` in `mode` and `assembly`:
 /// Fourier coefficients that minimise the condition number of the stacked, column-scaled
 /// base regressor ([`condition_number`]) while the path passes

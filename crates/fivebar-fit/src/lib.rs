@@ -10,7 +10,8 @@ pub use identify::{
 };
 pub mod excitation;
 pub use excitation::{
-    ExcitationError, ExcitationOptions, condition_number, design_excitation, workspace_centre,
+    EXCITATION_DURATION, ExcitationError, ExcitationOptions, condition_number, design_excitation,
+    workspace_centre,
 };
 
 /// The core this crate is built on, re-exported so users match its version.

@@ -521,6 +521,15 @@ pub(crate) fn gain(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Gain> {
     }
 }
 
+/// The names a string argument takes, for messages: `"a", "b" or "c"`.
+pub(crate) fn choices<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    let quoted: Vec<String> = names.into_iter().map(|n| format!("{n:?}")).collect();
+    match quoted.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => quoted.concat(),
+    }
+}
+
 /// `[x, y]` for messages.
 pub(crate) fn fmt2(v: &Vector2<f64>) -> String {
     format!("[{}, {}]", v.x, v.y)

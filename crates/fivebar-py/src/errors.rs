@@ -176,6 +176,23 @@ pub(crate) fn invalid(
     )
 }
 
+/// A setting another crate refused (a scenario's, a fit's), raised as the core's invalid
+/// parameters are, with the crate's message.
+fn setting_error(
+    py: Python<'_>,
+    name: &'static str,
+    expected: &'static str,
+    value: f64,
+    msg: String,
+) -> PyErr {
+    let e = Error::InvalidParameter {
+        name,
+        expected,
+        value,
+    };
+    core_error_msg(py, e, msg, None)
+}
+
 /// An integer argument outside its range, raised like the core's invalid parameters (an
 /// InvalidParameterError with `name`, `expected` and `value`).
 pub(crate) fn out_of_range(obj: &Bound<'_, PyAny>, name: &str, range: &str) -> PyErr {
@@ -199,14 +216,7 @@ pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
             name,
             expected,
             value,
-        } => {
-            let e = Error::InvalidParameter {
-                name,
-                expected,
-                value,
-            };
-            return core_error_msg(py, e, msg, None);
-        }
+        } => return setting_error(py, name, expected, value, msg),
         SimError::Log { ref path, .. } => {
             let err = SimulationError::new_err(msg);
             set(&err, py, "path", path.clone());
@@ -288,14 +298,7 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
             name,
             expected,
             value,
-        } => {
-            let e = Error::InvalidParameter {
-                name,
-                expected,
-                value,
-            };
-            return core_error_msg(py, e, msg, None);
-        }
+        } => return setting_error(py, name, expected, value, msg),
         _ => {}
     }
     let err = CalibrationError::new_err(msg);
@@ -354,14 +357,7 @@ pub(crate) fn excitation_error(py: Python<'_>, e: ExcitationError, func: &str) -
             name,
             expected,
             value,
-        } => {
-            let e = Error::InvalidParameter {
-                name,
-                expected,
-                value,
-            };
-            core_error_msg(py, e, msg, None)
-        }
+        } => setting_error(py, name, expected, value, msg),
         ExcitationError::NoRestPoint(source) => core_error_msg(py, source, msg, None),
         ExcitationError::NoFeasibleTrajectory { last, .. } => core_error_msg(py, last, msg, None),
         _ => FiveBarError::new_err(msg),

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS};
 use fivebar_sim::fivebar_fit::{
-    Calibration, ExcitationOptions, FitSet, Identification, IdentifyOptions, PosePlan, Quantity,
-    calibrate, design_excitation, identify, plan_poses,
+    Calibration, EXCITATION_DURATION, ExcitationOptions, FitSet, Identification, IdentifyOptions,
+    PosePlan, Quantity, calibrate, design_excitation, identify, plan_poses,
 };
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
@@ -294,10 +294,6 @@ pub(crate) fn plan_calibration_poses(
         .map(|inner| PyPosePlan { inner })
         .map_err(|e| calibration_error(py, e, f))
 }
-
-/// The spec's default length of an excitation run, s (`fivebar_fit::design_excitation`
-/// takes it explicitly).
-const EXCITATION_DURATION: f64 = 20.0;
 
 /// An exciting joint trajectory: a Fourier series checked on the rig.
 #[pyclass(module = "fivebar._native", name = "Excitation", frozen)]

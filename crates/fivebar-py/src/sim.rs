@@ -4,11 +4,11 @@ use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
-use fivebar_core::{ComputedTorqueIntegral, FiveBar};
+use fivebar_core::FiveBar;
 use fivebar_sim::log::read_log;
 use fivebar_sim::record::{COLUMNS, Kind, Stored, Values};
 use fivebar_sim::{
-    ControllerSpec, CtGains, ImpedanceGains, PdGains, Scenario, ScoreWindow, Series,
+    ControllerSpec, CtGains, CtLaw, ImpedanceGains, PdGains, Scenario, ScoreWindow, Series,
     VelocityEstimate,
 };
 use numpy::IntoPyArray;
@@ -16,7 +16,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{integer, mode as parse_mode, mode_tuple, numbers};
+use crate::convert::{choices, integer, mode as parse_mode, mode_tuple, numbers};
 use crate::errors::{invalid, sim_error};
 use crate::rig::PyFiveBar;
 use crate::traj::{path_from_py, path_to_py};
@@ -60,93 +60,31 @@ PyPdGains {
 #[pyclass(module = "fivebar._native", name = "ComputedTorqueGains", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyCtGains {
-    natural_frequency: f64,
-    damping: f64,
+    gains: CtGains,
     law: CtLaw,
-}
-
-/// Which of the simulator's computed-torque laws the gains drive.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum CtLaw {
-    /// `ControllerSpec::ComputedTorque`.
-    Plain,
-    /// `ControllerSpec::ComputedTorqueIntegral` (the damping is not used).
-    Integral,
-    /// `ControllerSpec::AdaptiveComputedTorque`.
-    Adaptive,
-}
-
-impl CtLaw {
-    /// The Python spelling, the `law` argument of `ComputedTorqueGains`.
-    fn key(self) -> &'static str {
-        match self {
-            Self::Plain => "computed_torque",
-            Self::Integral => "integral",
-            Self::Adaptive => "adaptive",
-        }
-    }
-
-    fn parse(s: &str) -> PyResult<Self> {
-        match s {
-            "computed_torque" => Ok(Self::Plain),
-            "integral" => Ok(Self::Integral),
-            "adaptive" => Ok(Self::Adaptive),
-            _ => Err(PyValueError::new_err(format!(
-                "law must be \"computed_torque\", \"integral\" or \"adaptive\", got {s:?}"
-            ))),
-        }
-    }
-
-    /// The simulator's tuned gains for this law, the defaults of `ComputedTorqueGains`.
-    fn tuned(self) -> CtGains {
-        match self {
-            Self::Integral => CtGains::TUNED_INTEGRAL,
-            Self::Plain | Self::Adaptive => CtGains::TUNED,
-        }
-    }
-
-    /// The outer loop's `(Kp, Kd)` for these gains, 1/s² and 1/s.
-    fn kp_kd(self, g: CtGains) -> (f64, f64) {
-        match self {
-            Self::Integral => {
-                let (kp, kd, _) =
-                    ComputedTorqueIntegral::<f64>::pole_gains(g.natural_frequency, g.damping);
-                (kp, kd)
-            }
-            Self::Plain | Self::Adaptive => (g.kp(), g.kd()),
-        }
-    }
-
-    fn spec(self, g: CtGains) -> ControllerSpec {
-        match self {
-            Self::Plain => ControllerSpec::ComputedTorque(g),
-            Self::Integral => ControllerSpec::ComputedTorqueIntegral(g),
-            Self::Adaptive => ControllerSpec::AdaptiveComputedTorque(g),
-        }
-    }
 }
 
 crate::pymethods_with_getters! {
 PyCtGains {
     /// Outer-loop natural frequency, rad/s.
-    natural_frequency -> f64 = |s| s.natural_frequency;
+    natural_frequency -> f64 = |s| s.gains.natural_frequency;
     /// Damping ratio (1 = critical).
-    damping -> f64 = |s| s.damping;
+    damping -> f64 = |s| s.gains.damping;
     /// Outer-loop stiffness, 1/s^2: wn^2 ((1 + 2 damping) wn^2 for "integral").
-    kp -> f64 = |s| s.law.kp_kd(s.gains()).0;
+    kp -> f64 = |s| s.law.outer_gains(s.gains).0;
     /// Outer-loop damping, 1/s: 2 damping wn ((1 + 2 damping) wn for "integral").
-    kd -> f64 = |s| s.law.kp_kd(s.gains()).1;
+    kd -> f64 = |s| s.law.outer_gains(s.gains).1;
     /// The law: "computed_torque", "integral" (outer-loop integral action, a real pole at
     /// -wn and the pair s^2 + 2 damping wn s + wn^2) or "adaptive" (base parameters
     /// estimated online, the scenario's model as the prior).
-    law -> &'static str = |s| s.law.key();
+    law -> &'static str = |s| s.law.name();
     /// "CT", "CT+I" or "Adaptive CT".
-    name -> &'static str = |s| s.spec().name();
+    name -> &'static str = |s| s.law.spec(s.gains).name();
 }
     hashable args "ComputedTorqueGains" |s, py| [
-        natural_frequency = s.natural_frequency,
-        damping = s.damping,
-        law = s.law.key(),
+        natural_frequency = s.gains.natural_frequency,
+        damping = s.gains.damping,
+        law = s.law.name(),
     ];
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
@@ -156,35 +94,18 @@ PyCtGains {
         damping: Option<f64>,
         law: &str,
     ) -> PyResult<Self> {
-        let law = CtLaw::parse(law)?;
+        let law = CtLaw::from_name(law).ok_or_else(|| {
+            let names = choices(CtLaw::ALL.map(CtLaw::name));
+            PyValueError::new_err(format!("law must be {names}, got {law:?}"))
+        })?;
         let tuned = law.tuned();
-        let (wn, zeta) = (
-            natural_frequency.unwrap_or(tuned.natural_frequency),
-            damping.unwrap_or(tuned.damping),
-        );
-        let gains = match law {
-            CtLaw::Integral => CtGains::integral(wn, zeta),
-            CtLaw::Plain | CtLaw::Adaptive => CtGains::new(wn, zeta),
-        }
-        .map_err(|e| crate::errors::simple(py, e, "ComputedTorqueGains"))?;
-        Ok(Self {
-            natural_frequency: gains.natural_frequency,
-            damping: gains.damping,
-            law,
-        })
-    }
-}
-
-impl PyCtGains {
-    fn gains(&self) -> CtGains {
-        CtGains {
-            natural_frequency: self.natural_frequency,
-            damping: self.damping,
-        }
-    }
-
-    fn spec(&self) -> ControllerSpec {
-        self.law.spec(self.gains())
+        let gains = law
+            .gains(
+                natural_frequency.unwrap_or(tuned.natural_frequency),
+                damping.unwrap_or(tuned.damping),
+            )
+            .map_err(|e| crate::errors::simple(py, e, "ComputedTorqueGains"))?;
+        Ok(Self { gains, law })
     }
 }
 
@@ -201,7 +122,8 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
         }));
     }
     if let Ok(g) = obj.cast::<PyCtGains>() {
-        return Ok(g.get().spec());
+        let g = g.get();
+        return Ok(g.law.spec(g.gains));
     }
     let kinds = || {
         let names = ControllerSpec::TUNED.map(|(name, _)| format!("{name:?}"));
@@ -222,30 +144,14 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
     )))
 }
 
-fn ct_py<'py>(py: Python<'py>, g: CtGains, law: CtLaw) -> PyResult<Bound<'py, PyAny>> {
-    let CtGains {
-        natural_frequency,
-        damping,
-    } = g;
-    Ok(Bound::new(
-        py,
-        PyCtGains {
-            natural_frequency,
-            damping,
-            law,
-        },
-    )?
-    .into_any())
-}
-
 fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py, PyAny>> {
+    if let Some((law, gains)) = c.computed_torque() {
+        return Ok(Bound::new(py, PyCtGains { gains, law })?.into_any());
+    }
     Ok(match c {
         ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
             Bound::new(py, PyPdGains { kp, kd, ki })?.into_any()
         }
-        ControllerSpec::ComputedTorque(g) => ct_py(py, g, CtLaw::Plain)?,
-        ControllerSpec::ComputedTorqueIntegral(g) => ct_py(py, g, CtLaw::Integral)?,
-        ControllerSpec::AdaptiveComputedTorque(g) => ct_py(py, g, CtLaw::Adaptive)?,
         // Python builds impedance scenarios from the string only, with the stiff gains.
         ControllerSpec::Impedance(g) if g == ImpedanceGains::STIFF => {
             pyo3::types::PyString::new(py, "impedance").into_any()
@@ -400,9 +306,8 @@ PyScenario {
             .unwrap_or(VelocityEstimate::OBSERVER_BANDWIDTH_HZ);
         let kind = velocity.unwrap_or(s.velocity.kind());
         s.velocity = VelocityEstimate::from_kind(kind, bandwidth).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "velocity must be \"observer\", \"difference\" or \"exact\", got {kind:?}"
-            ))
+            let kinds = choices(VelocityEstimate::all(bandwidth).map(|v| v.kind()));
+            PyValueError::new_err(format!("velocity must be {kinds}, got {kind:?}"))
         })?;
         s.validate().map_err(|e| sim_error(py, e, f))?;
         Ok(Self { inner: s })

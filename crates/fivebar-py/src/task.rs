@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
 use crate::control::{DEFAULT_LIMIT, PyControlOutput, one_pair, pair_or, tuple2};
-use crate::convert::{Gain, assembly as parse_assembly, gain};
+use crate::convert::{Gain, assembly as parse_assembly, choices, gain};
 use crate::errors::simple;
 use crate::rig::PyFiveBar;
 
@@ -29,9 +29,9 @@ fn parse_compensation(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Compensation> 
     if let Ok(s) = obj.cast::<PyString>() {
         let s = s.to_cow()?;
         return Compensation::from_name(&s).ok_or_else(|| {
+            let names = choices(Compensation::ALL.map(Compensation::name));
             PyValueError::new_err(format!(
-                "compensate must be True, False, \"none\", \"gravity_friction\" or \"dynamics\", \
-                 got {s:?}"
+                "compensate must be True, False, {names}, got {s:?}"
             ))
         });
     }

@@ -3,6 +3,7 @@ short; scenario settings and log paths fail clearly."""
 
 import json
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -215,3 +216,19 @@ def test_scenario_defaults_and_replace():
     move = fivebar.Scenario.point_to_point((-0.05, 0.25), (0.05, 0.25), 1.0, hold=0.5)
     assert move.duration == 1.5 and move.score == (0.0, 1.5)
     assert json.dumps(sc.as_dict(), default=repr)
+
+
+@pytest.mark.parametrize("make, names", [
+    (lambda v: fivebar.ComputedTorqueGains(law=v),
+     {"computed_torque", "integral", "adaptive"}),
+    (lambda v: fivebar.Scenario(velocity=v), {"observer", "difference", "exact"}),
+    (lambda v: fivebar.Impedance(fivebar.FiveBar.default(), 1000.0, 10.0, compensate=v),
+     {"none", "gravity_friction", "dynamics"}),
+], ids=["law", "velocity", "compensate"])
+def test_a_refused_name_lists_every_name_accepted(make, names):
+    with pytest.raises(ValueError) as e:
+        make("sliding")
+    listed = set(re.findall(r'"([a-z_]+)"', str(e.value))) - {"sliding"}
+    assert listed == names, str(e.value)
+    for name in names:
+        make(name)

@@ -18,8 +18,8 @@ pub use plant::{HardStops, Plant, PlantConfig, PlantState};
 pub use record::{Sample, Series};
 pub use runner::{DIVERGED_GAP, Progress, RunResult, Summary, run, run_with, summarize};
 pub use scenario::{
-    ControllerSpec, CtGains, FaultKind, FaultSpec, ImpedanceGains, MAX_FAULTS, PdGains, Scenario,
-    ScoreWindow, TrajectorySpec, VelocityEstimate,
+    ControllerSpec, CtGains, CtLaw, FaultKind, FaultSpec, ImpedanceGains, MAX_FAULTS, PdGains,
+    Scenario, ScoreWindow, TrajectorySpec, VelocityEstimate,
 };
 
 /// The core this crate is built on, re-exported so users match its version.

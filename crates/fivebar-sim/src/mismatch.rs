@@ -17,7 +17,7 @@ use crate::{VelocityEstimate, identify_series, run_with};
 pub const SCORED_TURNS: u32 = 5;
 
 /// Length of the excitation a row's plant runs before identification, s.
-pub const EXCITATION_S: f64 = 20.0;
+pub const EXCITATION_S: f64 = fivebar_fit::EXCITATION_DURATION;
 
 /// The excitation's singularity margin, as in the identify example: at the design's default
 /// the path saturates the heavier plants near a type II singularity, which spoils the fit.

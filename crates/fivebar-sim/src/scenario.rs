@@ -152,6 +152,85 @@ impl CtGains {
     }
 }
 
+/// The computed-torque laws a [`CtGains`] drives, each a [`ControllerSpec`] variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CtLaw {
+    /// [`ControllerSpec::ComputedTorque`].
+    ComputedTorque,
+    /// [`ControllerSpec::ComputedTorqueIntegral`].
+    Integral,
+    /// [`ControllerSpec::AdaptiveComputedTorque`].
+    Adaptive,
+}
+
+impl CtLaw {
+    /// Every law, in the order of [`ControllerSpec`]'s variants.
+    pub const ALL: [Self; 3] = [Self::ComputedTorque, Self::Integral, Self::Adaptive];
+
+    /// A name for programs (bindings): `"computed_torque"`, `"integral"` or `"adaptive"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ComputedTorque => "computed_torque",
+            Self::Integral => "integral",
+            Self::Adaptive => "adaptive",
+        }
+    }
+
+    /// The law of that [`name`](Self::name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.name() == name)
+    }
+
+    /// The law's tuned gains: [`CtGains::TUNED_INTEGRAL`] for the integral law,
+    /// [`CtGains::TUNED`] for the others.
+    pub fn tuned(self) -> CtGains {
+        match self {
+            Self::Integral => CtGains::TUNED_INTEGRAL,
+            Self::ComputedTorque | Self::Adaptive => CtGains::TUNED,
+        }
+    }
+
+    /// Gains checked for this law: [`CtGains::integral`] for the integral law,
+    /// [`CtGains::new`] for the others.
+    ///
+    /// Errors: those of the constructor.
+    pub fn gains(
+        self,
+        natural_frequency: f64,
+        damping: f64,
+    ) -> Result<CtGains, fivebar_core::Error> {
+        match self {
+            Self::Integral => CtGains::integral(natural_frequency, damping),
+            Self::ComputedTorque | Self::Adaptive => CtGains::new(natural_frequency, damping),
+        }
+    }
+
+    /// The outer loop's `(Kp, Kd)` the law runs with these gains, 1/s² and 1/s: those of
+    /// the pole placement (`fivebar_core::ComputedTorqueIntegral::pole_gains`) for the
+    /// integral law, [`CtGains::kp`] and [`CtGains::kd`] for the others.
+    pub fn outer_gains(self, g: CtGains) -> (f64, f64) {
+        match self {
+            Self::Integral => {
+                let (kp, kd, _) = fivebar_core::ComputedTorqueIntegral::<f64>::pole_gains(
+                    g.natural_frequency,
+                    g.damping,
+                );
+                (kp, kd)
+            }
+            Self::ComputedTorque | Self::Adaptive => (g.kp(), g.kd()),
+        }
+    }
+
+    /// The controller: this law with these gains.
+    pub fn spec(self, g: CtGains) -> ControllerSpec {
+        match self {
+            Self::ComputedTorque => ControllerSpec::ComputedTorque(g),
+            Self::Integral => ControllerSpec::ComputedTorqueIntegral(g),
+            Self::Adaptive => ControllerSpec::AdaptiveComputedTorque(g),
+        }
+    }
+}
+
 /// Gains of the task-space impedance law at P.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImpedanceGains {
@@ -228,6 +307,17 @@ impl ControllerSpec {
             .map(|(_, law)| law)
     }
 
+    /// The computed-torque law and its gains (None for PD and impedance): the inverse of
+    /// [`CtLaw::spec`].
+    pub fn computed_torque(&self) -> Option<(CtLaw, CtGains)> {
+        match *self {
+            Self::ComputedTorque(g) => Some((CtLaw::ComputedTorque, g)),
+            Self::ComputedTorqueIntegral(g) => Some((CtLaw::Integral, g)),
+            Self::AdaptiveComputedTorque(g) => Some((CtLaw::Adaptive, g)),
+            Self::Pd(_) | Self::Impedance(_) => None,
+        }
+    }
+
     /// A short name for tables and logs: `"PD"`, `"PID"`, `"CT"`, `"CT+I"`, `"Adaptive CT"`
     /// or `"Impedance"`.
     pub fn name(&self) -> &'static str {
@@ -297,13 +387,18 @@ impl VelocityEstimate {
 
     /// The estimate of that [`kind`](Self::kind), an observer's at `bandwidth_hz`.
     pub fn from_kind(kind: &str, bandwidth_hz: f64) -> Option<Self> {
+        Self::all(bandwidth_hz)
+            .into_iter()
+            .find(|v| v.kind() == kind)
+    }
+
+    /// Every estimate, an observer's at `bandwidth_hz`.
+    pub fn all(bandwidth_hz: f64) -> [Self; 3] {
         [
             Self::Observer { bandwidth_hz },
             Self::Difference,
             Self::Exact,
         ]
-        .into_iter()
-        .find(|v| v.kind() == kind)
     }
 
     /// The observer's bandwidth, Hz (None for the other estimates).
@@ -733,26 +828,14 @@ impl Scenario {
             }
             VelocityEstimate::Difference | VelocityEstimate::Exact => {}
         }
-        match self.controller {
-            ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
-                SimError::setting(PdGains::new(kp, kd, ki))?;
-            }
-            ControllerSpec::ComputedTorque(CtGains {
-                natural_frequency,
-                damping,
-            })
-            | ControllerSpec::AdaptiveComputedTorque(CtGains {
-                natural_frequency,
-                damping,
-            }) => {
-                SimError::setting(CtGains::new(natural_frequency, damping))?;
-            }
-            ControllerSpec::ComputedTorqueIntegral(g) => {
-                SimError::setting(CtGains::integral(g.natural_frequency, g.damping))?;
-            }
-            // The law's own constructor checks its gains (symmetric, positive semi-definite).
-            ControllerSpec::Impedance(_) => {}
+        if let ControllerSpec::Pd(PdGains { kp, kd, ki }) = self.controller {
+            SimError::setting(PdGains::new(kp, kd, ki))?;
         }
+        if let Some((law, g)) = self.controller.computed_torque() {
+            SimError::setting(law.gains(g.natural_frequency, g.damping))?;
+        }
+        // Impedance: the law's own constructor checks its gains (symmetric, positive
+        // semi-definite).
         Ok(())
     }
 }

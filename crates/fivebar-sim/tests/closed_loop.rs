@@ -282,6 +282,50 @@ fn tuned_laws_and_rate_estimates_are_found_by_name() {
 }
 
 #[test]
+fn computed_torque_laws_map_to_their_controllers_and_gains() {
+    use fivebar_sim::{CtGains, CtLaw};
+    let g = CtGains {
+        natural_frequency: 40.0,
+        damping: 0.7,
+    };
+    // Each law's controller, spelled out, and its name for programs.
+    let expected = [
+        (ControllerSpec::ComputedTorque(g), "computed_torque"),
+        (ControllerSpec::ComputedTorqueIntegral(g), "integral"),
+        (ControllerSpec::AdaptiveComputedTorque(g), "adaptive"),
+    ];
+    for (law, (spec, name)) in CtLaw::ALL.into_iter().zip(expected) {
+        assert_eq!(law.spec(g), spec);
+        assert_eq!(spec.computed_torque(), Some((law, g)));
+        assert_eq!(law.name(), name);
+        assert_eq!(CtLaw::from_name(name), Some(law));
+    }
+    assert_eq!(CtLaw::from_name("Integral"), None);
+    assert_eq!(ControllerSpec::PD.computed_torque(), None);
+    assert_eq!(ControllerSpec::IMPEDANCE.computed_torque(), None);
+    // Plain and adaptive: Kp = wn^2, Kd = 2 zeta wn.
+    assert_eq!(CtLaw::ComputedTorque.outer_gains(g), (1600.0, 56.0));
+    assert_eq!(CtLaw::Adaptive.outer_gains(g), (1600.0, 56.0));
+    // Integral: (s + wn)(s^2 + 2 zeta wn s + wn^2) = s^3 + Kd s^2 + Kp s + Ki, so
+    // Kd = (1 + 2 zeta) wn and Kp = (1 + 2 zeta) wn^2.
+    let (kp, kd) = CtLaw::Integral.outer_gains(g);
+    assert!((kp - 2.4 * 1600.0).abs() < 1e-9 && (kd - 2.4 * 40.0).abs() < 1e-12);
+    // The tuned gains and the checks are each law's.
+    assert_eq!(CtLaw::Integral.tuned(), CtGains::TUNED_INTEGRAL);
+    assert_eq!(CtLaw::ComputedTorque.tuned(), CtGains::TUNED);
+    assert_eq!(CtLaw::Adaptive.tuned(), CtGains::TUNED);
+    // wn = 1e110: Kp = 1e220 is finite, Ki = 1e330 is not.
+    assert!(CtLaw::ComputedTorque.gains(1e110, 1.0).is_ok());
+    assert!(CtLaw::Adaptive.gains(1e110, 1.0).is_ok());
+    assert!(CtLaw::Integral.gains(1e110, 1.0).is_err());
+    assert!(CtLaw::Integral.gains(40.0, 0.7).is_ok());
+    assert_eq!(
+        VelocityEstimate::all(12.0).map(|v| v.kind()),
+        ["observer", "difference", "exact"]
+    );
+}
+
+#[test]
 fn a_new_path_or_duration_brings_its_own_scoring_window() {
     use fivebar_core::{Circle, PointToPoint};
     use fivebar_sim::ScoreWindow;

@@ -145,13 +145,7 @@ PyPd {
     /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
 }
-    args "Pd" |s, py| [
-        kp = tuple2(&s.inner.kp),
-        kd = tuple2(&s.inner.kd),
-        ki = tuple2(&s.inner.ki),
-        limit = tuple2(&s.inner.limit),
-        dt = s.inner.dt,
-    ];
+    args "Pd" |s, py| [kp, kd, ki, limit, dt];
     controller "Pd.step", "One control step from the measured state to saturated torques.", "Clears the integrator.";
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
@@ -194,14 +188,7 @@ PyComputedTorque {
     /// The controller's model of the rig.
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.model };
 }
-    args "ComputedTorque" |s, py| [
-        model = s.model(),
-        kp = s.kp(),
-        kd = s.kd(),
-        limit = s.limit(),
-        assembly = s.assembly(),
-        guard = s.guard(),
-    ];
+    args "ComputedTorque" |s, py| [model, kp, kd, limit, assembly, guard];
     controller "ComputedTorque.step", "One control step from the measured state to saturated torques.", "Clears internal state (the law has none; kept for symmetry with Pd).";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
@@ -262,7 +249,7 @@ PyEncoder {
     /// One count in radians.
     resolution -> f64 = |s| s.inner.resolution();
 }
-    hashable args "Encoder" |s, py| [counts_per_rev = s.inner.counts_per_rev];
+    hashable args "Encoder" |s, py| [counts_per_rev];
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -429,15 +416,8 @@ PyAdaptiveComputedTorque {
 }
     // The pickle carries the estimate too, which `__setstate__` restores: a learnt law
     // resumes where it was.
-    args "AdaptiveComputedTorque" |s, py| [
-        model = s.model(),
-        kp = s.kp(),
-        kd = s.kd(),
-        limit = s.limit(),
-        assembly = s.assembly(),
-        dt = s.dt(),
-        friction = s.friction(),
-    ] state |s| s.estimate();
+    args "AdaptiveComputedTorque" |s, py| [model, kp, kd, limit, assembly, dt, friction]
+        state |s| s.estimate();
     controller "AdaptiveComputedTorque.step", "One control step (as `ComputedTorque.step`), updating the estimate.", "Back to the prior's base parameters.";
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),

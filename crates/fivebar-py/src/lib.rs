@@ -9,8 +9,9 @@
 #[macro_export]
 macro_rules! pymethods_with_getters {
     // An object of settings, rebuilt from its constructor's arguments: `args "Name" |s, py|
-    // [k = expr, ...];` lists them in the constructor's order, and pickling, equality, the
-    // repr (`Name(k=..., ...)`) and, with `hashable`, the hash all come from that one list.
+    // [k = expr, ...];` lists them in the constructor's order (`k` or `k(py)` alone: the
+    // getter `k`, see `setting!`), and pickling, equality, the repr (`Name(k=..., ...)`) and, with `hashable`, the hash
+    // all come from that one list.
     ($ty:ident { $($getters:tt)* } hashable $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
         $ty { $($getters)* } $($rest)*
@@ -23,14 +24,14 @@ macro_rules! pymethods_with_getters {
     // "rebuild" |s, py| [k = expr, ...];`): `as_dict()` gives them, and pickling calls the
     // module's function `rebuild(kwargs)`.
     ($ty:ident { $($getters:tt)* }
-        kwargs $name:literal via $rebuild:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?];
+        kwargs $name:literal via $rebuild:literal |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?];
         $($rest:tt)*) => {
         impl $ty {
             /// The constructor's keyword arguments that rebuild this object, in order.
             fn kwargs<'py>(&self, $py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
                 let $s = self;
                 let d = pyo3::types::PyDict::new($py);
-                $(d.set_item(stringify!($k), $v)?;)+
+                $(d.set_item(stringify!($k), $crate::setting!($s, $k $(($a))? $(= $v)?))?;)+
                 Ok(d)
             }
 
@@ -64,7 +65,7 @@ macro_rules! pymethods_with_getters {
     // `args ... [...] state |s| expr;`: the pickle also carries `expr`, the state that the
     // class's own `__setstate__` restores (a controller's learnt estimate).
     ($ty:ident { $($getters:tt)* }
-        args $name:literal |$s:ident, $py:ident| [$($k:ident = $v:expr),+ $(,)?]
+        args $name:literal |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?]
         $(state |$ss:ident| $state:expr)?;
         $($rest:tt)*) => {
         impl $ty {
@@ -76,7 +77,9 @@ macro_rules! pymethods_with_getters {
             ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
                 use pyo3::IntoPyObjectExt;
                 let $s = self;
-                pyo3::types::PyTuple::new($py, [$(($v).into_bound_py_any($py)?),+])
+                pyo3::types::PyTuple::new($py, [
+                    $(($crate::setting!($s, $k $(($a))? $(= $v)?)).into_bound_py_any($py)?),+
+                ])
             }
         }
         $crate::pymethods_with_getters! {
@@ -157,6 +160,21 @@ macro_rules! pymethods_with_getters {
             )*
             $($rest)*
         }
+    };
+}
+
+/// One constructor argument of a settings list: `k = expr` is `expr`, `k` alone the getter
+/// `k`, `k(py)` the getter that takes `py` (and may fail).
+#[macro_export]
+macro_rules! setting {
+    ($s:ident, $k:ident) => {
+        $s.$k()
+    };
+    ($s:ident, $k:ident($a:ident)) => {
+        $s.$k($a)?
+    };
+    ($s:ident, $k:ident = $v:expr) => {
+        $v
     };
 }
 

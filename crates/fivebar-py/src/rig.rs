@@ -239,20 +239,8 @@ PyFiveBar getters {
 }
 settings {
     hashable kwargs "FiveBar" via "_fivebar_from_kwargs" |s, py| [
-        l1 = s.l1(),
-        l2 = s.l2(),
-        l3 = s.l3(),
-        l4 = s.l4(),
-        d = s.d(),
-        m = s.m(),
-        c = s.c(),
-        J = s.inertia(),
-        rotor = s.rotor(),
-        payload = s.payload(),
-        gravity = s.gravity(),
-        viscous = s.viscous(),
-        coulomb = s.coulomb(),
-        margin = s.margin(),
+        l1, l2, l3, l4, d, m, c, J = s.inertia(), rotor, payload, gravity, viscous, coulomb,
+        margin,
     ];
 }
 at_q {

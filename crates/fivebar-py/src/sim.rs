@@ -25,34 +25,28 @@ use crate::traj::{path_from_py, path_to_py};
 #[pyclass(module = "fivebar._native", name = "PdGains", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyPdGains {
-    kp: f64,
-    kd: f64,
-    ki: f64,
+    gains: PdGains,
 }
 
 crate::pymethods_with_getters! {
 PyPdGains {
     /// Stiffness, N m/rad.
-    kp -> f64 = |s| s.kp;
+    kp -> f64 = |s| s.gains.kp;
     /// Damping, N m s/rad.
-    kd -> f64 = |s| s.kd;
+    kd -> f64 = |s| s.gains.kd;
     /// Integral gain, N m/(rad s).
-    ki -> f64 = |s| s.ki;
+    ki -> f64 = |s| s.gains.ki;
     /// "PD", or "PID" with an integral gain.
-    name -> &'static str = |s| ControllerSpec::Pd(PdGains { kp: s.kp, kd: s.kd, ki: s.ki }).name();
+    name -> &'static str = |s| ControllerSpec::Pd(s.gains).name();
 }
-    hashable args "PdGains" |s, py| [kp = s.kp, kd = s.kd, ki = s.ki];
+    hashable args "PdGains" |s, py| [kp, kd, ki];
     #[new]
     #[pyo3(signature = (kp = None, kd = None, ki = None))]
     fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
         let d = PdGains::TUNED;
-        let g = PdGains::new(kp.unwrap_or(d.kp), kd.unwrap_or(d.kd), ki.unwrap_or(d.ki))
-            .map_err(|e| crate::errors::simple(py, e, "PdGains"))?;
-        Ok(Self {
-            kp: g.kp,
-            kd: g.kd,
-            ki: g.ki,
-        })
+        PdGains::new(kp.unwrap_or(d.kp), kd.unwrap_or(d.kd), ki.unwrap_or(d.ki))
+            .map(|gains| Self { gains })
+            .map_err(|e| crate::errors::simple(py, e, "PdGains"))
     }
 }
 
@@ -81,11 +75,7 @@ PyCtGains {
     /// "CT", "CT+I" or "Adaptive CT".
     name -> &'static str = |s| s.law.spec(s.gains).name();
 }
-    hashable args "ComputedTorqueGains" |s, py| [
-        natural_frequency = s.gains.natural_frequency,
-        damping = s.gains.damping,
-        law = s.law.name(),
-    ];
+    hashable args "ComputedTorqueGains" |s, py| [natural_frequency, damping, law];
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
     fn new(
@@ -114,12 +104,7 @@ fn controller_spec(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ControllerSpec> {
         return Ok(ControllerSpec::COMPUTED_TORQUE);
     };
     if let Ok(g) = obj.cast::<PyPdGains>() {
-        let g = g.get();
-        return Ok(ControllerSpec::Pd(PdGains {
-            kp: g.kp,
-            kd: g.kd,
-            ki: g.ki,
-        }));
+        return Ok(ControllerSpec::Pd(g.get().gains));
     }
     if let Ok(g) = obj.cast::<PyCtGains>() {
         let g = g.get();
@@ -149,9 +134,7 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
         return Ok(Bound::new(py, PyCtGains { gains, law })?.into_any());
     }
     Ok(match c {
-        ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
-            Bound::new(py, PyPdGains { kp, kd, ki })?.into_any()
-        }
+        ControllerSpec::Pd(gains) => Bound::new(py, PyPdGains { gains })?.into_any(),
         // Python builds impedance scenarios from the string only, with the stiff gains.
         ControllerSpec::Impedance(g) if g == ImpedanceGains::STIFF => {
             pyo3::types::PyString::new(py, "impedance").into_any()
@@ -215,23 +198,9 @@ PyScenario {
     observer_bandwidth_hz -> Option<f64> = |s| s.inner.velocity.bandwidth_hz();
 }
     kwargs "Scenario" via "_scenario_from_kwargs" |s, py| [
-        plant = s.plant(py)?,
-        model = s.model(py)?,
-        trajectory = s.trajectory(py)?,
-        mode = s.mode(),
-        path_margin = s.path_margin(),
-        controller = s.controller(py)?,
-        torque_limit = s.torque_limit(),
-        control_rate = s.control_rate(),
-        substeps = s.substeps(),
-        solver_iterations = s.solver_iterations(),
-        encoder_counts = s.encoder_counts(),
-        velocity = s.velocity(),
-        observer_bandwidth_hz = s.observer_bandwidth_hz(),
-        feedforward_lead = s.feedforward_lead(),
-        scene_rate = s.scene_rate(),
-        duration = s.duration(),
-        score = s.score(),
+        plant(py), model(py), trajectory(py), mode, path_margin, controller(py), torque_limit,
+        control_rate, substeps, solver_iterations, encoder_counts, velocity,
+        observer_bandwidth_hz, feedforward_lead, scene_rate, duration, score,
     ];
     #[new]
     #[pyo3(signature = (*, plant = None, model = None, trajectory = None, mode = None,

@@ -76,14 +76,10 @@ PyImpedance {
     /// Damping D (2, 2), N s/m.
     damping -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.damping());
 }
+    // The gains as nested tuples, which the repr writes as `eval` reads them back.
     args "Impedance" |s, py| [
-        model = s.model(),
-        stiffness = rows(s.inner.stiffness()),
-        damping = rows(s.inner.damping()),
-        limit = s.limit(),
-        assembly = s.assembly(),
-        compensate = s.compensation(),
-        guard = s.guard(),
+        model, stiffness = rows(s.inner.stiffness()), damping = rows(s.inner.damping()), limit,
+        assembly, compensate = s.compensation(), guard,
     ];
     #[new]
     #[pyo3(signature = (model, stiffness, damping, limit = None, assembly = None, compensate = None, guard = None),

@@ -90,7 +90,7 @@ pub(crate) struct PyCircle {
 crate::pymethods_with_getters! {
 PyCircle {
     /// Centre, m.
-    center -> (f64, f64) = |s| (s.inner.center.x, s.inner.center.y);
+    center -> (f64, f64) = |s| tuple2(&s.inner.center);
     /// Diameter, m.
     diameter -> f64 = |s| s.inner.diameter;
     /// Tangential speed once ramped up, m/s.
@@ -104,14 +104,7 @@ PyCircle {
     /// Angular rate of the phase once ramped up, rad/s.
     rate -> f64 = |s| s.inner.rate();
 }
-    hashable args "Circle" |s, py| [
-        center = tuple2(&s.inner.center),
-        diameter = s.inner.diameter,
-        speed = s.inner.speed,
-        duration = s.inner.duration,
-        start_phase = s.inner.start_phase,
-        ramp = s.inner.ramp,
-    ];
+    hashable args "Circle" |s, py| [center, diameter, speed, duration, start_phase, ramp];
     #[new]
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = Circle::<f64>::PAPER_RAMP),
         text_signature = "(center, diameter, speed, duration, start_phase=None, ramp=0.5)")]
@@ -169,17 +162,13 @@ pub(crate) struct PyPointToPoint {
 crate::pymethods_with_getters! {
 PyPointToPoint {
     /// Start point, m.
-    start -> (f64, f64) = |s| (s.inner.start.x, s.inner.start.y);
+    start -> (f64, f64) = |s| tuple2(&s.inner.start);
     /// End point, m.
-    end -> (f64, f64) = |s| (s.inner.end.x, s.inner.end.y);
+    end -> (f64, f64) = |s| tuple2(&s.inner.end);
     /// Duration, ramps included, s.
     duration -> f64 = |s| s.inner.duration;
 }
-    hashable args "PointToPoint" |s, py| [
-        start = tuple2(&s.inner.start),
-        end = tuple2(&s.inner.end),
-        duration = s.inner.duration,
-    ];
+    hashable args "PointToPoint" |s, py| [start, end, duration];
     #[new]
     fn new(
         py: Python<'_>,
@@ -221,13 +210,7 @@ PyJointTrajectory {
     /// The task-space path.
     path -> PyResult<Bound<'py, PyAny>> = |s, py| path_to_py(*s.inner.path(), py);
 }
-    args "JointTrajectory" |s, py| [
-        rig = s.rig(),
-        path = path_to_py(*s.inner.path(), py)?,
-        mode = s.mode(),
-        margin = s.margin,
-        step = s.step,
-    ];
+    args "JointTrajectory" |s, py| [rig, path(py), mode, margin, step];
     #[new]
     #[pyo3(signature = (rig, path, mode = None, margin = fivebar_core::PATH_MARGIN, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(

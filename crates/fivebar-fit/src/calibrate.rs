@@ -476,7 +476,35 @@ impl fmt::Display for CalibrationError {
     }
 }
 
-impl std::error::Error for CalibrationError {}
+impl CalibrationError {
+    /// A name for programs (bindings, logs): the variant's name in snake case, e.g.
+    /// `"too_few_points"`, `"not_converged"`, `"invalid_rig"`.
+    pub fn cause(&self) -> &'static str {
+        match self {
+            Self::TooFewPoints { .. } => "too_few_points",
+            Self::LengthMismatch { .. } => "length_mismatch",
+            Self::NonFinite { .. } => "non_finite",
+            Self::NothingToFit => "nothing_to_fit",
+            Self::UnknownQuantity { .. } => "unknown_quantity",
+            Self::InvalidArgument { .. } => "invalid_argument",
+            Self::Unidentifiable { .. } => "unidentifiable",
+            Self::NotConverged { .. } => "not_converged",
+            Self::ForwardKinematics { .. } => "forward_kinematics",
+            Self::InvalidRig(_) => "invalid_rig",
+            Self::WrongMode { .. } => "wrong_mode",
+            Self::NotEnoughPoses { .. } => "not_enough_poses",
+        }
+    }
+}
+
+impl std::error::Error for CalibrationError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::ForwardKinematics { source, .. } | Self::InvalidRig(source) => Some(source),
+            _ => None,
+        }
+    }
+}
 
 /// The full parameter vector `[l1, l2, l3, l4, d, oA, oC, x0, y0, φ]`.
 type Full = [f64; NQ];

@@ -214,6 +214,22 @@ impl fmt::Display for IdentifyError {
     }
 }
 
+impl IdentifyError {
+    /// A name for programs (bindings, logs): `"too_few_samples"`, `"length_mismatch"`,
+    /// `"non_uniform_time"`, `"non_finite"`, `"invalid_option"`, `"not_excited"` or `"core"`.
+    pub fn cause(&self) -> &'static str {
+        match self {
+            Self::TooFewSamples { .. } => "too_few_samples",
+            Self::LengthMismatch { .. } => "length_mismatch",
+            Self::NonUniformTime { .. } => "non_uniform_time",
+            Self::NonFinite { .. } => "non_finite",
+            Self::InvalidOption { .. } => "invalid_option",
+            Self::NotExcited { .. } => "not_excited",
+            Self::Core { .. } => "core",
+        }
+    }
+}
+
 impl std::error::Error for IdentifyError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {

@@ -528,3 +528,129 @@ fn bad_inputs_get_their_errors() {
         Err(CalibrationError::NotEnoughPoses { .. })
     ));
 }
+
+#[test]
+fn error_causes_are_distinct_names_for_programs_and_keep_their_source() {
+    use fivebar_fit::{CalibrationError as C, IdentifyError as I};
+    use std::error::Error as _;
+    let core = fivebar_core::Error::Unreachable;
+    let calibration = [
+        (
+            C::TooFewPoints {
+                given: 1,
+                needed: 5,
+                fitted: 9,
+            },
+            "too_few_points",
+        ),
+        (C::LengthMismatch { theta_a: 3, p: 2 }, "length_mismatch"),
+        (C::NonFinite { what: "p", row: 4 }, "non_finite"),
+        (C::NothingToFit, "nothing_to_fit"),
+        (C::UnknownQuantity { name: "l9".into() }, "unknown_quantity"),
+        (
+            C::InvalidArgument {
+                name: "noise",
+                expected: "> 0",
+                value: -1.0,
+            },
+            "invalid_argument",
+        ),
+        (
+            C::Unidentifiable {
+                quantity: fivebar_fit::Quantity::ALL[0],
+                rcond: 1e-17,
+            },
+            "unidentifiable",
+        ),
+        (
+            C::NotConverged {
+                iterations: 100,
+                rms: 1e-3,
+            },
+            "not_converged",
+        ),
+        (
+            C::ForwardKinematics {
+                row: 2,
+                source: core,
+            },
+            "forward_kinematics",
+        ),
+        (
+            C::InvalidRig(fivebar_core::Error::ImpossibleGeometry),
+            "invalid_rig",
+        ),
+        (C::WrongMode { row: 7 }, "wrong_mode"),
+        (
+            C::NotEnoughPoses {
+                requested: 30,
+                available: 4,
+            },
+            "not_enough_poses",
+        ),
+    ];
+    for (e, cause) in &calibration {
+        assert_eq!(e.cause(), *cause, "{e:?}");
+    }
+    // The core's error stays reachable, as in the identification's errors.
+    let sources: Vec<String> = calibration
+        .iter()
+        .filter_map(|(e, _)| e.source().map(|s| s.to_string()))
+        .collect();
+    assert_eq!(
+        sources,
+        [
+            core.to_string(),
+            fivebar_core::Error::ImpossibleGeometry.to_string()
+        ]
+    );
+    let identify = [
+        (I::TooFewSamples { got: 1, need: 40 }, "too_few_samples"),
+        (
+            I::LengthMismatch {
+                what: "tau",
+                len: 3,
+                expected: 4,
+            },
+            "length_mismatch",
+        ),
+        (
+            I::NonUniformTime {
+                index: 3,
+                step: 0.1,
+                expected: 0.0025,
+            },
+            "non_uniform_time",
+        ),
+        (I::NonFinite { what: "t", row: 0 }, "non_finite"),
+        (
+            I::InvalidOption {
+                name: "tolerance",
+                reason: "must be positive",
+            },
+            "invalid_option",
+        ),
+        (
+            I::NotExcited {
+                name: "MX1R",
+                relative_singular_value: 1e-12,
+            },
+            "not_excited",
+        ),
+        (
+            I::Core {
+                row: 5,
+                source: core,
+            },
+            "core",
+        ),
+    ];
+    for (e, cause) in &identify {
+        assert_eq!(e.cause(), *cause, "{e:?}");
+    }
+    let mut all: Vec<&str> = calibration.iter().map(|(e, _)| e.cause()).collect();
+    all.sort_unstable();
+    let n = all.len();
+    all.dedup();
+    assert_eq!(all.len(), n, "a cause named twice");
+}

@@ -242,10 +242,11 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
         return core_error_msg(py, source, msg, Some(row));
     }
     let err = IdentificationError::new_err(msg);
-    let (cause, index) = match e {
+    let cause = e.cause();
+    let index = match e {
         IdentifyError::TooFewSamples { got, need } => {
             attrs!(err, py; got, need);
-            ("too_few_samples", None)
+            None
         }
         IdentifyError::LengthMismatch {
             what,
@@ -253,7 +254,7 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
             expected,
         } => {
             attrs!(err, py; what, len, expected);
-            ("length_mismatch", None)
+            None
         }
         IdentifyError::NonUniformTime {
             index,
@@ -261,24 +262,24 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
             expected,
         } => {
             attrs!(err, py; step, expected);
-            ("non_uniform_time", Some(index))
+            Some(index)
         }
         IdentifyError::NonFinite { what, row } => {
             set(&err, py, "what", what);
-            ("non_finite", Some(row))
+            Some(row)
         }
         IdentifyError::InvalidOption { name, .. } => {
             set(&err, py, "name", name);
-            ("invalid_option", None)
+            None
         }
         IdentifyError::NotExcited {
             name,
             relative_singular_value,
         } => {
             attrs!(err, py; name, relative_singular_value);
-            ("not_excited", None)
+            None
         }
-        _ => ("other", None),
+        _ => None,
     };
     attrs!(err, py; cause, index);
     err
@@ -302,46 +303,47 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
         _ => {}
     }
     let err = CalibrationError::new_err(msg);
-    let (cause, index) = match e {
+    let cause = e.cause();
+    let index = match e {
         CalError::TooFewPoints {
             given,
             needed,
             fitted,
         } => {
             attrs!(err, py; given, needed, fitted);
-            ("too_few_points", None)
+            None
         }
         CalError::LengthMismatch { theta_a, p } => {
             attrs!(err, py; theta_a, p);
-            ("length_mismatch", None)
+            None
         }
         CalError::NonFinite { what, row } => {
             set(&err, py, "what", what);
-            ("non_finite", Some(row))
+            Some(row)
         }
-        CalError::NothingToFit => ("nothing_to_fit", None),
+        CalError::NothingToFit => None,
         CalError::UnknownQuantity { name } => {
             set(&err, py, "name", name);
-            ("unknown_quantity", None)
+            None
         }
         CalError::Unidentifiable { quantity, rcond } => {
             set(&err, py, "name", quantity.name());
             set(&err, py, "rcond", rcond);
-            ("unidentifiable", None)
+            None
         }
         CalError::NotConverged { iterations, rms } => {
             attrs!(err, py; iterations, rms);
-            ("not_converged", None)
+            None
         }
-        CalError::WrongMode { row } => ("wrong_mode", Some(row)),
+        CalError::WrongMode { row } => Some(row),
         CalError::NotEnoughPoses {
             requested,
             available,
         } => {
             attrs!(err, py; requested, available);
-            ("not_enough_poses", None)
+            None
         }
-        _ => ("other", None),
+        _ => None,
     };
     attrs!(err, py; cause, index);
     err

@@ -63,21 +63,17 @@ pub(crate) fn one_pair(
     Ok(v.pair(0))
 }
 
-/// What a control step returns: saturated torques and the step's status.
+#[doc = pydoc!(ControlOutput)]
 #[pyclass(module = "fivebar._native", name = "ControlOutput", frozen)]
 pub(crate) struct PyControlOutput {
     pub(crate) inner: ControlOutput<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyControlOutput {
-    /// Whether each motor hit its limit.
+PyControlOutput as ControlOutput {
     saturated -> (bool, bool) = |s| (s.inner.saturated[0], s.inner.saturated[1]);
-    /// The law fell back to its degraded form near a singularity.
     degraded -> bool = |s| s.inner.degraded;
-    /// Torques to apply at A and C, N m, within the limits.
     torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
-    /// The law's torques before saturation, N m.
     demanded -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.demanded);
 }
 
@@ -126,27 +122,22 @@ pub(crate) fn step<C: Controller<f64>>(
         .map_err(|e| simple(py, e, func))
 }
 
-/// Joint-independent PD with an optional integral term.
+#[doc = pydoc!(Pd)]
 #[pyclass(module = "fivebar._native", name = "Pd")]
 pub(crate) struct PyPd {
     pub(crate) inner: Pd<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyPd {
-    /// Stiffness per joint, N m/rad.
+PyPd as Pd {
     kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
-    /// Damping per joint, N m s/rad.
     kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
-    /// Integral gain per joint, N m/(rad s).
     ki -> (f64, f64) = |s| tuple2(&s.inner.ki);
-    /// Torque limit per motor, N m.
     limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
-    /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
 }
-    args "Pd" |s, py| [kp, kd, ki, limit, dt];
-    controller "Pd.step", "One control step from the measured state to saturated torques.", "Clears the integrator.";
+    args |s, py| [kp, kd, ki, limit, dt];
+    controller;
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
     fn new(
@@ -167,29 +158,23 @@ PyPd {
     }
 }
 
-/// The paper's computed-torque law through W.
+#[doc = pydoc!(ComputedTorque)]
 #[pyclass(module = "fivebar._native", name = "ComputedTorque")]
 pub(crate) struct PyComputedTorque {
     pub(crate) inner: ComputedTorque<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyComputedTorque {
-    /// Outer-loop stiffness per joint, 1/s^2.
+PyComputedTorque as ComputedTorque {
     kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
-    /// Outer-loop damping per joint, 1/s.
     kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
-    /// Torque limit per motor, N m.
     limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
-    /// Assembly mode the rig runs in.
     assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
-    /// Singularity measure below which the law degrades.
     guard -> f64 = |s| s.inner.guard;
-    /// The controller's model of the rig.
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.model };
 }
-    args "ComputedTorque" |s, py| [model, kp, kd, limit, assembly, guard];
-    controller "ComputedTorque.step", "One control step from the measured state to saturated torques.", "Clears internal state (the law has none; kept for symmetry with Pd).";
+    args |s, py| [model, kp, kd, limit, assembly, guard];
+    controller;
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
     fn new(
@@ -211,7 +196,7 @@ PyComputedTorque {
             .map_err(|e| simple(py, e, f))
     }
 
-    /// A critically damped (for damping = 1) outer loop: Kp = wn^2, Kd = 2 damping wn.
+    #[doc = pydoc!(ComputedTorque.critically_damped)]
     #[staticmethod]
     #[pyo3(signature = (model, natural_frequency, damping = 1.0, limit = DEFAULT_LIMIT, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, natural_frequency, damping=1.0, limit=1.0, assembly=-1, guard=0.02)")]
     fn critically_damped(
@@ -236,20 +221,18 @@ PyComputedTorque {
     }
 }
 
-/// An incremental encoder: angles quantized to counts.
+#[doc = pydoc!(Encoder)]
 #[pyclass(module = "fivebar._native", name = "Encoder", frozen)]
 pub(crate) struct PyEncoder {
     pub(crate) inner: Encoder,
 }
 
 crate::pymethods_with_getters! {
-PyEncoder {
-    /// Counts per revolution.
+PyEncoder as Encoder {
     counts_per_rev -> u32 = |s| s.inner.counts_per_rev;
-    /// One count in radians.
     resolution -> f64 = |s| s.inner.resolution();
 }
-    hashable args "Encoder" |s, py| [counts_per_rev];
+    hashable args |s, py| [counts_per_rev];
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -265,7 +248,7 @@ PyEncoder {
             .map_err(|e| simple(py, e, f))
     }
 
-    /// The count(s) an angle (or array of angles) reads as.
+    #[doc = pydoc!(Encoder.counts)]
     fn counts<'py>(
         &self,
         py: Python<'py>,
@@ -280,7 +263,7 @@ PyEncoder {
         to_int(out)
     }
 
-    /// The angle(s) in radians that count(s) stand for.
+    #[doc = pydoc!(Encoder.angle)]
     fn angle<'py>(
         &self,
         py: Python<'py>,
@@ -306,7 +289,7 @@ PyEncoder {
     }
 }
 
-/// An alpha-beta-gamma tracking observer: angle and rate from quantized angles.
+#[doc = pydoc!(TrackingObserver)]
 #[pyclass(module = "fivebar._native", name = "TrackingObserver")]
 pub(crate) struct PyTrackingObserver {
     inner: TrackingObserver<f64>,
@@ -322,7 +305,7 @@ impl PyTrackingObserver {
             .map_err(|e| simple(py, e, "TrackingObserver"))
     }
 
-    /// Feeds one measured angle pair; returns the filtered (theta, omega).
+    #[doc = pydoc!(TrackingObserver.update)]
     fn update<'py>(
         &mut self,
         py: Python<'py>,
@@ -336,7 +319,7 @@ impl PyTrackingObserver {
         Ok((array2(py, &s.theta), array2(py, &s.omega)))
     }
 
-    /// Starts the observer at a known state.
+    #[doc = pydoc!(TrackingObserver.reset_to)]
     fn reset_to(
         &mut self,
         py: Python<'_>,
@@ -350,14 +333,14 @@ impl PyTrackingObserver {
             .map_err(|e| simple(py, e, "TrackingObserver.reset_to"))
     }
 
-    /// The current acceleration estimate, rad/s^2.
+    #[doc = pydoc!(TrackingObserver.acceleration)]
     #[getter]
     fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         array2(py, &self.inner.acceleration())
     }
 }
 
-/// Computed torque with an on-line estimate of the base parameters (Slotine-Li).
+#[doc = pydoc!(AdaptiveComputedTorque)]
 #[pyclass(module = "fivebar._native", name = "AdaptiveComputedTorque")]
 pub(crate) struct PyAdaptiveComputedTorque {
     pub(crate) inner: AdaptiveComputedTorque<f64>,
@@ -390,35 +373,25 @@ fn base_array<'py>(
 }
 
 crate::pymethods_with_getters! {
-PyAdaptiveComputedTorque {
-    /// Names of the K base parameters.
+PyAdaptiveComputedTorque as AdaptiveComputedTorque {
     base_names -> Vec<&'static str> = |s| s.inner.set.names().to_vec();
-    /// Whether friction is estimated.
     friction -> bool = |s| s.inner.set.friction();
-    /// Outer-loop stiffness per joint, 1/s^2.
     kp -> (f64, f64) = |s| tuple2(&s.inner.ct.kp);
-    /// Outer-loop damping per joint, 1/s.
     kd -> (f64, f64) = |s| tuple2(&s.inner.ct.kd);
-    /// Torque limit per motor, N m.
     limit -> (f64, f64) = |s| tuple2(&s.inner.ct.limit);
-    /// Assembly mode the rig runs in.
     assembly -> i8 = |s| s.inner.ct.assembly.sign().as_i8();
-    /// Control period, s.
     dt -> f64 = |s| s.inner.dt;
-    /// The current estimate of the K base parameters.
     base_parameters -> Bound<'py, PyAny> =
         |s, py| base_array(py, &s.inner.base_parameters(), s.inner.set.k());
-    /// The prior's base parameters (where `reset` returns).
     prior_parameters -> Bound<'py, PyAny> =
         |s, py| base_array(py, &s.inner.prior_parameters(), s.inner.set.k());
-    /// The prior rig.
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.ct.model };
 }
     // The pickle carries the estimate too, which `__setstate__` restores: a learnt law
     // resumes where it was.
-    args "AdaptiveComputedTorque" |s, py| [model, kp, kd, limit, assembly, dt, friction]
+    args |s, py| [model, kp, kd, limit, assembly, dt, friction]
         state |s| s.estimate();
-    controller "AdaptiveComputedTorque.step", "One control step (as `ComputedTorque.step`), updating the estimate.", "Back to the prior's base parameters.";
+    controller;
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, dt = DEFAULT_DT, friction = false),
         text_signature = "(model, kp=2500.0, kd=100.0, limit=1.0, assembly=-1, dt=0.0025, friction=False)")]
@@ -449,8 +422,7 @@ PyAdaptiveComputedTorque {
         .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
     }
 
-    /// Restores an estimate of the K base parameters (what `__reduce__` saved). ValueError
-    /// for a wrong length, a non-finite value or one outside the law's projection box.
+    #[doc = pydoc!(AdaptiveComputedTorque.__setstate__)]
     fn __setstate__(&mut self, py: Python<'_>, state: Vec<f64>) -> PyResult<()> {
         let k = self.inner.set.k();
         if state.len() != k {

@@ -7,11 +7,11 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// The exception classes (name, base, doc), declared and registered on the module from
-/// this one list.
+/// The exception classes (name, base), declared with their docstrings (`pydoc!`) and
+/// registered on the module from this one list.
 macro_rules! exceptions {
-    ($($name:ident($base:ident) $doc:literal;)+) => {
-        $(create_exception!(fivebar, $name, $base, $doc);)+
+    ($($name:ident($base:ident))+) => {
+        $(create_exception!(fivebar, $name, $base, pydoc!($name));)+
 
         /// Registers the exception classes on the module.
         pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -22,24 +22,16 @@ macro_rules! exceptions {
 }
 
 exceptions! {
-    FiveBarError(PyValueError) "Base class of every error the 5-bar model raises (a ValueError).";
-    NonFiniteError(FiveBarError) "An input was NaN or infinite.";
-    InvalidParameterError(FiveBarError) "A parameter is outside its valid range.";
+    FiveBarError(PyValueError)
+    NonFiniteError(FiveBarError)
+    InvalidParameterError(FiveBarError)
     ImpossibleGeometryError(InvalidParameterError)
-        "The link lengths can never close the loop, whatever the motor angles.";
     UnreachableError(FiveBarError)
-        "A point is outside the workspace, or the chains cannot meet for these motor angles.";
     SingularError(FiveBarError)
-        "A configuration is closer to a singularity than the margin allows.";
     PathRefusedError(FiveBarError)
-        "A trajectory was refused up front (first offending time and cause).";
-    SimulationError(FiveBarError) "A simulation could not be set up or run.";
+    SimulationError(FiveBarError)
     IdentificationError(FiveBarError)
-        "The data cannot identify the base parameters (too few samples, non-uniform time, a \
-         NaN row, mismatched lengths, a base parameter not excited).";
     CalibrationError(FiveBarError)
-        "The measurements cannot calibrate the geometry (too few points, a NaN row, \
-         mismatched lengths, a quantity the poses cannot identify, no convergence).";
 }
 
 /// Where an error happened, for the message and the exception's attributes.

@@ -23,26 +23,19 @@ use crate::errors::{calibration_error, core_error_msg, excitation_error, identif
 use crate::rig::PyFiveBar;
 use crate::traj::{Three, sample_at, sample_task};
 
-/// The result of [`identify`]: the base parameters, their spread and the identified rig.
+#[doc = pydoc!(Identification)]
 #[pyclass(module = "fivebar._native", name = "Identification", frozen)]
 pub(crate) struct PyIdentification {
     inner: Identification,
 }
 
 crate::pymethods_with_getters! {
-PyIdentification {
-    /// Names of the K base parameters.
+PyIdentification as Identification {
     base_names -> Vec<&'static str> = |s| s.inner.base_names.clone();
-    /// ||tau - Y phi|| / ||tau|| over the rows used.
     relative_residual -> f64 = |s| s.inner.relative_residual;
-    /// Condition number of the column-scaled regressor.
     condition -> f64 = |s| s.inner.condition;
-    /// Sample instants that gave equations.
     samples_used -> usize = |s| s.inner.samples_used;
-    /// Whether the friction terms were identified.
     friction -> bool = |s| s.inner.base_set.friction();
-    /// The identified rig; raises the core's error when no physically consistent rig has
-    /// these base parameters.
     model -> PyResult<PyFiveBar> = |s, py| {
         s.inner
             .model
@@ -56,7 +49,6 @@ PyIdentification {
                 )
             })
     };
-    /// The K base parameters, SI units.
     base_parameters -> Bound<'py, PyAny> = |s, py| {
         s.inner
             .base_parameters
@@ -64,9 +56,7 @@ PyIdentification {
             .into_pyarray(py)
             .into_any()
     };
-    /// Their standard deviations.
     std -> Bound<'py, PyAny> = |s, py| s.inner.std.clone().into_pyarray(py).into_any();
-    /// Residual standard deviation per motor (A, C), N m.
     residual_std -> Bound<'py, PyAny> = |s, py| {
         let [a, c] = s.inner.residual_std;
         vec![a, c].into_pyarray(py).into_any()
@@ -91,7 +81,7 @@ PyIdentification {
     }
 }
 
-/// Identifies the base parameters from a run as logged (see `fivebar_fit::identify`).
+#[doc = pydoc!(identify)]
 #[pyfunction]
 #[pyo3(name = "identify", signature = (t, theta_a, tau, model, *, assembly = None, friction = true),
     text_signature = "(t, theta_a, tau, model, *, assembly=-1, friction=True)")]
@@ -114,7 +104,7 @@ pub(crate) fn py_identify(
         .map_err(|e| identify_error(py, e, "identify"))
 }
 
-/// Identifies the base parameters from a run's MCAP log (see `fivebar_sim::identify_log`).
+#[doc = pydoc!(identify_log)]
 #[pyfunction]
 #[pyo3(signature = (path, model, *, assembly = None, friction = true),
     text_signature = "(path, model, *, assembly=-1, friction=True)")]
@@ -164,32 +154,24 @@ fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<Fit
     }
 }
 
-/// The result of [`calibrate`]: the fitted rig, encoder offsets and outside frame.
+#[doc = pydoc!(Calibration)]
 #[pyclass(module = "fivebar._native", name = "Calibration", frozen)]
 pub(crate) struct PyCalibration {
     inner: Calibration,
 }
 
 crate::pymethods_with_getters! {
-PyCalibration {
-    /// Residual RMS per coordinate after the fit, m.
+PyCalibration as Calibration {
     residual_rms -> f64 = |s| s.inner.rms;
-    /// Names of the fitted quantities, in the model's order.
     fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
-    /// Condition number of the column-scaled Jacobian at the solution.
     condition -> f64 = |s| s.inner.condition;
-    /// Levenberg-Marquardt iterations used.
     iterations -> usize = |s| s.inner.iterations;
-    /// The fitted rig (inertial terms the nominal's).
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.rig };
-    /// Encoder offsets (A, C), rad: true theta_a = reading + offsets.
     offsets -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.offsets);
-    /// The outside frame (x0, y0, phi): p_robot = R(phi) p_outside + (x0, y0).
     frame -> (f64, f64, f64) = |s| {
         let f = s.inner.frame;
         (f.x0, f.y0, f.phi)
     };
-    /// Standard deviation of each fitted quantity by name, m or rad.
     std -> PyResult<Bound<'py, PyDict>> = |s, py| by_name(py, &s.inner.fitted, &s.inner.std);
 }
 
@@ -209,7 +191,7 @@ PyCalibration {
     }
 }
 
-/// Fits the geometry, encoder offsets and outside frame (see `fivebar_fit::calibrate`).
+#[doc = pydoc!(calibrate)]
 #[pyfunction]
 #[pyo3(name = "calibrate", signature = (theta_a, p, model, *, mode = None, assembly = None, fit = None),
     text_signature = "(theta_a, p, model, *, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
@@ -234,23 +216,18 @@ pub(crate) fn py_calibrate(
         .map_err(|e| calibration_error(py, e, f))
 }
 
-/// Planned calibration poses (see `fivebar_fit::plan_poses`).
+#[doc = pydoc!(PosePlan)]
 #[pyclass(module = "fivebar._native", name = "PosePlan", frozen)]
 pub(crate) struct PyPosePlan {
     inner: PosePlan,
 }
 
 crate::pymethods_with_getters! {
-PyPosePlan {
-    /// Names of the quantities the plan was made for.
+PyPosePlan as PosePlan {
     fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
-    /// Condition number of the column-scaled Jacobian of the plan.
     condition -> f64 = |s| s.inner.condition;
-    /// Motor angles of each pose on the nominal rig (N, 2), rad.
     theta_a -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.theta_a);
-    /// P at each pose on the nominal rig (N, 2), m, robot frame.
     p -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.p);
-    /// Expected standard deviation of each fitted quantity by name, m or rad.
     expected_std -> PyResult<Bound<'py, PyDict>> =
         |s, py| by_name(py, &s.inner.fitted, &s.inner.expected_std);
 }
@@ -269,7 +246,7 @@ PyPosePlan {
     }
 }
 
-/// Plans `n` calibration poses on the nominal rig (see `fivebar_fit::plan_poses`).
+#[doc = pydoc!(plan_calibration_poses)]
 #[pyfunction]
 #[pyo3(signature = (model, n, *, margin, noise, mode = None, assembly = None, fit = None),
     text_signature = "(model, n, *, margin, noise, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
@@ -295,40 +272,31 @@ pub(crate) fn plan_calibration_poses(
         .map_err(|e| calibration_error(py, e, f))
 }
 
-/// An exciting joint trajectory: a Fourier series checked on the rig.
+#[doc = pydoc!(Excitation)]
 #[pyclass(module = "fivebar._native", name = "Excitation", frozen)]
 pub(crate) struct PyExcitation {
     inner: FourierTrajectory<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyExcitation {
-    /// Length, s (fades included).
+PyExcitation as Excitation {
     duration -> f64 = |s| s.inner.duration();
-    /// Fundamental angular frequency of the series, rad/s.
     base_frequency -> f64 = |s| s.inner.series().base_frequency;
-    /// Fade in and out, s.
     fade -> f64 = |s| s.inner.series().fade;
-    /// The working mode the path keeps.
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
-    /// The assembly mode the path keeps.
     assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
-    /// The rest angles (start and end), rad.
     offset -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.series().offset);
-    /// Sine coefficients per harmonic (H, 2), rad.
     sin -> PyResult<Bound<'py, PyAny>> = |s, py| {
         let rows: Vec<[f64; 2]> = s.inner.series().sin.iter().map(|v| [v.x, v.y]).collect();
         table(py, &rows)
     };
-    /// Cosine coefficients per harmonic (H, 2), rad.
     cos -> PyResult<Bound<'py, PyAny>> = |s, py| {
         let rows: Vec<[f64; 2]> = s.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
         table(py, &rows)
     };
-    /// The rig it was checked on.
     rig -> PyFiveBar = |s| PyFiveBar { inner: *s.inner.rig() };
 }
-    /// Desired motor angles, rates and accelerations at time(s) t.
+    #[doc = pydoc!(Excitation.sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
         sample_at(py, "Excitation.sample", t, Ctx::Mode(traj.mode()), |t| {
@@ -337,7 +305,7 @@ PyExcitation {
         })
     }
 
-    /// Position, velocity and acceleration of P at time(s) t.
+    #[doc = pydoc!(Excitation.task)]
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "Excitation.task", t, |t| self.inner.task(t))
     }
@@ -346,7 +314,7 @@ PyExcitation {
         self.inner == other.inner
     }
 
-    /// Pickles the series, the modes and the check; unpickling checks the path again.
+    // The series, the modes and the check; unpickling checks the path again.
     fn __reduce__<'py>(
         &self,
         py: Python<'py>,
@@ -395,7 +363,7 @@ type ExcitationParts = (
     (f64, (f64, f64), f64, f64),
 );
 
-/// Rebuilds an excitation from its parts (the pickle path): the path is checked again.
+#[doc = pydoc!(_excitation_from_parts)]
 #[pyfunction]
 pub(crate) fn _excitation_from_parts(
     py: Python<'_>,
@@ -440,7 +408,7 @@ pub(crate) fn _excitation_from_parts(
         .map_err(|e| crate::errors::simple(py, e, "Excitation"))
 }
 
-/// Designs an exciting joint trajectory for the rig (see `fivebar_fit::design_excitation`).
+#[doc = pydoc!(excitation)]
 #[pyfunction]
 #[pyo3(signature = (model, duration = EXCITATION_DURATION, *, torque_limit = DEFAULT_LIMIT, mode = None, assembly = None, seed = None),
     text_signature = "(model, duration=20.0, *, torque_limit=1.0, mode=(1, -1), assembly=-1, seed=0)")]

@@ -8,19 +8,16 @@ use crate::control::{one_pair, tuple2};
 use crate::convert::{array2, integer, numbers};
 use crate::errors::{invalid, simple};
 
-/// What one homing step returns.
+#[doc = pydoc!(HomingOutput)]
 #[pyclass(module = "fivebar._native", name = "HomingOutput", frozen)]
 pub(crate) struct PyHomingOutput {
     inner: HomingOutput<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyHomingOutput {
-    /// The phase after this step.
+PyHomingOutput as HomingOutput {
     phase -> &'static str = |s| s.inner.phase.name();
-    /// Torques to apply at A and C, N m, within the torque bound.
     torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
-    /// The offsets (A, C), rad (true angle = reading + offset), once both are found.
     offsets -> Option<Bound<'py, PyAny>> = |s, py| s.inner.offsets.map(|o| array2(py, &o));
 }
 
@@ -39,7 +36,7 @@ PyHomingOutput {
     }
 }
 
-/// Homing against hard stops (see `fivebar_core::Homing`).
+#[doc = pydoc!(Homing)]
 #[pyclass(module = "fivebar._native", name = "Homing")]
 pub(crate) struct PyHoming {
     inner: Homing<f64>,
@@ -53,22 +50,14 @@ fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
 }
 
 crate::pymethods_with_getters! {
-PyHoming {
-    /// The phase the run is in.
+PyHoming as Homing {
     phase -> &'static str = |s| s.inner.phase().name();
-    /// True angles of the stops (A, C), rad.
     stop_angle -> (f64, f64) = |s| tuple2(&s.config.stop_angle);
-    /// Torque bound while homing, N m.
     torque_bound -> f64 = |s| s.config.torque_bound;
-    /// Approach and back-off speed, rad/s.
     speed -> f64 = |s| s.config.speed;
-    /// Ticks of stillness at the bound that make a stall.
     stall_ticks -> u32 = |s| s.config.stall_ticks;
-    /// Longest approach of one motor, s.
     timeout -> f64 = |s| s.config.timeout;
-    /// The offsets (A, C), rad, once both are found (else None).
     offsets -> Option<Bound<'py, PyAny>> = |s, py| s.inner.offsets().map(|o| array2(py, &o));
-    /// Direction of approach of each motor (-1 or +1).
     direction -> (i8, i8) = |s| (s.config.direction[0].as_i8(), s.config.direction[1].as_i8());
 }
     #[new]
@@ -117,7 +106,7 @@ PyHoming {
         Ok(Self { inner, config })
     }
 
-    /// One tick: the raw readings (A, C), rad, and the time since the last tick, s.
+    #[doc = pydoc!(Homing.step)]
     fn step(
         &mut self,
         py: Python<'_>,

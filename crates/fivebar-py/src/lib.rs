@@ -3,28 +3,33 @@
 //! A thin layer: numpy arrays in, numpy arrays out, every batch looped in Rust with the GIL
 //! released, and the core's errors turned into exceptions in one place (`errors`).
 
-/// A `#[pymethods]` block whose getters are one line each: `name -> Type = |s| expr;`, or
-/// `|s, py|` for one that builds a Python object (with their doc comments), followed by the
-/// block's other items as written.
+// `pydoc!`: the docstrings of the type stub, the one place they are written (build.rs).
+include!(concat!(env!("OUT_DIR"), "/pydoc.rs"));
+
+/// A `#[pymethods]` block, written `RustType as Class { getters } ...`: the getters are one
+/// line each, `name -> Type = |s| expr;` or `|s, py|` for one that builds a Python object,
+/// each with the docstring `pydoc!(Class.name)`, followed by the block's other items as
+/// written.
 #[macro_export]
 macro_rules! pymethods_with_getters {
-    // An object of settings, rebuilt from its constructor's arguments: `args "Name" |s, py|
-    // [k = expr, ...];` lists them in the constructor's order (`k` or `k(py)` alone: the
-    // getter `k`, see `setting!`), and pickling, equality, the repr (`Name(k=..., ...)`) and, with `hashable`, the hash
-    // all come from that one list.
-    ($ty:ident { $($getters:tt)* } hashable $($rest:tt)*) => {
+    // An object of settings, rebuilt from its constructor's arguments: `args |s, py| [k =
+    // expr, ...];` lists them in the constructor's order (`k` or `k(py)` alone: the getter
+    // `k`, see `setting!`), and pickling, equality, the repr (`Class(k=..., ...)`) and, with
+    // `hashable`, the hash all come from that one list.
+    ($ty:ident as $class:ident { $($getters:tt)* } hashable $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
-        $ty { $($getters)* } $($rest)*
+        $ty as $class { $($getters)* } $($rest)*
             fn __hash__(slf: &Bound<'_, Self>) -> PyResult<isize> {
                 slf.borrow().settings(slf.py())?.hash()
             }
         }
     };
-    // The same from keyword arguments, for constructors that take them (`kwargs "Name" via
+    // The same from keyword arguments, for constructors that take them (`kwargs via
     // "rebuild" |s, py| [k = expr, ...];`): `as_dict()` gives them, and pickling calls the
     // module's function `rebuild(kwargs)`.
-    ($ty:ident { $($getters:tt)* }
-        kwargs $name:literal via $rebuild:literal |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?];
+    ($ty:ident as $class:ident { $($getters:tt)* }
+        kwargs via $rebuild:literal |$s:ident, $py:ident|
+            [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?];
         $($rest:tt)*) => {
         impl $ty {
             /// The constructor's keyword arguments that rebuild this object, in order.
@@ -41,8 +46,8 @@ macro_rules! pymethods_with_getters {
             }
         }
         $crate::pymethods_with_getters! {
-        $ty { $($getters)* } $($rest)*
-            /// The constructor's keyword arguments.
+        $ty as $class { $($getters)* } $($rest)*
+            #[doc = pydoc!($class.as_dict)]
             fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
                 self.kwargs(py)
             }
@@ -58,14 +63,15 @@ macro_rules! pymethods_with_getters {
                 slf.borrow().settings(py)?.eq(other.borrow().settings(py)?)
             }
             fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-                $crate::convert::repr_call($name, &[$(stringify!($k)),+], &self.settings(py)?)
+                let keys = [$(stringify!($k)),+];
+                $crate::convert::repr_call(stringify!($class), &keys, &self.settings(py)?)
             }
         }
     };
-    // `args ... [...] state |s| expr;`: the pickle also carries `expr`, the state that the
+    // `args [...] state |s| expr;`: the pickle also carries `expr`, the state that the
     // class's own `__setstate__` restores (a controller's learnt estimate).
-    ($ty:ident { $($getters:tt)* }
-        args $name:literal |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?]
+    ($ty:ident as $class:ident { $($getters:tt)* }
+        args |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?]
         $(state |$ss:ident| $state:expr)?;
         $($rest:tt)*) => {
         impl $ty {
@@ -83,7 +89,7 @@ macro_rules! pymethods_with_getters {
             }
         }
         $crate::pymethods_with_getters! {
-        $ty { $($getters)* } $($rest)*
+        $ty as $class { $($getters)* } $($rest)*
             fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
                 let py = slf.py();
                 let me = slf.borrow();
@@ -103,17 +109,17 @@ macro_rules! pymethods_with_getters {
             }
             fn __repr__(slf: &Bound<'_, Self>) -> PyResult<String> {
                 let args = slf.borrow().settings(slf.py())?;
-                $crate::convert::repr_call($name, &[$(stringify!($k)),+], &args)
+                let keys = [$(stringify!($k)),+];
+                $crate::convert::repr_call(stringify!($class), &keys, &args)
             }
         }
     };
-    // A joint-space controller: `step` and `reset` delegate to the core's `Controller`
-    // (`label` names the method in errors), then the rest as below.
-    ($ty:ident { $($getters:tt)* }
-        controller $label:literal, $step_doc:literal, $reset_doc:literal; $($rest:tt)*) => {
+    // A joint-space controller: `step` and `reset` delegate to the core's `Controller`, then
+    // the rest as below.
+    ($ty:ident as $class:ident { $($getters:tt)* } controller; $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
-        $ty { $($getters)* }
-            #[doc = $step_doc]
+        $ty as $class { $($getters)* }
+            #[doc = pydoc!($class.step)]
             #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
             fn step(
                 &mut self,
@@ -124,32 +130,25 @@ macro_rules! pymethods_with_getters {
                 omega_d: Option<&Bound<'_, PyAny>>,
                 alpha_d: Option<&Bound<'_, PyAny>>,
             ) -> PyResult<$crate::control::PyControlOutput> {
-                $crate::control::step(
-                    py,
-                    &mut self.inner,
-                    $label,
-                    theta,
-                    omega,
-                    theta_d,
-                    omega_d,
-                    alpha_d,
-                )
+                let func = concat!(stringify!($class), ".step");
+                let c = &mut self.inner;
+                $crate::control::step(py, c, func, theta, omega, theta_d, omega_d, alpha_d)
             }
 
-            #[doc = $reset_doc]
+            #[doc = pydoc!($class.reset)]
             fn reset(&mut self) {
                 fivebar_core::Controller::reset(&mut self.inner);
             }
             $($rest)*
         }
     };
-    ($ty:ident {
-        $($(#[doc = $doc:expr])* $name:ident -> $ret:ty = |$s:ident $(, $py:ident)?| $e:expr;)*
+    ($ty:ident as $class:ident {
+        $($name:ident -> $ret:ty = |$s:ident $(, $py:ident)?| $e:expr;)*
     } $($rest:tt)*) => {
         #[pyo3::pymethods]
         impl $ty {
             $(
-                $(#[doc = $doc])*
+                #[doc = pydoc!($class.$name)]
                 #[getter]
                 // `'py` is for the `|s, py|` form's return type.
                 #[allow(clippy::extra_unused_lifetimes)]
@@ -190,7 +189,7 @@ mod traj;
 
 use pyo3::prelude::*;
 
-/// Wraps angles to (-pi, pi]; refuses angles too large to wrap meaningfully.
+#[doc = pydoc!(wrap_angle)]
 #[pyfunction]
 fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let a = convert::Input::scalars(angle, "angle")?;

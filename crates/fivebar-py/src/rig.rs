@@ -11,7 +11,7 @@ use crate::convert::{
 };
 use crate::errors::simple;
 
-/// The rig: geometry and dynamic parameters, validated on construction.
+#[doc = pydoc!(FiveBar)]
 #[pyclass(module = "fivebar._native", name = "FiveBar", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyFiveBar {
@@ -134,7 +134,7 @@ impl PyFiveBar {
     }
 }
 
-/// Rebuilds a rig from its keyword arguments (the pickle path).
+#[doc = pydoc!(_fivebar_from_kwargs)]
 #[pyfunction]
 pub(crate) fn _fivebar_from_kwargs<'py>(
     py: Python<'py>,
@@ -149,27 +149,25 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
 /// the point `p` in a working mode through [`PyFiveBar::at_p`], with outputs of the shapes
 /// given (a tuple of them for more than one) and, after `as`, a conversion of the output
 /// from `convert`; then the other methods as written (`settings`: the arms of
-/// `pymethods_with_getters!` that follow the getters).
+/// `pymethods_with_getters!` that follow the getters). Docstrings: `pydoc!(FiveBar.name)`.
 macro_rules! rig_methods {
     (
         $ty:ident getters { $($getters:tt)* }
         settings { $($settings:tt)* }
         at_q { $(
-            $(#[doc = $doc:literal])+
             $name:ident $ts:literal ($($more:ident),*) -> $([$($dim:literal),*])+
                 $(as $conv:ident)? = $f:expr;
         )* }
         at_p { $(
-            $(#[doc = $pdoc:literal])+
             $pname:ident -> [$($pdim:literal),*] $(as $pconv:ident)? = $pf:expr;
         )* }
         $($rest:tt)*
     ) => {
         crate::pymethods_with_getters! {
-            $ty { $($getters)* }
+            $ty as FiveBar { $($getters)* }
             $($settings)*
             $(
-                $(#[doc = $doc])+
+                #[doc = pydoc!(FiveBar.$name)]
                 #[pyo3(signature = (theta_a, $($more,)* assembly = None), text_signature = $ts)]
                 fn $name<'py>(
                     &self,
@@ -187,7 +185,7 @@ macro_rules! rig_methods {
                 }
             )*
             $(
-                $(#[doc = $pdoc])+
+                #[doc = pydoc!(FiveBar.$pname)]
                 #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
                 fn $pname<'py>(
                     &self,
@@ -208,112 +206,77 @@ macro_rules! rig_methods {
 
 rig_methods! {
 PyFiveBar getters {
-    /// Length of link 1 (A to B), m.
     l1 -> f64 = |s| s.params().l1;
-    /// Length of link 2 (B to P), m.
     l2 -> f64 = |s| s.params().l2;
-    /// Length of link 3 (C to D), m.
     l3 -> f64 = |s| s.params().l3;
-    /// Length of link 4 (D to P), m.
     l4 -> f64 = |s| s.params().l4;
-    /// Distance between the motor axes A and C, m.
     d -> f64 = |s| s.params().d;
-    /// Link masses, kg.
     m -> (f64, f64, f64, f64) = |s| s.link(|l| l.mass);
-    /// Centre-of-mass distances from the proximal joints, m.
     c -> (f64, f64, f64, f64) = |s| s.link(|l| l.com);
-    /// Rotor inertias at A and C, kg m^2.
     rotor -> (f64, f64) = |s| tuple2(&s.params().rotor);
-    /// Point mass at P, kg.
     payload -> f64 = |s| s.params().payload;
-    /// In-plane gravity acceleration, m/s^2.
     gravity -> (f64, f64) = |s| tuple2(&s.params().gravity);
-    /// Viscous friction at A and C, N m s/rad.
     viscous -> (f64, f64) = |s| tuple2(&s.params().viscous);
-    /// Coulomb friction at A and C, N m.
     coulomb -> (f64, f64) = |s| tuple2(&s.params().coulomb);
-    /// Singularity margin (dimensionless).
     margin -> f64 = |s| s.params().margin;
-    /// Motor axis A = (d/2, 0).
     a -> (f64, f64) = |s| tuple2(&s.inner.a());
 }
 settings {
-    hashable kwargs "FiveBar" via "_fivebar_from_kwargs" |s, py| [
+    hashable kwargs via "_fivebar_from_kwargs" |s, py| [
         l1, l2, l3, l4, d, m, c, J = s.inertia(), rotor, payload, gravity, viscous, coulomb,
         margin,
     ];
 }
 at_q {
-    /// Jacobian J (2x2): pdot = J @ theta_a_dot.
     jacobian "($self, theta_a, assembly=-1)" () -> [2, 2] = |r, q, []| Ok(rows2(&r.jacobian(q)?));
-    /// Inverse Jacobian (2x2): theta_a_dot = inverse_jacobian @ pdot.
     inverse_jacobian "($self, theta_a, assembly=-1)" () -> [2, 2] =
         |r, q, []| Ok(rows2(&r.inverse_jacobian(q)?));
-    /// Passive Jacobian G = d theta_p / d theta_a (2x2).
     passive_jacobian "($self, theta_a, assembly=-1)" () -> [2, 2] =
         |r, q, []| Ok(rows2(&r.passive_jacobian(q)?));
-    /// W = [I; G] (4x2): theta_dot = W @ theta_a_dot.
     w_matrix "($self, theta_a, assembly=-1)" () -> [4, 2] = |r, q, []| {
         // Row-major: the transpose's column-major storage.
         let w = r.w_matrix(q)?.transpose();
         Ok::<[f64; 8], Error>(std::array::from_fn(|k| w[k]))
     };
-    /// The bias term Wdot @ theta_a_dot (4,).
     w_bias "($self, theta_a, dtheta_a, assembly=-1)" (dtheta_a) -> [4] =
         |r, q, [w]| Ok(r.w_bias(q, w)?.into());
-    /// The bias term Jdot @ theta_a_dot (2,): the acceleration of P when ddtheta_a = 0.
     jacobian_bias "($self, theta_a, dtheta_a, assembly=-1)" (dtheta_a) -> [2] =
         |r, q, [w]| r.jacobian_bias(q, w).map(xy);
-    /// Motor torques for the given motion (closed-chain inverse dynamics).
     inverse_dynamics "($self, theta_a, dtheta_a, ddtheta_a, assembly=-1)" (dtheta_a, ddtheta_a)
         -> [2] = |r, q, [w, a]| r.inverse_dynamics(q, w, a).map(xy);
-    /// Active accelerations under the given motor torques (closed-chain forward dynamics).
     forward_dynamics "($self, theta_a, dtheta_a, tau_a, assembly=-1)" (dtheta_a, tau_a)
         -> [2] = |r, q, [w, t]| r.forward_dynamics(q, w, t).map(xy);
-    /// The external force on P (N, world frame) from the motor torques and the motion:
-    /// J^-T (inverse_dynamics - tau_a).
     estimate_force "($self, theta_a, dtheta_a, ddtheta_a, tau_a, assembly=-1)"
         (dtheta_a, ddtheta_a, tau_a) -> [2] =
         |r, q, [w, a, t]| r.estimate_force(q, w, a, t).map(xy);
-    /// Singularity measures [type1_right |sin theta2|, type1_left |sin theta4|,
-    /// type2 |sin(phi4 - phi2)|] of the configuration at theta_a.
     singularity "($self, theta_a, assembly=-1)" () -> [3] = |_, q, []| {
         Ok(q.singularity().measures().map(|(_, m)| m))
     };
-    /// P and the passive angles for active angles theta_a.
     forward_kinematics "($self, theta_a, assembly=-1)" () -> [2] [2] = |_, q, []| {
         let tp = q.theta_p();
         Ok([q.p.x, q.p.y, tp.x, tp.y])
     };
-    /// The reduced model (M_a (2,2), h_a (2,)): M_a @ ddtheta_a + h_a + friction = tau_a.
     reduced_model "($self, theta_a, dtheta_a, assembly=-1)" (dtheta_a) -> [2, 2] [2] =
         |r, q, [w]| {
             let m = r.reduced_model(q, w)?;
             let [a, b, c, d] = rows2(&m.ma);
             Ok([a, b, c, d, m.ha.x, m.ha.y])
         };
-    /// Working mode (right, left) of the configuration at theta_a.
     working_mode "($self, theta_a, assembly=-1)" () -> [2] as int_pairs = |_, q, []| {
         let m = q.working_mode();
         Ok([f64::from(m.right.as_i8()), f64::from(m.left.as_i8())])
     };
 }
 at_p {
-    /// Active angles that put P at p in the working mode.
     inverse_kinematics -> [2] = |r, p, m| r.inverse_kinematics(p, m).map(xy);
-    /// Whether each point is inside the workspace of the working mode (a mask; never raises
-    /// for unreachable points).
     reachable -> [] as to_bool = |r, p, m| match r.inverse_kinematics(p, m) {
         Ok(_) => Ok([1.0]),
         Err(Error::Unreachable) => Ok([0.0]),
         Err(e) => Err(e),
     };
-    /// Singularity measures (as `singularity`) of the configuration that puts P at p in
-    /// the working mode.
     singularity_at -> [3] = |r, p, m| {
         Ok(r.ik_configuration(p, m)?.singularity().measures().map(|(_, m)| m))
     };
-    /// Assembly mode (-1 or +1) of the configuration that puts P at p in the working mode.
     assembly_at -> [] as to_int = |r, p, m| {
         let sign = r.ik_configuration(p, m)?.assembly().sign();
         Ok([f64::from(sign.as_i8())])
@@ -364,7 +327,7 @@ at_p {
             .map_err(|e| simple(py, e, "FiveBar"))
     }
 
-    /// The project's default rig.
+    #[doc = pydoc!(FiveBar.default)]
     #[staticmethod]
     fn default() -> Self {
         Self {
@@ -372,7 +335,7 @@ at_p {
         }
     }
 
-    /// A copy with some constructor arguments changed.
+    #[doc = pydoc!(FiveBar.replace)]
     #[pyo3(signature = (**changes))]
     fn replace<'py>(
         slf: &Bound<'py, Self>,
@@ -388,18 +351,18 @@ at_p {
         )
     }
 
-    /// Link inertias about their centres of mass, kg m^2.
+    #[doc = pydoc!(FiveBar.J)]
     #[getter(J)]
     fn inertia(&self) -> (f64, f64, f64, f64) {
         self.link(|l| l.inertia)
     }
-    /// Motor axis C = (-d/2, 0).
+    #[doc = pydoc!(FiveBar.C)]
     #[getter(C)]
     fn axis_c(&self) -> (f64, f64) {
         tuple2(&self.inner.c())
     }
 
-    /// Friction torque at the active joints, viscous * omega + coulomb * sign(omega).
+    #[doc = pydoc!(FiveBar.friction)]
     fn friction<'py>(&self, py: Python<'py>, dtheta_a: Arg<'_, 'py>) -> PyResult<Any<'py>> {
         let w = Input::pairs(dtheta_a, "dtheta_a")?;
         let v = [w.view()];

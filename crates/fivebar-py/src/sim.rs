@@ -21,7 +21,7 @@ use crate::errors::{invalid, sim_error};
 use crate::rig::PyFiveBar;
 use crate::traj::{path_from_py, path_to_py};
 
-/// Gains of the joint-independent PD law in a scenario (both joints alike).
+#[doc = pydoc!(PdGains)]
 #[pyclass(module = "fivebar._native", name = "PdGains", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyPdGains {
@@ -29,17 +29,13 @@ pub(crate) struct PyPdGains {
 }
 
 crate::pymethods_with_getters! {
-PyPdGains {
-    /// Stiffness, N m/rad.
+PyPdGains as PdGains {
     kp -> f64 = |s| s.gains.kp;
-    /// Damping, N m s/rad.
     kd -> f64 = |s| s.gains.kd;
-    /// Integral gain, N m/(rad s).
     ki -> f64 = |s| s.gains.ki;
-    /// "PD", or "PID" with an integral gain.
     name -> &'static str = |s| ControllerSpec::Pd(s.gains).name();
 }
-    hashable args "PdGains" |s, py| [kp, kd, ki];
+    hashable args |s, py| [kp, kd, ki];
     #[new]
     #[pyo3(signature = (kp = None, kd = None, ki = None))]
     fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
@@ -50,7 +46,7 @@ PyPdGains {
     }
 }
 
-/// Gains of a computed-torque law in a scenario: Kp = wn^2, Kd = 2 damping wn.
+#[doc = pydoc!(ComputedTorqueGains)]
 #[pyclass(module = "fivebar._native", name = "ComputedTorqueGains", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyCtGains {
@@ -59,23 +55,15 @@ pub(crate) struct PyCtGains {
 }
 
 crate::pymethods_with_getters! {
-PyCtGains {
-    /// Outer-loop natural frequency, rad/s.
+PyCtGains as ComputedTorqueGains {
     natural_frequency -> f64 = |s| s.gains.natural_frequency;
-    /// Damping ratio (1 = critical).
     damping -> f64 = |s| s.gains.damping;
-    /// Outer-loop stiffness, 1/s^2: wn^2 ((1 + 2 damping) wn^2 for "integral").
     kp -> f64 = |s| s.law.outer_gains(s.gains).0;
-    /// Outer-loop damping, 1/s: 2 damping wn ((1 + 2 damping) wn for "integral").
     kd -> f64 = |s| s.law.outer_gains(s.gains).1;
-    /// The law: "computed_torque", "integral" (outer-loop integral action, a real pole at
-    /// -wn and the pair s^2 + 2 damping wn s + wn^2) or "adaptive" (base parameters
-    /// estimated online, the scenario's model as the prior).
     law -> &'static str = |s| s.law.name();
-    /// "CT", "CT+I" or "Adaptive CT".
     name -> &'static str = |s| s.law.spec(s.gains).name();
 }
-    hashable args "ComputedTorqueGains" |s, py| [natural_frequency, damping, law];
+    hashable args |s, py| [natural_frequency, damping, law];
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
     fn new(
@@ -147,7 +135,7 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
     })
 }
 
-/// A closed-loop run on the rapier plant: rig, model, path, controller, sensors and rates.
+#[doc = pydoc!(Scenario)]
 #[pyclass(module = "fivebar._native", name = "Scenario", frozen)]
 #[derive(Clone, Copy)]
 pub(crate) struct PyScenario {
@@ -155,49 +143,29 @@ pub(crate) struct PyScenario {
 }
 
 crate::pymethods_with_getters! {
-PyScenario {
-    /// Working mode (right, left).
+PyScenario as Scenario {
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode);
-    /// Smallest singularity measure the path may reach.
     path_margin -> f64 = |s| s.inner.path_margin;
-    /// Motor torque limit, N m.
     torque_limit -> f64 = |s| s.inner.torque_limit;
-    /// Control rate, Hz.
     control_rate -> f64 = |s| s.inner.control_rate;
-    /// Physics steps per control tick.
     substeps -> u32 = |s| s.inner.substeps;
-    /// rapier solver iterations per physics step.
     solver_iterations -> usize = |s| s.inner.solver_iterations;
-    /// Encoder counts per revolution (0: exact angles).
     encoder_counts -> u32 = |s| s.inner.encoder_counts;
-    /// Fraction of a control period the feed-forward is taken ahead.
     feedforward_lead -> f64 = |s| s.inner.feedforward_lead;
-    /// Rate of the log's scene channel, Hz (0: no scene).
     scene_rate -> f64 = |s| s.inner.scene_rate;
-    /// Simulated time, s.
     duration -> f64 = |s| s.inner.duration;
-    /// Scoring window (start, end), s.
     score -> (f64, f64) = |s| (s.inner.score.start, s.inner.score.end);
-    /// Control period, s.
     control_period -> f64 = |s| s.inner.control_period();
-    /// Physics step, s.
     physics_step -> f64 = |s| s.inner.physics_step();
-    /// Number of control ticks (samples of every series).
     steps -> usize = |s| s.inner.steps();
-    /// The real rig the physics engine simulates.
     plant -> PyResult<PyFiveBar> = |s, py| rig(py, &s.inner.plant);
-    /// The controller's model of the rig.
     model -> PyResult<PyFiveBar> = |s, py| rig(py, &s.inner.model);
-    /// The path of P (a Circle or a PointToPoint).
     trajectory -> PyResult<Bound<'py, PyAny>> = |s, py| path_to_py(s.inner.trajectory, py);
-    /// The control law and its gains.
     controller -> PyResult<Bound<'py, PyAny>> = |s, py| controller_py(py, s.inner.controller);
-    /// How the controller gets the joint rates: "observer", "difference" or "exact".
     velocity -> &'static str = |s| s.inner.velocity.kind();
-    /// Bandwidth of the tracking observer, Hz (None unless velocity is "observer").
     observer_bandwidth_hz -> Option<f64> = |s| s.inner.velocity.bandwidth_hz();
 }
-    kwargs "Scenario" via "_scenario_from_kwargs" |s, py| [
+    kwargs via "_scenario_from_kwargs" |s, py| [
         plant(py), model(py), trajectory(py), mode, path_margin, controller(py), torque_limit,
         control_rate, substeps, solver_iterations, encoder_counts, velocity,
         observer_bandwidth_hz, feedforward_lead, scene_rate, duration, score,
@@ -282,7 +250,7 @@ PyScenario {
         Ok(Self { inner: s })
     }
 
-    /// The paper's experiment on the default rig (exact model, 3 scored turns).
+    #[doc = pydoc!(Scenario.paper)]
     #[staticmethod]
     #[pyo3(signature = (controller = None))]
     fn paper(controller: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -291,7 +259,7 @@ PyScenario {
         })
     }
 
-    /// The paper's circle with `scored_turns` scored turns (at least 1).
+    #[doc = pydoc!(Scenario.circle)]
     #[staticmethod]
     #[pyo3(signature = (controller = None, scored_turns = None))]
     fn circle(
@@ -307,7 +275,7 @@ PyScenario {
         })
     }
 
-    /// A point-to-point move on the default rig, then `hold` seconds at rest.
+    #[doc = pydoc!(Scenario.point_to_point)]
     #[staticmethod]
     #[pyo3(signature = (start, end, move_time, hold = 0.5, controller = None))]
     fn point_to_point(
@@ -336,8 +304,7 @@ PyScenario {
         Ok(Self { inner: s })
     }
 
-    /// A copy with some constructor arguments changed. A new trajectory without a new
-    /// duration or score takes its own defaults for them.
+    #[doc = pydoc!(Scenario.replace)]
     #[pyo3(signature = (**changes))]
     fn replace<'py>(
         slf: &Bound<'py, Self>,
@@ -369,7 +336,7 @@ fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
         .map_err(|e| crate::errors::simple(py, e, "Scenario"))
 }
 
-/// Rebuilds a scenario from its keyword arguments (the pickle path).
+#[doc = pydoc!(_scenario_from_kwargs)]
 #[pyfunction]
 pub(crate) fn _scenario_from_kwargs<'py>(
     py: Python<'py>,
@@ -382,7 +349,7 @@ pub(crate) fn _scenario_from_kwargs<'py>(
 /// Ticks between checks for Ctrl-C during a run (about a quarter second of simulated time).
 const SIGNAL_CHECK_TICKS: usize = 100;
 
-/// Runs a scenario (the GIL released) and returns (series, summary) as dicts.
+#[doc = pydoc!(_simulate)]
 #[pyfunction]
 #[pyo3(signature = (scenario, log = None))]
 pub(crate) fn _simulate<'py>(
@@ -457,7 +424,7 @@ pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
     PyTuple::new(py, rows)
 }
 
-/// Record column `name`'s values as its log stores them (`fivebar_sim::log::as_logged`).
+#[doc = pydoc!(_as_logged)]
 #[pyfunction]
 pub(crate) fn _as_logged<'py>(
     py: Python<'py>,
@@ -475,8 +442,7 @@ pub(crate) fn _as_logged<'py>(
         .into_pyarray(py))
 }
 
-/// Reads a run's MCAP log with the simulator's reader (the GIL released):
-/// (series, message counts, metadata, complete, format).
+#[doc = pydoc!(_read_log)]
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 pub(crate) fn _read_log<'py>(

@@ -53,31 +53,24 @@ fn rows(m: &Matrix2<f64>) -> Rows2 {
     ((m.m11, m.m12), (m.m21, m.m22))
 }
 
-/// Task-space impedance control through J^T.
+#[doc = pydoc!(Impedance)]
 #[pyclass(module = "fivebar._native", name = "Impedance")]
 pub(crate) struct PyImpedance {
     inner: Impedance<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyImpedance {
-    /// Torque limit per motor, N m.
+PyImpedance as Impedance {
     limit -> (f64, f64) = |s| tuple2(s.inner.limit());
-    /// Assembly mode the rig runs in.
     assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
-    /// What of the rig's dynamics is compensated: "none", "gravity_friction", "dynamics".
     compensation -> &'static str = |s| s.inner.compensation.name();
-    /// The singularity guard.
     guard -> f64 = |s| s.inner.guard();
-    /// The controller's model of the rig.
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.model };
-    /// Stiffness K (2, 2), N/m.
     stiffness -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.stiffness());
-    /// Damping D (2, 2), N s/m.
     damping -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.damping());
 }
     // The gains as nested tuples, which the repr writes as `eval` reads them back.
-    args "Impedance" |s, py| [
+    args |s, py| [
         model, stiffness = rows(s.inner.stiffness()), damping = rows(s.inner.damping()), limit,
         assembly, compensate = s.compensation(), guard,
     ];
@@ -115,8 +108,7 @@ PyImpedance {
         Ok(Self { inner })
     }
 
-    /// One control step: measured motor angles and rates, the desired point of P (m), its
-    /// velocity (m/s) and acceleration (m/s^2), and a feedforward force at P (N).
+    #[doc = pydoc!(Impedance.step)]
     #[pyo3(signature = (theta, omega, p_d, v_d = None, a_d = None, force = None))]
     #[allow(clippy::too_many_arguments)]
     fn step(
@@ -144,7 +136,7 @@ PyImpedance {
             .map_err(|e| simple(py, e, "Impedance.step"))
     }
 
-    /// Clears internal state (the law keeps none).
+    #[doc = pydoc!(Impedance.reset)]
     fn reset(&mut self) {
         TaskController::reset(&mut self.inner);
     }

@@ -81,30 +81,23 @@ where
     })
 }
 
-/// The paper's circle: centre, diameter and speed, ramped in and out of rest.
+#[doc = pydoc!(Circle)]
 #[pyclass(module = "fivebar._native", name = "Circle", frozen)]
 pub(crate) struct PyCircle {
     pub(crate) inner: Circle<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyCircle {
-    /// Centre, m.
+PyCircle as Circle {
     center -> (f64, f64) = |s| tuple2(&s.inner.center);
-    /// Diameter, m.
     diameter -> f64 = |s| s.inner.diameter;
-    /// Tangential speed once ramped up, m/s.
     speed -> f64 = |s| s.inner.speed;
-    /// Duration, ramps included, s.
     duration -> f64 = |s| s.inner.duration;
-    /// Phase of the start point from +x, rad.
     start_phase -> f64 = |s| s.inner.start_phase;
-    /// Ramp time, s.
     ramp -> f64 = |s| s.inner.ramp;
-    /// Angular rate of the phase once ramped up, rad/s.
     rate -> f64 = |s| s.inner.rate();
 }
-    hashable args "Circle" |s, py| [center, diameter, speed, duration, start_phase, ramp];
+    hashable args |s, py| [center, diameter, speed, duration, start_phase, ramp];
     #[new]
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = Circle::<f64>::PAPER_RAMP),
         text_signature = "(center, diameter, speed, duration, start_phase=None, ramp=0.5)")]
@@ -125,7 +118,7 @@ PyCircle {
             .map_err(|e| simple(py, e, "Circle"))
     }
 
-    /// The paper's experiment on the default rig.
+    #[doc = pydoc!(Circle.paper)]
     #[staticmethod]
     fn paper(py: Python<'_>, duration: f64) -> PyResult<Self> {
         Circle::paper(duration)
@@ -134,7 +127,7 @@ PyCircle {
             .map_err(|e| simple(py, e, "Circle.paper"))
     }
 
-    /// Position, velocity and acceleration of P at time(s) t.
+    #[doc = pydoc!(Circle.sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "Circle.sample", t, |t| self.inner.sample(t))
     }
@@ -153,22 +146,19 @@ pub(crate) fn point_to_point(
     PointToPoint::new(start?, end?, duration).map_err(|e| simple(py, e, func))
 }
 
-/// A straight move with quintic time scaling (at rest at both ends).
+#[doc = pydoc!(PointToPoint)]
 #[pyclass(module = "fivebar._native", name = "PointToPoint", frozen)]
 pub(crate) struct PyPointToPoint {
     pub(crate) inner: PointToPoint<f64>,
 }
 
 crate::pymethods_with_getters! {
-PyPointToPoint {
-    /// Start point, m.
+PyPointToPoint as PointToPoint {
     start -> (f64, f64) = |s| tuple2(&s.inner.start);
-    /// End point, m.
     end -> (f64, f64) = |s| tuple2(&s.inner.end);
-    /// Duration, ramps included, s.
     duration -> f64 = |s| s.inner.duration;
 }
-    hashable args "PointToPoint" |s, py| [start, end, duration];
+    hashable args |s, py| [start, end, duration];
     #[new]
     fn new(
         py: Python<'_>,
@@ -179,13 +169,13 @@ PyPointToPoint {
         point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
     }
 
-    /// Position, velocity and acceleration of P at time(s) t.
+    #[doc = pydoc!(PointToPoint.sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "PointToPoint.sample", t, |t| self.inner.sample(t))
     }
 }
 
-/// A task path checked on a rig and turned into joint space for one working mode.
+#[doc = pydoc!(JointTrajectory)]
 #[pyclass(module = "fivebar._native", name = "JointTrajectory", frozen)]
 pub(crate) struct PyJointTrajectory {
     pub(crate) inner: JointTrajectory<f64, Path>,
@@ -194,23 +184,16 @@ pub(crate) struct PyJointTrajectory {
 }
 
 crate::pymethods_with_getters! {
-PyJointTrajectory {
-    /// The path's duration, s.
+PyJointTrajectory as JointTrajectory {
     duration -> f64 = |s| s.inner.duration();
-    /// The working mode the path keeps (right, left).
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
-    /// The assembly mode the path keeps (that of its start).
     assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
-    /// The singularity margin the path was checked against.
     margin -> f64 = |s| s.margin;
-    /// The check's time step, s.
     step -> f64 = |s| s.step;
-    /// The rig the path was checked on.
     rig -> PyFiveBar = |s| PyFiveBar { inner: *s.inner.rig() };
-    /// The task-space path.
     path -> PyResult<Bound<'py, PyAny>> = |s, py| path_to_py(*s.inner.path(), py);
 }
-    args "JointTrajectory" |s, py| [rig, path(py), mode, margin, step];
+    args |s, py| [rig, path(py), mode, margin, step];
     #[new]
     #[pyo3(signature = (rig, path, mode = None, margin = fivebar_core::PATH_MARGIN, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
@@ -236,7 +219,7 @@ PyJointTrajectory {
         })
     }
 
-    /// Desired active angles, rates and accelerations at time(s) t.
+    #[doc = pydoc!(JointTrajectory.sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
         sample_at(
@@ -251,7 +234,7 @@ PyJointTrajectory {
         )
     }
 
-    /// Position, velocity and acceleration of P at time(s) t.
+    #[doc = pydoc!(JointTrajectory.task)]
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "JointTrajectory.task", t, |t| {
             self.inner.path().sample(t)

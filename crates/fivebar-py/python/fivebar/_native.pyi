@@ -1,7 +1,9 @@
 """Type stubs and documentation of the compiled module ``fivebar._native``.
 
-Everything here is re-exported by ``fivebar``; import it from there. Units are SI (m, rad,
-kg, s, N m). Frames, angles and modes follow the project's ``docs/conventions.md``.
+Everything here is re-exported by ``fivebar``; import it from there. These docstrings are
+the module's own: the build gives the compiled module the same text (``help()`` shows it).
+Units are SI (m, rad, kg, s, N m). Frames, angles and modes follow the project's
+``docs/conventions.md``.
 
 Batch convention: an argument documented as ``_Vec2`` takes one point (shape (2,), e.g. a
 tuple or a list of two numbers) or a batch (shape (N, 2)); when any argument is a batch, the

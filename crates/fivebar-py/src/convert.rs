@@ -329,7 +329,9 @@ where
 /// shapes, each with a leading N axis for a batch. The first failing point stops the loop
 /// and becomes an exception naming its index and inputs. Large batches are split over
 /// threads, each a contiguous run of points: the results are the serial loop's, and the
-/// failing point reported is still the first.
+/// failing point reported is still the first. The threads are scoped to the call, not a
+/// pool's (rayon's): a pool started in a parent process hangs a forked child, as
+/// `multiprocessing` and Dask's process workers fork.
 pub(crate) fn run<'py, const K: usize, const P: usize, F>(
     py: Python<'py>,
     func: &'static str,

@@ -72,3 +72,20 @@ def test_identification_releases_the_gil(rig):
 def test_excitation_design_releases_the_gil(rig):
     ticks, elapsed = ticks_during(lambda: fivebar.excitation(rig, 10.0, seed=5))
     assert ticks >= 3, f"the other thread ran {ticks} times in {elapsed:.3f} s"
+
+
+def test_a_forked_child_runs_parallel_batches_after_its_parent():
+    """Batches large enough to be split over threads work in a child forked after the parent
+    ran one (multiprocessing's and Dask's process workers fork): a thread pool kept by the
+    parent would leave the child waiting on threads it does not have."""
+    import multiprocessing as mp
+
+    fb = fivebar.FiveBar.default()
+    n = 1 << 16
+    theta = np.tile(fb.inverse_kinematics([0.0, 0.25]), (n, 1))
+    zeros = np.zeros_like(theta)
+    parent = fb.inverse_dynamics(theta, zeros, zeros)
+    ctx = mp.get_context("fork")
+    with ctx.Pool(1) as pool:
+        child = pool.apply_async(fb.inverse_dynamics, (theta, zeros, zeros)).get(timeout=60)
+    np.testing.assert_array_equal(child, parent)

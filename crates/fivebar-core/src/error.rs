@@ -144,6 +144,23 @@ pub enum Error {
     },
 }
 
+/// A number as messages show it: as Rust writes it (`0.5`, `-3`, `NaN`), but in exponent
+/// form where that is shorter than its digits (`1e200`, not 201 digits; `1.5e-9`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub f64);
+
+impl fmt::Display for Shown {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        // Below 1e16 an integer's digits are exact and few; below 1e-5 the zeros dominate.
+        if v.is_finite() && v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
@@ -154,7 +171,8 @@ impl fmt::Display for Error {
                 value,
             } => write!(
                 f,
-                "parameter {name} = {value} is invalid: expected {expected}"
+                "parameter {name} = {} is invalid: expected {expected}",
+                Shown(value)
             ),
             Self::ImpossibleGeometry => f.write_str(
                 "impossible geometry: the two chains can never meet for any motor angles",

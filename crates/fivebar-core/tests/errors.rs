@@ -705,3 +705,45 @@ fn names_for_programs_are_distinct_and_read_back() {
         assert!(phases[i + 1..].iter().all(|b| a != b), "{a} twice");
     }
 }
+
+#[test]
+fn messages_show_numbers_short_and_exact() {
+    use fivebar_core::Shown;
+    // Ordinary values as Rust writes them.
+    for (v, text) in [
+        (0.5, "0.5"),
+        (-3.0, "-3"),
+        (0.0, "0"),
+        (4294967296.0, "4294967296"),
+        (1e-5, "0.00001"),
+        (f64::NAN, "NaN"),
+        (f64::NEG_INFINITY, "-inf"),
+    ] {
+        assert_eq!(Shown(v).to_string(), text);
+    }
+    assert_eq!(Shown(1e200).to_string(), "1e200");
+    assert_eq!(Shown(-2.5e-9).to_string(), "-2.5e-9");
+    // Every finite value reads back exactly, in at most 24 characters (a sign, 17
+    // significant digits, a point and an exponent of four).
+    let mut rng = Rng::new(71);
+    for _ in 0..20_000 {
+        // Random bits: every exponent, subnormals too.
+        let v = f64::from_bits(rng.next_u64());
+        if !v.is_finite() {
+            continue;
+        }
+        let text = Shown(v).to_string();
+        assert_eq!(text.parse::<f64>(), Ok(v), "{text}");
+        assert!(text.len() <= 24, "{text}");
+    }
+    // In an error's message.
+    let e = fivebar_core::Error::InvalidParameter {
+        name: "natural_frequency",
+        expected: "a value with finite gains",
+        value: 1e200,
+    };
+    assert_eq!(
+        e.to_string(),
+        "parameter natural_frequency = 1e200 is invalid: expected a value with finite gains"
+    );
+}

@@ -446,7 +446,8 @@ impl fmt::Display for CalibrationError {
                 value,
             } => write!(
                 f,
-                "argument {name} = {value} is invalid: expected {expected}"
+                "argument {name} = {} is invalid: expected {expected}",
+                fivebar_core::Shown(*value)
             ),
             Self::Unidentifiable { quantity, rcond } => write!(
                 f,

@@ -122,7 +122,11 @@ impl fmt::Display for ExcitationError {
                 name,
                 expected,
                 value,
-            } => write!(f, "{name} = {value} is invalid: expected {expected}"),
+            } => write!(
+                f,
+                "{name} = {} is invalid: expected {expected}",
+                fivebar_core::Shown(*value)
+            ),
             Self::NoRestPoint(e) => write!(f, "no rest point for the excitation: {e}"),
             Self::NoFeasibleTrajectory { tried, last } => write!(
                 f,

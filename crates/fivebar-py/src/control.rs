@@ -13,7 +13,7 @@ pub(crate) use crate::convert::tuple2;
 use crate::convert::{
     Ctx, Input, array2, assembly as parse_assembly, item_if, pair_or_scalar, run, to_int,
 };
-use crate::errors::{invalid, simple};
+use crate::errors::simple;
 use crate::rig::PyFiveBar;
 use fivebar_sim::{CtGains, Scenario};
 
@@ -236,16 +236,13 @@ PyEncoder as Encoder {
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let f = "Encoder";
-        let n: i64 = match counts_per_rev {
+        let n = match counts_per_rev {
             Some(n) => crate::convert::integer(n, "counts_per_rev", "an integer in [1, 2^32)")?,
-            None => i64::from(Encoder::default().counts_per_rev),
+            None => Encoder::default().counts_per_rev,
         };
-        let n = u32::try_from(n)
-            .map_err(|_| invalid(py, f, "counts_per_rev", "an integer in [1, 2^32)", n as f64))?;
         Encoder::new(n)
             .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, f))
+            .map_err(|e| simple(py, e, "Encoder"))
     }
 
     #[doc = pydoc!(Encoder.counts)]

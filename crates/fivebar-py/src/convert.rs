@@ -2,7 +2,7 @@
 //! batch loop that runs with the GIL released.
 
 use fivebar_core::nalgebra::{Matrix2, Vector2};
-use fivebar_core::{Assembly, Error, Sign, WorkingMode};
+use fivebar_core::{Assembly, Error, Shown, Sign, WorkingMode};
 use numpy::ndarray::{ArrayD, ArrayViewD, IxDyn};
 use numpy::{
     IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn,
@@ -229,7 +229,7 @@ impl View<'_> {
 
     fn text(&self, i: usize) -> String {
         if self.width == 1 {
-            format!("{} = {}", self.name, self.scalar(i))
+            format!("{} = {}", self.name, Shown(self.scalar(i)))
         } else {
             format!("{} = {}", self.name, fmt2(&self.pair(i)))
         }
@@ -534,7 +534,7 @@ pub(crate) fn choices<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
 
 /// `[x, y]` for messages.
 pub(crate) fn fmt2(v: &Vector2<f64>) -> String {
-    format!("[{}, {}]", v.x, v.y)
+    format!("[{}, {}]", Shown(v.x), Shown(v.y))
 }
 
 /// An integer argument (numpy's too), refusing bools and floats with a TypeError and values

@@ -17,7 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{choices, integer, mode as parse_mode, mode_tuple, numbers};
-use crate::errors::{invalid, sim_error};
+use crate::errors::sim_error;
 use crate::rig::PyFiveBar;
 use crate::traj::{path_from_py, path_to_py};
 
@@ -219,10 +219,7 @@ PyScenario as Scenario {
         if mode.is_some() {
             s.mode = parse_mode(mode)?;
         }
-        let count = |v: &Bound<'_, PyAny>, name: &'static str| -> PyResult<u32> {
-            let v: i64 = integer(v, name, "an integer in [0, 2^32)")?;
-            u32::try_from(v).map_err(|_| invalid(py, f, name, "an integer in [0, 2^32)", v as f64))
-        };
+        let count = |v, name| integer::<u32>(v, name, "an integer in [0, 2^32)");
         // The plain numbers, each left at the paper's value when not given.
         macro_rules! set {
             ($($field:ident),+) => { $(if let Some(v) = $field { s.$field = v; })+ };

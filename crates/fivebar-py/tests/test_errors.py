@@ -386,3 +386,13 @@ def test_observer_reset_to_refuses_nan():
     obs = fivebar.TrackingObserver()
     with pytest.raises(fivebar.NonFiniteError):
         obs.reset_to([float("nan"), 0.0], [0.0, 0.0])
+
+
+def test_a_huge_value_is_shown_in_exponent_form():
+    # 1e200 as its 201 digits would drown the message.
+    with pytest.raises(fivebar.InvalidParameterError) as e:
+        fivebar.ComputedTorqueGains(1e200)
+    assert "= 1e200 is invalid" in str(e.value) and len(str(e.value)) < 200
+    assert e.value.value == 1e200
+    with pytest.raises(fivebar.FiveBarError, match=r"theta_a = \[1e300, 0\]"):
+        fivebar.FiveBar.default().jacobian([1e300, 0.0])

@@ -66,7 +66,8 @@ impl fmt::Display for SimError {
                 value,
             } => write!(
                 f,
-                "scenario setting {name} = {value} is invalid: expected {expected}"
+                "scenario setting {name} = {} is invalid: expected {expected}",
+                fivebar_core::Shown(*value)
             ),
             Self::Log { path, source } => {
                 write!(f, "MCAP log {}: {source}", path.display())

@@ -135,6 +135,14 @@ impl<T: RealField + Copy> FiveBar<T> {
         )
     }
 
+    /// [`friction`](Self::friction) for rates that may be bad input (a binding's, a log's).
+    ///
+    /// Errors: [`Error::NonFinite`] for a NaN or infinite rate, or a torque that overflows.
+    pub fn try_friction(&self, dtheta_a: &Vector2<T>) -> Result<Vector2<T>, Error> {
+        finite2(dtheta_a, "dtheta_a")?;
+        finite_result(self.friction(dtheta_a))
+    }
+
     /// Closed-chain inverse dynamics (eq. 11 with eq. 15): the motor torques (N m) that give
     /// active accelerations `ddtheta_a` at rates `dtheta_a`,
     /// `τ_a = Wᵀ (M0 θ̈ + V0 + G0) + friction`, with `θ̇ = W θ̇_a`, `θ̈ = W θ̈_a + Ẇ θ̇_a`.

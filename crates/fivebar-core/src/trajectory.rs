@@ -41,10 +41,28 @@ pub trait JointPath<T> {
     fn sample(&self, t: T) -> Result<JointPoint<T>, Error>;
     /// Where P is meant to be at time `t` (position, velocity, acceleration).
     fn task(&self, t: T) -> TaskPoint<T>;
+    /// [`task`](Self::task) at a time that may be bad input (a binding's, a log's).
+    ///
+    /// Errors: [`Error::NonFinite`] for a NaN or infinite `t`.
+    fn try_task(&self, t: T) -> Result<TaskPoint<T>, Error>
+    where
+        T: RealField + Copy,
+    {
+        finite_time(t).map(|t| self.task(t))
+    }
     /// The working mode the path keeps.
     fn mode(&self) -> WorkingMode;
     /// The assembly mode the path keeps.
     fn assembly(&self) -> Assembly;
+}
+
+/// `Ok(t)` for a finite time `t`, else [`Error::NonFinite`].
+fn finite_time<T: RealField + Copy>(t: T) -> Result<T, Error> {
+    if t.is_finite() {
+        Ok(t)
+    } else {
+        Err(Error::NonFinite { what: "t" })
+    }
 }
 
 /// A trajectory of P over `[0, duration]`. Implement it to add your own paths.
@@ -53,6 +71,16 @@ pub trait TaskTrajectory<T> {
     fn duration(&self) -> T;
     /// The point at time `t` (s); `t` outside `[0, duration]` holds the end points.
     fn sample(&self, t: T) -> TaskPoint<T>;
+
+    /// [`sample`](Self::sample) at a time that may be bad input (a binding's, a log's).
+    ///
+    /// Errors: [`Error::NonFinite`] for a NaN or infinite `t`.
+    fn try_sample(&self, t: T) -> Result<TaskPoint<T>, Error>
+    where
+        T: RealField + Copy,
+    {
+        finite_time(t).map(|t| self.sample(t))
+    }
 }
 
 /// The paper's circle: centre, diameter, average speed; started and ended at rest by a

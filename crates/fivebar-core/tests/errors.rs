@@ -747,3 +747,39 @@ fn messages_show_numbers_short_and_exact() {
         "parameter natural_frequency = 1e200 is invalid: expected a value with finite gains"
     );
 }
+
+#[test]
+fn checked_friction_and_sampling_refuse_what_is_not_finite() {
+    use fivebar_core::{Circle, JointPath, TaskTrajectory};
+    let mut p = Params::default_rig();
+    p.viscous = Vector2::new(0.02, 0.03);
+    p.coulomb = Vector2::new(0.01, 0.0);
+    let rig = FiveBar::new(p).unwrap();
+    let w = Vector2::new(-2.0, 0.5);
+    // b w + f sign(w), by hand.
+    assert_eq!(rig.try_friction(&w), Ok(Vector2::new(-0.04 - 0.01, 0.015)));
+    for bad in NON_FINITE {
+        for w in [Vector2::new(bad, 0.0), Vector2::new(0.0, bad)] {
+            assert_eq!(
+                rig.try_friction(&w),
+                Err(Error::NonFinite { what: "dtheta_a" })
+            );
+        }
+    }
+    // A finite rate whose torque overflows.
+    p.viscous = Vector2::new(2.0, 2.0);
+    let sticky = FiveBar::new(p).unwrap();
+    assert!(matches!(
+        sticky.try_friction(&Vector2::new(f64::MAX, 0.0)),
+        Err(Error::NonFinite { .. })
+    ));
+    let circle = Circle::paper(3.0);
+    assert_eq!(circle.try_sample(1.25), Ok(circle.sample(1.25)));
+    let path =
+        fivebar_core::JointTrajectory::new(rig, circle, WorkingMode::OUTWARD, 0.05, 1e-3).unwrap();
+    assert_eq!(path.try_task(0.7), Ok(JointPath::task(&path, 0.7)));
+    for bad in NON_FINITE {
+        assert_eq!(circle.try_sample(bad), Err(Error::NonFinite { what: "t" }));
+        assert_eq!(path.try_task(bad), Err(Error::NonFinite { what: "t" }));
+    }
+}

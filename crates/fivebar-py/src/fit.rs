@@ -307,7 +307,7 @@ PyExcitation as Excitation {
 
     #[doc = pydoc!(Excitation.task)]
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        sample_task(py, "Excitation.task", t, |t| self.inner.task(t))
+        sample_task(py, "Excitation.task", t, |t| self.inner.try_task(t))
     }
 
     fn __eq__(&self, other: PyRef<'_, Self>) -> bool {

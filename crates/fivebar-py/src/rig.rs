@@ -368,11 +368,7 @@ at_p {
         let v = [w.view()];
         let rig = &self.inner;
         let [f] = run(py, "FiveBar.friction", &v, Ctx::None, [&[2]], |i| {
-            let w = v[0].pair(i);
-            if !(w.x.is_finite() && w.y.is_finite()) {
-                return Err(Error::NonFinite { what: "dtheta_a" });
-            }
-            Ok(xy(rig.friction(&w)))
+            rig.try_friction(&v[0].pair(i)).map(xy)
         })?;
         Ok(f)
     }

@@ -1,7 +1,7 @@
 //! Trajectories: the paper's circle, point-to-point moves, and their checked joint-space form.
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Circle, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory};
+use fivebar_core::{Circle, JointPath, JointTrajectory, PointToPoint, TaskPoint, TaskTrajectory};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
@@ -70,13 +70,10 @@ pub(crate) fn sample_task<'py, F>(
     f: F,
 ) -> PyResult<Three<'py>>
 where
-    F: Fn(f64) -> TaskPoint<f64> + Sync,
+    F: Fn(f64) -> Result<TaskPoint<f64>, fivebar_core::Error> + Sync,
 {
     sample_at(py, func, t, Ctx::None, |t| {
-        if !t.is_finite() {
-            return Err(fivebar_core::Error::NonFinite { what: "t" });
-        }
-        let x = f(t);
+        let x = f(t)?;
         Ok([x.p, x.v, x.a])
     })
 }
@@ -129,7 +126,7 @@ PyCircle as Circle {
 
     #[doc = pydoc!(Circle.sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        sample_task(py, "Circle.sample", t, |t| self.inner.sample(t))
+        sample_task(py, "Circle.sample", t, |t| self.inner.try_sample(t))
     }
 }
 
@@ -171,7 +168,7 @@ PyPointToPoint as PointToPoint {
 
     #[doc = pydoc!(PointToPoint.sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        sample_task(py, "PointToPoint.sample", t, |t| self.inner.sample(t))
+        sample_task(py, "PointToPoint.sample", t, |t| self.inner.try_sample(t))
     }
 }
 
@@ -236,8 +233,6 @@ PyJointTrajectory as JointTrajectory {
 
     #[doc = pydoc!(JointTrajectory.task)]
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
-        sample_task(py, "JointTrajectory.task", t, |t| {
-            self.inner.path().sample(t)
-        })
+        sample_task(py, "JointTrajectory.task", t, |t| self.inner.try_task(t))
     }
 }

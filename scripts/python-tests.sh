@@ -16,7 +16,7 @@ py="$venv/bin/python"
 "$py" -m pip install --quiet --disable-pip-version-check --upgrade pip
 "$py" -m pip install --quiet --disable-pip-version-check -c scripts/python-constraints.txt \
     "numpy>=1.21" "pytest>=7" "hypothesis>=6" "mcap>=1.1" "mcap-protobuf-support>=0.5" "protobuf>=4" "jsonschema>=4" "matplotlib>=3.5" \
-    "mypy>=2" "pandas>=1.3" "tqdm>=4" "dask>=2022.1" "distributed>=2022.1"
+    "mypy>=2" "pandas>=1.3" "tqdm>=4" "dask>=2022.1" "distributed>=2022.1" "ray>=2.40"
 # maturin comes in through the build backend (pyproject.toml); the wheel is built in
 # release mode against the workspace's target/ directory, so a rebuild is incremental.
 "$py" -m pip install --disable-pip-version-check --force-reinstall --no-deps ./crates/fivebar-py

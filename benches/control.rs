@@ -127,8 +127,8 @@ pub fn bench(c: &mut Criterion) {
         FiveBar::<f64>::default_rig(),
         Circle::paper(3.0),
         WorkingMode::OUTWARD,
-        0.05,
-        1e-3,
+        fivebar_core::PATH_MARGIN,
+        fivebar_core::PATH_STEP,
     )
     .expect("the paper's circle fits the default rig");
     let mut rng = Rng(0x71C4_0000);

@@ -2,7 +2,9 @@
 //! point of the paper's circle.
 
 use criterion::Criterion;
-use fivebar_core::{Assembly, Circle, FiveBar, JointTrajectory, WorkingMode};
+use fivebar_core::{
+    Assembly, Circle, FiveBar, JointTrajectory, PATH_MARGIN, PATH_STEP, WorkingMode,
+};
 
 use crate::inputs::{Rng, SET, samples, walk};
 
@@ -28,7 +30,7 @@ pub fn bench(c: &mut Criterion) {
 
     // Times spread over a run of the paper's circle, ramps included.
     let circle = Circle::paper(3.0);
-    let path = JointTrajectory::new(rig, circle, WorkingMode::OUTWARD, 0.05, 1e-3)
+    let path = JointTrajectory::new(rig, circle, WorkingMode::OUTWARD, PATH_MARGIN, PATH_STEP)
         .expect("the paper's circle fits the default rig");
     let mut rng = Rng(0x0C1C_1E00);
     let times: Vec<f64> = (0..SET).map(|_| rng.uniform(0.0, 3.0)).collect();

@@ -5,13 +5,15 @@
 //! `cargo run --release --example rig`
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Circle, Error, FiveBar, JointTrajectory, Params, WorkingMode};
+use fivebar_core::{
+    Circle, Error, FiveBar, JointTrajectory, PATH_MARGIN, PATH_STEP, Params, WorkingMode,
+};
 
 fn main() -> Result<(), Error> {
     let rig = FiveBar::<f64>::default_rig();
     let p = rig.params();
     let circle = Circle::paper(3.0);
-    let path = JointTrajectory::new(rig, circle, WorkingMode::OUTWARD, 0.05, 1e-3)?;
+    let path = JointTrajectory::new(rig, circle, WorkingMode::OUTWARD, PATH_MARGIN, PATH_STEP)?;
     let mut upright = *p;
     upright.gravity = Vector2::new(0.0, -9.81);
     let upright = FiveBar::new(upright)?;

@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import fivebar  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-RATE = 400.0  # control rate, Hz
+RATE = fivebar.Scenario.paper().control_rate  # the paper's control rate, Hz
 SUBSTEPS = 4  # RK4 steps per control period
 
 

@@ -141,14 +141,14 @@ pub struct ExcitationCheck<T> {
 
 impl<T: RealField + Copy> ExcitationCheck<T> {
     /// Default singularity margin of an excitation path: as far from singularities as the
-    /// trajectories the controllers are tested on keep.
-    pub const DEFAULT_MARGIN: f64 = 0.05;
+    /// trajectories the controllers are tested on keep ([`crate::PATH_MARGIN`]).
+    pub const DEFAULT_MARGIN: f64 = crate::PATH_MARGIN;
     /// Default share of the torque limit an excitation may use: 60 %, so that the feedback
     /// keeps 40 % to correct a wrong model without saturating.
     pub const DEFAULT_TORQUE_SHARE: f64 = 0.6;
-    /// Default check step, s: 1 ms, far below the period of the fifth harmonic of any
-    /// useful base frequency.
-    pub const DEFAULT_STEP: f64 = 1e-3;
+    /// Default check step, s: [`crate::PATH_STEP`], far below the period of the fifth
+    /// harmonic of any useful base frequency.
+    pub const DEFAULT_STEP: f64 = crate::PATH_STEP;
 
     /// The defaults for motors of `torque_limit` N m each.
     pub fn new(torque_limit: T) -> Self {

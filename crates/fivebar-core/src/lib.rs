@@ -130,8 +130,8 @@ pub use supervisor::{Fault, Supervisor, SupervisorConfig, SupervisorMode, Superv
 #[doc(inline)]
 pub use tick::{Rates, Tick, TickOutput, TickStatus};
 pub use trajectory::{
-    Circle, JointPath, JointPoint, JointTrajectory, PATH_MARGIN, PointToPoint, TaskPoint,
-    TaskTrajectory,
+    Circle, JointPath, JointPoint, JointTrajectory, PATH_MARGIN, PATH_STEP, PointToPoint,
+    TaskPoint, TaskTrajectory,
 };
 pub use util::{
     MAX_CHECK_STEPS, check_param, finite_value, fraction, nonnegative, open_fraction, positive,

@@ -325,6 +325,10 @@ impl<T: RealField + Copy> FiveBar<T> {
 /// singularity, the simulator's default.
 pub const PATH_MARGIN: f64 = 0.05;
 
+/// The usual time between the samples a path is checked at, s: 1 ms, far finer than the
+/// features of the paths a 400 Hz loop follows.
+pub const PATH_STEP: f64 = 1e-3;
+
 /// A task-space trajectory checked and turned into joint space for one working mode.
 ///
 /// [`JointTrajectory::new`] walks the whole path up front and refuses it with the first

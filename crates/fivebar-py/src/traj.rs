@@ -192,7 +192,7 @@ PyJointTrajectory as JointTrajectory {
 }
     args |s, py| [rig, path(py), mode, margin, step];
     #[new]
-    #[pyo3(signature = (rig, path, mode = None, margin = fivebar_core::PATH_MARGIN, step = 1e-3), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
+    #[pyo3(signature = (rig, path, mode = None, margin = fivebar_core::PATH_MARGIN, step = fivebar_core::PATH_STEP), text_signature = "(rig, path, mode=(1, -1), margin=0.05, step=1e-3)")]
     fn new(
         py: Python<'_>,
         rig: PyRef<'_, PyFiveBar>,

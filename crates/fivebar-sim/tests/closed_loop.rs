@@ -163,6 +163,19 @@ fn bad_settings_are_refused() {
     let mut s = base;
     s.plant.l1 = -0.1;
     assert!(matches!(run(&s, None), Err(SimError::Core(_))));
+    // The tick bound is on duration x rate: 1e8 ticks pass, one more second at 400 Hz not.
+    let mut s = base;
+    s.duration = Scenario::MAX_STEPS / base.control_rate;
+    assert!(s.validate().is_ok());
+    s.duration += 1.0;
+    let over = s.validate();
+    assert!(matches!(
+        over,
+        Err(SimError::InvalidScenario {
+            name: "duration",
+            ..
+        })
+    ));
 }
 
 /// A circle that leaves the workspace is refused up front with its first bad time, and no

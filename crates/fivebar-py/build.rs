@@ -1,7 +1,7 @@
 //! The Python docstrings have one source, the type stub `python/fivebar/_native.pyi` that
 //! IDEs read: this script gives them to the compiled module too, as the macro
-//! `pydoc!(Class)`, `pydoc!(Class.member)` or `pydoc!(function)` (a string literal) that
-//! the bindings' `#[doc]` attributes use. An item the stub does not document fails to
+//! `pydoc!("Class")`, `pydoc!("Class", member)` or `pydoc!("function")` (a string literal)
+//! that the bindings' `#[doc]` attributes use. An item the stub does not document fails to
 //! compile.
 
 use std::fmt::Write as _;
@@ -110,12 +110,21 @@ fn main() {
     let stub = std::fs::read_to_string(STUB).expect("the type stub");
     let mut arms = String::new();
     for (key, doc) in docstrings(&stub) {
-        let pattern = key.replace('.', " . ");
-        writeln!(arms, "    ({pattern}) => {{ {doc:?} }};").expect("a String takes writes");
+        let mut patterns = vec![match key.split_once('.') {
+            Some((class, member)) => format!("{class:?}, {member}"),
+            None => format!("{key:?}"),
+        }];
+        // A class or a function by its name as an identifier too (the exception classes).
+        if !key.contains('.') {
+            patterns.push(key.clone());
+        }
+        for pattern in patterns {
+            writeln!(arms, "    ({pattern}) => {{ {doc:?} }};").expect("a String takes writes");
+        }
     }
     let code = format!(
-        "/// The docstring of a stub item: `pydoc!(Class)`, `pydoc!(Class.member)`, \
-         `pydoc!(function)`.\nmacro_rules! pydoc {{\n{arms}}}\n"
+        "/// The docstring of a stub item: `pydoc!(\"Class\")` (or `pydoc!(Class)`), \
+         `pydoc!(\"Class\", member)`, `pydoc!(\"function\")`.\nmacro_rules! pydoc {{\n{arms}}}\n"
     );
     let out = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("pydoc.rs");
     std::fs::write(out, code).expect("OUT_DIR is writable");

@@ -63,14 +63,9 @@ pub(crate) fn one_pair(
     Ok(v.pair(0))
 }
 
-#[doc = pydoc!(ControlOutput)]
-#[pyclass(module = "fivebar._native", name = "ControlOutput", frozen)]
-pub(crate) struct PyControlOutput {
-    pub(crate) inner: ControlOutput<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyControlOutput as ControlOutput {
+crate::pyclass! {
+PyControlOutput as "ControlOutput" (frozen) { pub(crate) inner: ControlOutput<f64> }
+getters {
     saturated -> (bool, bool) = |s| (s.inner.saturated[0], s.inner.saturated[1]);
     degraded -> bool = |s| s.inner.degraded;
     torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
@@ -122,14 +117,9 @@ pub(crate) fn step<C: Controller<f64>>(
         .map_err(|e| simple(py, e, func))
 }
 
-#[doc = pydoc!(Pd)]
-#[pyclass(module = "fivebar._native", name = "Pd")]
-pub(crate) struct PyPd {
-    pub(crate) inner: Pd<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyPd as Pd {
+crate::pyclass! {
+PyPd as "Pd" () { pub(crate) inner: Pd<f64> }
+getters {
     kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
     kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
     ki -> (f64, f64) = |s| tuple2(&s.inner.ki);
@@ -158,14 +148,9 @@ PyPd as Pd {
     }
 }
 
-#[doc = pydoc!(ComputedTorque)]
-#[pyclass(module = "fivebar._native", name = "ComputedTorque")]
-pub(crate) struct PyComputedTorque {
-    pub(crate) inner: ComputedTorque<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyComputedTorque as ComputedTorque {
+crate::pyclass! {
+PyComputedTorque as "ComputedTorque" () { pub(crate) inner: ComputedTorque<f64> }
+getters {
     kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
     kd -> (f64, f64) = |s| tuple2(&s.inner.kd);
     limit -> (f64, f64) = |s| tuple2(&s.inner.limit);
@@ -196,7 +181,7 @@ PyComputedTorque as ComputedTorque {
             .map_err(|e| simple(py, e, f))
     }
 
-    #[doc = pydoc!(ComputedTorque.critically_damped)]
+    #[doc = pydoc!("ComputedTorque", critically_damped)]
     #[staticmethod]
     #[pyo3(signature = (model, natural_frequency, damping = 1.0, limit = DEFAULT_LIMIT, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, natural_frequency, damping=1.0, limit=1.0, assembly=-1, guard=0.02)")]
     fn critically_damped(
@@ -221,14 +206,9 @@ PyComputedTorque as ComputedTorque {
     }
 }
 
-#[doc = pydoc!(Encoder)]
-#[pyclass(module = "fivebar._native", name = "Encoder", frozen)]
-pub(crate) struct PyEncoder {
-    pub(crate) inner: Encoder,
-}
-
-crate::pymethods_with_getters! {
-PyEncoder as Encoder {
+crate::pyclass! {
+PyEncoder as "Encoder" (frozen) { pub(crate) inner: Encoder }
+getters {
     counts_per_rev -> u32 = |s| s.inner.counts_per_rev;
     resolution -> f64 = |s| s.inner.resolution();
 }
@@ -245,7 +225,7 @@ PyEncoder as Encoder {
             .map_err(|e| simple(py, e, "Encoder"))
     }
 
-    #[doc = pydoc!(Encoder.counts)]
+    #[doc = pydoc!("Encoder", counts)]
     fn counts<'py>(
         &self,
         py: Python<'py>,
@@ -260,7 +240,7 @@ PyEncoder as Encoder {
         to_int(out)
     }
 
-    #[doc = pydoc!(Encoder.angle)]
+    #[doc = pydoc!("Encoder", angle)]
     fn angle<'py>(
         &self,
         py: Python<'py>,
@@ -286,14 +266,11 @@ PyEncoder as Encoder {
     }
 }
 
-#[doc = pydoc!(TrackingObserver)]
-#[pyclass(module = "fivebar._native", name = "TrackingObserver")]
-pub(crate) struct PyTrackingObserver {
-    inner: TrackingObserver<f64>,
+crate::pyclass! {
+PyTrackingObserver as "TrackingObserver" () { inner: TrackingObserver<f64> }
+getters {
+    acceleration -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.acceleration());
 }
-
-#[pymethods]
-impl PyTrackingObserver {
     #[new]
     #[pyo3(signature = (dt = DEFAULT_DT, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ), text_signature = "(dt=0.0025, bandwidth_hz=100.0)")]
     fn new(py: Python<'_>, dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
@@ -302,7 +279,7 @@ impl PyTrackingObserver {
             .map_err(|e| simple(py, e, "TrackingObserver"))
     }
 
-    #[doc = pydoc!(TrackingObserver.update)]
+    #[doc = pydoc!("TrackingObserver", update)]
     fn update<'py>(
         &mut self,
         py: Python<'py>,
@@ -316,7 +293,7 @@ impl PyTrackingObserver {
         Ok((array2(py, &s.theta), array2(py, &s.omega)))
     }
 
-    #[doc = pydoc!(TrackingObserver.reset_to)]
+    #[doc = pydoc!("TrackingObserver", reset_to)]
     fn reset_to(
         &mut self,
         py: Python<'_>,
@@ -329,18 +306,6 @@ impl PyTrackingObserver {
             .reset_to(th, om)
             .map_err(|e| simple(py, e, "TrackingObserver.reset_to"))
     }
-
-    #[doc = pydoc!(TrackingObserver.acceleration)]
-    #[getter]
-    fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        array2(py, &self.inner.acceleration())
-    }
-}
-
-#[doc = pydoc!(AdaptiveComputedTorque)]
-#[pyclass(module = "fivebar._native", name = "AdaptiveComputedTorque")]
-pub(crate) struct PyAdaptiveComputedTorque {
-    pub(crate) inner: AdaptiveComputedTorque<f64>,
 }
 
 impl PyAdaptiveComputedTorque {
@@ -369,8 +334,11 @@ fn base_array<'py>(
         .into_any()
 }
 
-crate::pymethods_with_getters! {
-PyAdaptiveComputedTorque as AdaptiveComputedTorque {
+crate::pyclass! {
+PyAdaptiveComputedTorque as "AdaptiveComputedTorque" () {
+    pub(crate) inner: AdaptiveComputedTorque<f64>
+}
+getters {
     base_names -> Vec<&'static str> = |s| s.inner.set.names().to_vec();
     friction -> bool = |s| s.inner.set.friction();
     kp -> (f64, f64) = |s| tuple2(&s.inner.ct.kp);
@@ -419,7 +387,7 @@ PyAdaptiveComputedTorque as AdaptiveComputedTorque {
         .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
     }
 
-    #[doc = pydoc!(AdaptiveComputedTorque.__setstate__)]
+    #[doc = pydoc!("AdaptiveComputedTorque", __setstate__)]
     fn __setstate__(&mut self, py: Python<'_>, state: Vec<f64>) -> PyResult<()> {
         let k = self.inner.set.k();
         if state.len() != k {

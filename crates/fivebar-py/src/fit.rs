@@ -23,14 +23,9 @@ use crate::errors::{calibration_error, core_error_msg, excitation_error, identif
 use crate::rig::PyFiveBar;
 use crate::traj::{Three, sample_at, sample_task};
 
-#[doc = pydoc!(Identification)]
-#[pyclass(module = "fivebar._native", name = "Identification", frozen)]
-pub(crate) struct PyIdentification {
-    inner: Identification,
-}
-
-crate::pymethods_with_getters! {
-PyIdentification as Identification {
+crate::pyclass! {
+PyIdentification as "Identification" (frozen) { inner: Identification }
+getters {
     base_names -> Vec<&'static str> = |s| s.inner.base_names.clone();
     relative_residual -> f64 = |s| s.inner.relative_residual;
     condition -> f64 = |s| s.inner.condition;
@@ -81,7 +76,7 @@ PyIdentification as Identification {
     }
 }
 
-#[doc = pydoc!(identify)]
+#[doc = pydoc!("identify")]
 #[pyfunction]
 #[pyo3(name = "identify", signature = (t, theta_a, tau, model, *, assembly = None, friction = true),
     text_signature = "(t, theta_a, tau, model, *, assembly=-1, friction=True)")]
@@ -104,7 +99,7 @@ pub(crate) fn py_identify(
         .map_err(|e| identify_error(py, e, "identify"))
 }
 
-#[doc = pydoc!(identify_log)]
+#[doc = pydoc!("identify_log")]
 #[pyfunction]
 #[pyo3(signature = (path, model, *, assembly = None, friction = true),
     text_signature = "(path, model, *, assembly=-1, friction=True)")]
@@ -154,14 +149,9 @@ fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<Fit
     }
 }
 
-#[doc = pydoc!(Calibration)]
-#[pyclass(module = "fivebar._native", name = "Calibration", frozen)]
-pub(crate) struct PyCalibration {
-    inner: Calibration,
-}
-
-crate::pymethods_with_getters! {
-PyCalibration as Calibration {
+crate::pyclass! {
+PyCalibration as "Calibration" (frozen) { inner: Calibration }
+getters {
     residual_rms -> f64 = |s| s.inner.rms;
     fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
     condition -> f64 = |s| s.inner.condition;
@@ -191,7 +181,7 @@ PyCalibration as Calibration {
     }
 }
 
-#[doc = pydoc!(calibrate)]
+#[doc = pydoc!("calibrate")]
 #[pyfunction]
 #[pyo3(name = "calibrate", signature = (theta_a, p, model, *, mode = None, assembly = None, fit = None),
     text_signature = "(theta_a, p, model, *, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
@@ -216,14 +206,9 @@ pub(crate) fn py_calibrate(
         .map_err(|e| calibration_error(py, e, f))
 }
 
-#[doc = pydoc!(PosePlan)]
-#[pyclass(module = "fivebar._native", name = "PosePlan", frozen)]
-pub(crate) struct PyPosePlan {
-    inner: PosePlan,
-}
-
-crate::pymethods_with_getters! {
-PyPosePlan as PosePlan {
+crate::pyclass! {
+PyPosePlan as "PosePlan" (frozen) { inner: PosePlan }
+getters {
     fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
     condition -> f64 = |s| s.inner.condition;
     theta_a -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.theta_a);
@@ -246,7 +231,7 @@ PyPosePlan as PosePlan {
     }
 }
 
-#[doc = pydoc!(plan_calibration_poses)]
+#[doc = pydoc!("plan_calibration_poses")]
 #[pyfunction]
 #[pyo3(signature = (model, n, *, margin, noise, mode = None, assembly = None, fit = None),
     text_signature = "(model, n, *, margin, noise, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
@@ -272,14 +257,9 @@ pub(crate) fn plan_calibration_poses(
         .map_err(|e| calibration_error(py, e, f))
 }
 
-#[doc = pydoc!(Excitation)]
-#[pyclass(module = "fivebar._native", name = "Excitation", frozen)]
-pub(crate) struct PyExcitation {
-    inner: FourierTrajectory<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyExcitation as Excitation {
+crate::pyclass! {
+PyExcitation as "Excitation" (frozen) { inner: FourierTrajectory<f64> }
+getters {
     duration -> f64 = |s| s.inner.duration();
     base_frequency -> f64 = |s| s.inner.series().base_frequency;
     fade -> f64 = |s| s.inner.series().fade;
@@ -296,7 +276,7 @@ PyExcitation as Excitation {
     };
     rig -> PyFiveBar = |s| PyFiveBar { inner: *s.inner.rig() };
 }
-    #[doc = pydoc!(Excitation.sample)]
+    #[doc = pydoc!("Excitation", sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
         sample_at(py, "Excitation.sample", t, Ctx::Mode(traj.mode()), |t| {
@@ -305,7 +285,7 @@ PyExcitation as Excitation {
         })
     }
 
-    #[doc = pydoc!(Excitation.task)]
+    #[doc = pydoc!("Excitation", task)]
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "Excitation.task", t, |t| self.inner.try_task(t))
     }
@@ -363,7 +343,7 @@ type ExcitationParts = (
     (f64, (f64, f64), f64, f64),
 );
 
-#[doc = pydoc!(_excitation_from_parts)]
+#[doc = pydoc!("_excitation_from_parts")]
 #[pyfunction]
 pub(crate) fn _excitation_from_parts(
     py: Python<'_>,
@@ -408,7 +388,7 @@ pub(crate) fn _excitation_from_parts(
         .map_err(|e| crate::errors::simple(py, e, "Excitation"))
 }
 
-#[doc = pydoc!(excitation)]
+#[doc = pydoc!("excitation")]
 #[pyfunction]
 #[pyo3(signature = (model, duration = EXCITATION_DURATION, *, torque_limit = DEFAULT_LIMIT, mode = None, assembly = None, seed = None),
     text_signature = "(model, duration=20.0, *, torque_limit=1.0, mode=(1, -1), assembly=-1, seed=0)")]

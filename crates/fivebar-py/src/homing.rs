@@ -8,14 +8,9 @@ use crate::control::{one_pair, tuple2};
 use crate::convert::{array2, integer, numbers};
 use crate::errors::{invalid, simple};
 
-#[doc = pydoc!(HomingOutput)]
-#[pyclass(module = "fivebar._native", name = "HomingOutput", frozen)]
-pub(crate) struct PyHomingOutput {
-    inner: HomingOutput<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyHomingOutput as HomingOutput {
+crate::pyclass! {
+PyHomingOutput as "HomingOutput" (frozen) { inner: HomingOutput<f64> }
+getters {
     phase -> &'static str = |s| s.inner.phase.name();
     torque -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.torque);
     offsets -> Option<Bound<'py, PyAny>> = |s, py| s.inner.offsets.map(|o| array2(py, &o));
@@ -36,21 +31,15 @@ PyHomingOutput as HomingOutput {
     }
 }
 
-#[doc = pydoc!(Homing)]
-#[pyclass(module = "fivebar._native", name = "Homing")]
-pub(crate) struct PyHoming {
-    inner: Homing<f64>,
-    config: HomingConfig<f64>,
-}
-
 fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
     Sign::from_i8(x as i8)
         .filter(|_| x.abs() == 1.0)
         .ok_or_else(|| invalid(py, "Homing", "direction", "a pair of -1/+1", x))
 }
 
-crate::pymethods_with_getters! {
-PyHoming as Homing {
+crate::pyclass! {
+PyHoming as "Homing" () { inner: Homing<f64>, config: HomingConfig<f64> }
+getters {
     phase -> &'static str = |s| s.inner.phase().name();
     stop_angle -> (f64, f64) = |s| tuple2(&s.config.stop_angle);
     torque_bound -> f64 = |s| s.config.torque_bound;
@@ -106,7 +95,7 @@ PyHoming as Homing {
         Ok(Self { inner, config })
     }
 
-    #[doc = pydoc!(Homing.step)]
+    #[doc = pydoc!("Homing", step)]
     fn step(
         &mut self,
         py: Python<'_>,

@@ -6,17 +6,33 @@
 // `pydoc!`: the docstrings of the type stub, the one place they are written (build.rs).
 include!(concat!(env!("OUT_DIR"), "/pydoc.rs"));
 
-/// A `#[pymethods]` block, written `RustType as Class { getters } ...`: the getters are one
-/// line each, `name -> Type = |s| expr;` or `|s, py|` for one that builds a Python object,
-/// each with the docstring `pydoc!(Class.name)`, followed by the block's other items as
-/// written.
+/// A Python class, its name written once: `RustType as "Class" (pyclass options) { fields }`
+/// declares the struct, with the docstring `pydoc!("Class")`; then `getters { ... }` and the
+/// class's other methods, as [`pymethods_with_getters!`] takes them.
+#[macro_export]
+macro_rules! pyclass {
+    ($(#[$meta:meta])* $ty:ident as $class:tt ($($opt:ident),*) { $($field:tt)* }
+        getters { $($getters:tt)* } $($rest:tt)*) => {
+        #[doc = pydoc!($class)]
+        #[pyo3::pyclass(module = "fivebar._native", name = $class $(, $opt)*)]
+        $(#[$meta])*
+        pub(crate) struct $ty { $($field)* }
+
+        $crate::pymethods_with_getters! { $ty as $class { $($getters)* } $($rest)* }
+    };
+}
+
+/// A `#[pymethods]` block, written `RustType as "Class" { getters } ...`: the getters are
+/// one line each, `name -> Type = |s| expr;` or `|s, py|` for one that builds a Python
+/// object, each with the docstring `pydoc!("Class", name)`, followed by the block's other
+/// items as written.
 #[macro_export]
 macro_rules! pymethods_with_getters {
     // An object of settings, rebuilt from its constructor's arguments: `args |s, py| [k =
     // expr, ...];` lists them in the constructor's order (`k` or `k(py)` alone: the getter
     // `k`, see `setting!`), and pickling, equality, the repr (`Class(k=..., ...)`) and, with
     // `hashable`, the hash all come from that one list.
-    ($ty:ident as $class:ident { $($getters:tt)* } hashable $($rest:tt)*) => {
+    ($ty:ident as $class:tt { $($getters:tt)* } hashable $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
         $ty as $class { $($getters)* } $($rest)*
             fn __hash__(slf: &Bound<'_, Self>) -> PyResult<isize> {
@@ -27,7 +43,7 @@ macro_rules! pymethods_with_getters {
     // The same from keyword arguments, for constructors that take them (`kwargs via
     // "rebuild" |s, py| [k = expr, ...];`): `as_dict()` gives them, and pickling calls the
     // module's function `rebuild(kwargs)`.
-    ($ty:ident as $class:ident { $($getters:tt)* }
+    ($ty:ident as $class:tt { $($getters:tt)* }
         kwargs via $rebuild:literal |$s:ident, $py:ident|
             [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?];
         $($rest:tt)*) => {
@@ -47,7 +63,7 @@ macro_rules! pymethods_with_getters {
         }
         $crate::pymethods_with_getters! {
         $ty as $class { $($getters)* } $($rest)*
-            #[doc = pydoc!($class.as_dict)]
+            #[doc = pydoc!($class, as_dict)]
             fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
                 self.kwargs(py)
             }
@@ -64,13 +80,13 @@ macro_rules! pymethods_with_getters {
             }
             fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
                 let keys = [$(stringify!($k)),+];
-                $crate::convert::repr_call(stringify!($class), &keys, &self.settings(py)?)
+                $crate::convert::repr_call($class, &keys, &self.settings(py)?)
             }
         }
     };
     // `args [...] state |s| expr;`: the pickle also carries `expr`, the state that the
     // class's own `__setstate__` restores (a controller's learnt estimate).
-    ($ty:ident as $class:ident { $($getters:tt)* }
+    ($ty:ident as $class:tt { $($getters:tt)* }
         args |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?]
         $(state |$ss:ident| $state:expr)?;
         $($rest:tt)*) => {
@@ -110,16 +126,16 @@ macro_rules! pymethods_with_getters {
             fn __repr__(slf: &Bound<'_, Self>) -> PyResult<String> {
                 let args = slf.borrow().settings(slf.py())?;
                 let keys = [$(stringify!($k)),+];
-                $crate::convert::repr_call(stringify!($class), &keys, &args)
+                $crate::convert::repr_call($class, &keys, &args)
             }
         }
     };
     // A joint-space controller: `step` and `reset` delegate to the core's `Controller`, then
     // the rest as below.
-    ($ty:ident as $class:ident { $($getters:tt)* } controller; $($rest:tt)*) => {
+    ($ty:ident as $class:tt { $($getters:tt)* } controller; $($rest:tt)*) => {
         $crate::pymethods_with_getters! {
         $ty as $class { $($getters)* }
-            #[doc = pydoc!($class.step)]
+            #[doc = pydoc!($class, step)]
             #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
             fn step(
                 &mut self,
@@ -130,25 +146,25 @@ macro_rules! pymethods_with_getters {
                 omega_d: Option<&Bound<'_, PyAny>>,
                 alpha_d: Option<&Bound<'_, PyAny>>,
             ) -> PyResult<$crate::control::PyControlOutput> {
-                let func = concat!(stringify!($class), ".step");
+                let func = concat!($class, ".step");
                 let c = &mut self.inner;
                 $crate::control::step(py, c, func, theta, omega, theta_d, omega_d, alpha_d)
             }
 
-            #[doc = pydoc!($class.reset)]
+            #[doc = pydoc!($class, reset)]
             fn reset(&mut self) {
                 fivebar_core::Controller::reset(&mut self.inner);
             }
             $($rest)*
         }
     };
-    ($ty:ident as $class:ident {
+    ($ty:ident as $class:tt {
         $($name:ident -> $ret:ty = |$s:ident $(, $py:ident)?| $e:expr;)*
     } $($rest:tt)*) => {
         #[pyo3::pymethods]
         impl $ty {
             $(
-                #[doc = pydoc!($class.$name)]
+                #[doc = pydoc!($class, $name)]
                 #[getter]
                 // `'py` is for the `|s, py|` form's return type.
                 #[allow(clippy::extra_unused_lifetimes)]
@@ -189,7 +205,7 @@ mod traj;
 
 use pyo3::prelude::*;
 
-#[doc = pydoc!(wrap_angle)]
+#[doc = pydoc!("wrap_angle")]
 #[pyfunction]
 fn wrap_angle<'py>(py: Python<'py>, angle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let a = convert::Input::scalars(angle, "angle")?;

@@ -11,13 +11,6 @@ use crate::convert::{
 };
 use crate::errors::simple;
 
-#[doc = pydoc!(FiveBar)]
-#[pyclass(module = "fivebar._native", name = "FiveBar", frozen)]
-#[derive(Clone, Copy)]
-pub(crate) struct PyFiveBar {
-    pub(crate) inner: FiveBar<f64>,
-}
-
 /// Row-major entries of a 2x2 matrix.
 #[inline]
 fn rows2(m: &Matrix2<f64>) -> [f64; 4] {
@@ -134,7 +127,7 @@ impl PyFiveBar {
     }
 }
 
-#[doc = pydoc!(_fivebar_from_kwargs)]
+#[doc = pydoc!("_fivebar_from_kwargs")]
 #[pyfunction]
 pub(crate) fn _fivebar_from_kwargs<'py>(
     py: Python<'py>,
@@ -144,15 +137,17 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
         .call(PyTuple::empty(py), Some(kwargs))
 }
 
-/// The rig's `#[pymethods]`: its getters, then one method per row of functions of the
-/// configuration at `theta_a` (and more pairs, named) through [`PyFiveBar::at_q`], and of
-/// the point `p` in a working mode through [`PyFiveBar::at_p`], with outputs of the shapes
-/// given (a tuple of them for more than one) and, after `as`, a conversion of the output
-/// from `convert`; then the other methods as written (`settings`: the arms of
-/// `pymethods_with_getters!` that follow the getters). Docstrings: `pydoc!(FiveBar.name)`.
+/// The rig's class, declared as `pyclass!` declares one: its getters, then one method per
+/// row of functions of the configuration at `theta_a` (and more pairs, named) through
+/// [`PyFiveBar::at_q`], and of the point `p` in a working mode through [`PyFiveBar::at_p`],
+/// with outputs of the shapes given (a tuple of them for more than one) and, after `as`, a
+/// conversion of the output from `convert`; then the other methods as written (`settings`:
+/// the arms of `pymethods_with_getters!` that follow the getters). Docstrings:
+/// `pydoc!("FiveBar", name)`.
 macro_rules! rig_methods {
     (
-        $ty:ident getters { $($getters:tt)* }
+        $(#[$meta:meta])* $ty:ident as $class:tt ($($opt:ident),*) { $($field:tt)* }
+        getters { $($getters:tt)* }
         settings { $($settings:tt)* }
         at_q { $(
             $name:ident $ts:literal ($($more:ident),*) -> $([$($dim:literal),*])+
@@ -163,11 +158,12 @@ macro_rules! rig_methods {
         )* }
         $($rest:tt)*
     ) => {
-        crate::pymethods_with_getters! {
-            $ty as FiveBar { $($getters)* }
+        crate::pyclass! {
+            $(#[$meta])* $ty as $class ($($opt),*) { $($field)* }
+            getters { $($getters)* }
             $($settings)*
             $(
-                #[doc = pydoc!(FiveBar.$name)]
+                #[doc = pydoc!($class, $name)]
                 #[pyo3(signature = (theta_a, $($more,)* assembly = None), text_signature = $ts)]
                 fn $name<'py>(
                     &self,
@@ -177,7 +173,7 @@ macro_rules! rig_methods {
                     assembly: Opt<'_, 'py>,
                 ) -> PyResult<Any<'py>> {
                     let more = [$((stringify!($more), $more)),*];
-                    let func = concat!("FiveBar.", stringify!($name));
+                    let func = concat!($class, ".", stringify!($name));
                     let out = self.at_q(py, func, theta_a, more, assembly, [$(&[$($dim),*]),+], $f)?;
                     let out = crate::convert::one_or_tuple(py, out)?;
                     $(let out = crate::convert::$conv(out)?;)?
@@ -185,7 +181,7 @@ macro_rules! rig_methods {
                 }
             )*
             $(
-                #[doc = pydoc!(FiveBar.$pname)]
+                #[doc = pydoc!($class, $pname)]
                 #[pyo3(signature = (p, mode = None), text_signature = "($self, p, mode=(1, -1))")]
                 fn $pname<'py>(
                     &self,
@@ -193,7 +189,7 @@ macro_rules! rig_methods {
                     p: Arg<'_, 'py>,
                     mode: Opt<'_, 'py>,
                 ) -> PyResult<Any<'py>> {
-                    let func = concat!("FiveBar.", stringify!($pname));
+                    let func = concat!($class, ".", stringify!($pname));
                     let out = self.at_p(py, func, p, mode, &[$($pdim),*], $pf)?;
                     $(let out = crate::convert::$pconv(out)?;)?
                     Ok(out)
@@ -205,7 +201,9 @@ macro_rules! rig_methods {
 }
 
 rig_methods! {
-PyFiveBar getters {
+#[derive(Clone, Copy)]
+PyFiveBar as "FiveBar" (frozen) { pub(crate) inner: FiveBar<f64> }
+getters {
     l1 -> f64 = |s| s.params().l1;
     l2 -> f64 = |s| s.params().l2;
     l3 -> f64 = |s| s.params().l3;
@@ -327,7 +325,7 @@ at_p {
             .map_err(|e| simple(py, e, "FiveBar"))
     }
 
-    #[doc = pydoc!(FiveBar.default)]
+    #[doc = pydoc!("FiveBar", default)]
     #[staticmethod]
     fn default() -> Self {
         Self {
@@ -335,7 +333,7 @@ at_p {
         }
     }
 
-    #[doc = pydoc!(FiveBar.replace)]
+    #[doc = pydoc!("FiveBar", replace)]
     #[pyo3(signature = (**changes))]
     fn replace<'py>(
         slf: &Bound<'py, Self>,
@@ -351,18 +349,18 @@ at_p {
         )
     }
 
-    #[doc = pydoc!(FiveBar.J)]
+    #[doc = pydoc!("FiveBar", J)]
     #[getter(J)]
     fn inertia(&self) -> (f64, f64, f64, f64) {
         self.link(|l| l.inertia)
     }
-    #[doc = pydoc!(FiveBar.C)]
+    #[doc = pydoc!("FiveBar", C)]
     #[getter(C)]
     fn axis_c(&self) -> (f64, f64) {
         tuple2(&self.inner.c())
     }
 
-    #[doc = pydoc!(FiveBar.friction)]
+    #[doc = pydoc!("FiveBar", friction)]
     fn friction<'py>(&self, py: Python<'py>, dtheta_a: Arg<'_, 'py>) -> PyResult<Any<'py>> {
         let w = Input::pairs(dtheta_a, "dtheta_a")?;
         let v = [w.view()];

@@ -21,15 +21,10 @@ use crate::errors::sim_error;
 use crate::rig::PyFiveBar;
 use crate::traj::{path_from_py, path_to_py};
 
-#[doc = pydoc!(PdGains)]
-#[pyclass(module = "fivebar._native", name = "PdGains", frozen)]
+crate::pyclass! {
 #[derive(Clone, Copy)]
-pub(crate) struct PyPdGains {
-    gains: PdGains,
-}
-
-crate::pymethods_with_getters! {
-PyPdGains as PdGains {
+PyPdGains as "PdGains" (frozen) { gains: PdGains }
+getters {
     kp -> f64 = |s| s.gains.kp;
     kd -> f64 = |s| s.gains.kd;
     ki -> f64 = |s| s.gains.ki;
@@ -46,16 +41,13 @@ PyPdGains as PdGains {
     }
 }
 
-#[doc = pydoc!(ComputedTorqueGains)]
-#[pyclass(module = "fivebar._native", name = "ComputedTorqueGains", frozen)]
+crate::pyclass! {
 #[derive(Clone, Copy)]
-pub(crate) struct PyCtGains {
+PyCtGains as "ComputedTorqueGains" (frozen) {
     gains: CtGains,
     law: CtLaw,
 }
-
-crate::pymethods_with_getters! {
-PyCtGains as ComputedTorqueGains {
+getters {
     natural_frequency -> f64 = |s| s.gains.natural_frequency;
     damping -> f64 = |s| s.gains.damping;
     kp -> f64 = |s| s.law.outer_gains(s.gains).0;
@@ -135,15 +127,10 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
     })
 }
 
-#[doc = pydoc!(Scenario)]
-#[pyclass(module = "fivebar._native", name = "Scenario", frozen)]
+crate::pyclass! {
 #[derive(Clone, Copy)]
-pub(crate) struct PyScenario {
-    pub(crate) inner: Scenario,
-}
-
-crate::pymethods_with_getters! {
-PyScenario as Scenario {
+PyScenario as "Scenario" (frozen) { pub(crate) inner: Scenario }
+getters {
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode);
     path_margin -> f64 = |s| s.inner.path_margin;
     torque_limit -> f64 = |s| s.inner.torque_limit;
@@ -247,7 +234,7 @@ PyScenario as Scenario {
         Ok(Self { inner: s })
     }
 
-    #[doc = pydoc!(Scenario.paper)]
+    #[doc = pydoc!("Scenario", paper)]
     #[staticmethod]
     #[pyo3(signature = (controller = None))]
     fn paper(controller: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -256,7 +243,7 @@ PyScenario as Scenario {
         })
     }
 
-    #[doc = pydoc!(Scenario.circle)]
+    #[doc = pydoc!("Scenario", circle)]
     #[staticmethod]
     #[pyo3(signature = (controller = None, scored_turns = None))]
     fn circle(
@@ -272,7 +259,7 @@ PyScenario as Scenario {
         })
     }
 
-    #[doc = pydoc!(Scenario.point_to_point)]
+    #[doc = pydoc!("Scenario", point_to_point)]
     #[staticmethod]
     #[pyo3(signature = (start, end, move_time, hold = 0.5, controller = None))]
     fn point_to_point(
@@ -301,7 +288,7 @@ PyScenario as Scenario {
         Ok(Self { inner: s })
     }
 
-    #[doc = pydoc!(Scenario.replace)]
+    #[doc = pydoc!("Scenario", replace)]
     #[pyo3(signature = (**changes))]
     fn replace<'py>(
         slf: &Bound<'py, Self>,
@@ -333,7 +320,7 @@ fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
         .map_err(|e| crate::errors::simple(py, e, "Scenario"))
 }
 
-#[doc = pydoc!(_scenario_from_kwargs)]
+#[doc = pydoc!("_scenario_from_kwargs")]
 #[pyfunction]
 pub(crate) fn _scenario_from_kwargs<'py>(
     py: Python<'py>,
@@ -346,7 +333,7 @@ pub(crate) fn _scenario_from_kwargs<'py>(
 /// Ticks between checks for Ctrl-C during a run (about a quarter second of simulated time).
 const SIGNAL_CHECK_TICKS: usize = 100;
 
-#[doc = pydoc!(_simulate)]
+#[doc = pydoc!("_simulate")]
 #[pyfunction]
 #[pyo3(signature = (scenario, log = None))]
 pub(crate) fn _simulate<'py>(
@@ -421,7 +408,7 @@ pub(crate) fn series_columns(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
     PyTuple::new(py, rows)
 }
 
-#[doc = pydoc!(_as_logged)]
+#[doc = pydoc!("_as_logged")]
 #[pyfunction]
 pub(crate) fn _as_logged<'py>(
     py: Python<'py>,
@@ -439,7 +426,7 @@ pub(crate) fn _as_logged<'py>(
         .into_pyarray(py))
 }
 
-#[doc = pydoc!(_read_log)]
+#[doc = pydoc!("_read_log")]
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 pub(crate) fn _read_log<'py>(

@@ -53,14 +53,9 @@ fn rows(m: &Matrix2<f64>) -> Rows2 {
     ((m.m11, m.m12), (m.m21, m.m22))
 }
 
-#[doc = pydoc!(Impedance)]
-#[pyclass(module = "fivebar._native", name = "Impedance")]
-pub(crate) struct PyImpedance {
-    inner: Impedance<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyImpedance as Impedance {
+crate::pyclass! {
+PyImpedance as "Impedance" () { inner: Impedance<f64> }
+getters {
     limit -> (f64, f64) = |s| tuple2(s.inner.limit());
     assembly -> i8 = |s| s.inner.assembly.sign().as_i8();
     compensation -> &'static str = |s| s.inner.compensation.name();
@@ -108,7 +103,7 @@ PyImpedance as Impedance {
         Ok(Self { inner })
     }
 
-    #[doc = pydoc!(Impedance.step)]
+    #[doc = pydoc!("Impedance", step)]
     #[pyo3(signature = (theta, omega, p_d, v_d = None, a_d = None, force = None))]
     #[allow(clippy::too_many_arguments)]
     fn step(
@@ -136,7 +131,7 @@ PyImpedance as Impedance {
             .map_err(|e| simple(py, e, "Impedance.step"))
     }
 
-    #[doc = pydoc!(Impedance.reset)]
+    #[doc = pydoc!("Impedance", reset)]
     fn reset(&mut self) {
         TaskController::reset(&mut self.inner);
     }

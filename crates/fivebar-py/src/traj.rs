@@ -78,14 +78,9 @@ where
     })
 }
 
-#[doc = pydoc!(Circle)]
-#[pyclass(module = "fivebar._native", name = "Circle", frozen)]
-pub(crate) struct PyCircle {
-    pub(crate) inner: Circle<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyCircle as Circle {
+crate::pyclass! {
+PyCircle as "Circle" (frozen) { pub(crate) inner: Circle<f64> }
+getters {
     center -> (f64, f64) = |s| tuple2(&s.inner.center);
     diameter -> f64 = |s| s.inner.diameter;
     speed -> f64 = |s| s.inner.speed;
@@ -115,7 +110,7 @@ PyCircle as Circle {
             .map_err(|e| simple(py, e, "Circle"))
     }
 
-    #[doc = pydoc!(Circle.paper)]
+    #[doc = pydoc!("Circle", paper)]
     #[staticmethod]
     fn paper(py: Python<'_>, duration: f64) -> PyResult<Self> {
         Circle::paper(duration)
@@ -124,7 +119,7 @@ PyCircle as Circle {
             .map_err(|e| simple(py, e, "Circle.paper"))
     }
 
-    #[doc = pydoc!(Circle.sample)]
+    #[doc = pydoc!("Circle", sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "Circle.sample", t, |t| self.inner.try_sample(t))
     }
@@ -143,14 +138,9 @@ pub(crate) fn point_to_point(
     PointToPoint::new(start?, end?, duration).map_err(|e| simple(py, e, func))
 }
 
-#[doc = pydoc!(PointToPoint)]
-#[pyclass(module = "fivebar._native", name = "PointToPoint", frozen)]
-pub(crate) struct PyPointToPoint {
-    pub(crate) inner: PointToPoint<f64>,
-}
-
-crate::pymethods_with_getters! {
-PyPointToPoint as PointToPoint {
+crate::pyclass! {
+PyPointToPoint as "PointToPoint" (frozen) { pub(crate) inner: PointToPoint<f64> }
+getters {
     start -> (f64, f64) = |s| tuple2(&s.inner.start);
     end -> (f64, f64) = |s| tuple2(&s.inner.end);
     duration -> f64 = |s| s.inner.duration;
@@ -166,22 +156,19 @@ PyPointToPoint as PointToPoint {
         point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
     }
 
-    #[doc = pydoc!(PointToPoint.sample)]
+    #[doc = pydoc!("PointToPoint", sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "PointToPoint.sample", t, |t| self.inner.try_sample(t))
     }
 }
 
-#[doc = pydoc!(JointTrajectory)]
-#[pyclass(module = "fivebar._native", name = "JointTrajectory", frozen)]
-pub(crate) struct PyJointTrajectory {
+crate::pyclass! {
+PyJointTrajectory as "JointTrajectory" (frozen) {
     pub(crate) inner: JointTrajectory<f64, Path>,
     pub(crate) margin: f64,
     pub(crate) step: f64,
 }
-
-crate::pymethods_with_getters! {
-PyJointTrajectory as JointTrajectory {
+getters {
     duration -> f64 = |s| s.inner.duration();
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
     assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
@@ -216,7 +203,7 @@ PyJointTrajectory as JointTrajectory {
         })
     }
 
-    #[doc = pydoc!(JointTrajectory.sample)]
+    #[doc = pydoc!("JointTrajectory", sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
         sample_at(
@@ -231,7 +218,7 @@ PyJointTrajectory as JointTrajectory {
         )
     }
 
-    #[doc = pydoc!(JointTrajectory.task)]
+    #[doc = pydoc!("JointTrajectory", task)]
     fn task<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         sample_task(py, "JointTrajectory.task", t, |t| self.inner.try_task(t))
     }

@@ -217,7 +217,7 @@ getters {
     #[pyo3(signature = (counts_per_rev = None))]
     fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let n = match counts_per_rev {
-            Some(n) => crate::convert::integer(n, "counts_per_rev", "an integer in [1, 2^32)")?,
+            Some(n) => crate::convert::integer(n, "Encoder", "counts_per_rev", "an integer in [1, 2^32)")?,
             None => Encoder::default().counts_per_rev,
         };
         Encoder::new(n)

@@ -537,10 +537,12 @@ pub(crate) fn fmt2(v: &Vector2<f64>) -> String {
     format!("[{}, {}]", Shown(v.x), Shown(v.y))
 }
 
-/// An integer argument (numpy's too), refusing bools and floats with a TypeError and values
-/// outside `T` with a ValueError (not the OverflowError a plain extraction gives).
+/// An integer argument of `func` (numpy's too), refusing bools and floats with a TypeError
+/// and values outside `T` with an InvalidParameterError (not the OverflowError a plain
+/// extraction gives).
 pub(crate) fn integer<T: TryFrom<i64>>(
     obj: &Bound<'_, PyAny>,
+    func: &str,
     name: &str,
     range: &str,
 ) -> PyResult<T> {
@@ -553,7 +555,7 @@ pub(crate) fn integer<T: TryFrom<i64>>(
     obj.extract::<i64>()
         .ok()
         .and_then(|v| T::try_from(v).ok())
-        .ok_or_else(|| crate::errors::out_of_range(obj, name, range))
+        .ok_or_else(|| crate::errors::out_of_range(obj, func, name, range))
 }
 
 /// An assembly mode given as -1 or +1 (None: the usual -1), with its value for messages.

@@ -185,11 +185,13 @@ fn setting_error(
     core_error_msg(py, e, msg, None)
 }
 
-/// An integer argument outside its range, raised like the core's invalid parameters (an
-/// InvalidParameterError with `name`, `expected` and `value`).
-pub(crate) fn out_of_range(obj: &Bound<'_, PyAny>, name: &str, range: &str) -> PyErr {
+/// An integer argument of `func` outside its range, raised like the core's invalid
+/// parameters (the message's form, an InvalidParameterError with `name`, `expected` and
+/// `value`, the int itself).
+pub(crate) fn out_of_range(obj: &Bound<'_, PyAny>, func: &str, name: &str, range: &str) -> PyErr {
     let py = obj.py();
-    let err = InvalidParameterError::new_err(format!("{name} must be {range}, got {obj}"));
+    let msg = format!("{func}: parameter {name} = {obj} is invalid: expected {range}");
+    let err = InvalidParameterError::new_err(msg);
     set(&err, py, "index", None::<usize>);
     set(&err, py, "name", name.to_string());
     set(&err, py, "expected", range.to_string());

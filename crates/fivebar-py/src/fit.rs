@@ -247,7 +247,7 @@ pub(crate) fn plan_calibration_poses(
     fit: Option<Vec<String>>,
 ) -> PyResult<PyPosePlan> {
     let f = "plan_calibration_poses";
-    let n: usize = integer(n, "n", "a count >= 0")?;
+    let n: usize = integer(n, f, "n", "a count >= 0")?;
     let wm = parse_mode(mode)?;
     let (asm, _) = parse_assembly(assembly)?;
     let set = fit_set(py, fit, f)?;
@@ -404,7 +404,7 @@ pub(crate) fn excitation(
     let wm = parse_mode(mode)?;
     let (asm, _) = parse_assembly(assembly)?;
     let seed: u64 = match seed {
-        Some(s) => integer(s, "seed", "an integer >= 0")?,
+        Some(s) => integer(s, "excitation", "seed", "an integer >= 0")?,
         None => 0,
     };
     let rig = model.inner;

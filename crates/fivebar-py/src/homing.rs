@@ -89,7 +89,7 @@ getters {
             }
         }
         if let Some(n) = stall_ticks {
-            config.stall_ticks = integer(n, "stall_ticks", "a count >= 0")?;
+            config.stall_ticks = integer(n, "Homing", "stall_ticks", "a count >= 0")?;
         }
         let inner = Homing::new(config).map_err(|e| simple(py, e, "Homing"))?;
         Ok(Self { inner, config })

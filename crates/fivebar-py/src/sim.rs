@@ -206,7 +206,7 @@ getters {
         if mode.is_some() {
             s.mode = parse_mode(mode)?;
         }
-        let count = |v, name| integer::<u32>(v, name, "an integer in [0, 2^32)");
+        let count = |v, name| integer::<u32>(v, f, name, "an integer in [0, 2^32)");
         // The plain numbers, each left at the paper's value when not given.
         macro_rules! set {
             ($($field:ident),+) => { $(if let Some(v) = $field { s.$field = v; })+ };
@@ -251,7 +251,7 @@ getters {
         scored_turns: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let turns: u32 = match scored_turns {
-            Some(n) => integer(n, "scored_turns", "an integer in [1, 2^32)")?,
+            Some(n) => integer(n, "Scenario.circle", "scored_turns", "an integer in [1, 2^32)")?,
             None => Scenario::PAPER_SCORED_TURNS,
         };
         Ok(Self {

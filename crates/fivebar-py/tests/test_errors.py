@@ -396,3 +396,17 @@ def test_a_huge_value_is_shown_in_exponent_form():
     assert e.value.value == 1e200
     with pytest.raises(fivebar.FiveBarError, match=r"theta_a = \[1e300, 0\]"):
         fivebar.FiveBar.default().jacobian([1e300, 0.0])
+
+
+@pytest.mark.parametrize("call, text", [
+    (lambda: fivebar.Encoder(2**32), "Encoder: parameter counts_per_rev = 4294967296 is invalid"),
+    (lambda: fivebar.Encoder(0), "Encoder: parameter counts_per_rev = 0 is invalid"),
+    (lambda: fivebar.Scenario(substeps=-1), "Scenario: parameter substeps = -1 is invalid"),
+    (lambda: fivebar.Scenario.circle(scored_turns=2**40),
+     "Scenario.circle: parameter scored_turns = 1099511627776 is invalid"),
+])
+def test_an_integer_out_of_range_reads_as_any_invalid_parameter(call, text):
+    # Whether the binding or the core refuses it, the message has the same form.
+    with pytest.raises(fivebar.InvalidParameterError) as e:
+        call()
+    assert str(e.value).startswith(text), str(e.value)

@@ -63,7 +63,7 @@ pub(crate) fn one_pair(
     Ok(v.pair(0))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyControlOutput as "ControlOutput" (frozen) { pub(crate) inner: ControlOutput<f64> }
 getters {
     saturated -> (bool, bool) = |s| (s.inner.saturated[0], s.inner.saturated[1]);
@@ -117,7 +117,7 @@ pub(crate) fn step<C: Controller<f64>>(
         .map_err(|e| simple(py, e, func))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyPd as "Pd" () { pub(crate) inner: Pd<f64> }
 getters {
     kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
@@ -148,7 +148,7 @@ getters {
     }
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyComputedTorque as "ComputedTorque" () { pub(crate) inner: ComputedTorque<f64> }
 getters {
     kp -> (f64, f64) = |s| tuple2(&s.inner.kp);
@@ -206,7 +206,7 @@ getters {
     }
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyEncoder as "Encoder" (frozen) { pub(crate) inner: Encoder }
 getters {
     counts_per_rev -> u32 = |s| s.inner.counts_per_rev;
@@ -266,7 +266,7 @@ getters {
     }
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyTrackingObserver as "TrackingObserver" () { inner: TrackingObserver<f64> }
 getters {
     acceleration -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.acceleration());
@@ -334,7 +334,7 @@ fn base_array<'py>(
         .into_any()
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyAdaptiveComputedTorque as "AdaptiveComputedTorque" () {
     pub(crate) inner: AdaptiveComputedTorque<f64>
 }

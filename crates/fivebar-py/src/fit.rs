@@ -23,7 +23,7 @@ use crate::errors::{calibration_error, core_error_msg, excitation_error, identif
 use crate::rig::PyFiveBar;
 use crate::traj::{Three, sample_at, sample_task};
 
-crate::pyclass! {
+crate::python_class! {
 PyIdentification as "Identification" (frozen) { inner: Identification }
 getters {
     base_names -> Vec<&'static str> = |s| s.inner.base_names.clone();
@@ -149,7 +149,7 @@ fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<Fit
     }
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyCalibration as "Calibration" (frozen) { inner: Calibration }
 getters {
     residual_rms -> f64 = |s| s.inner.rms;
@@ -206,7 +206,7 @@ pub(crate) fn py_calibrate(
         .map_err(|e| calibration_error(py, e, f))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyPosePlan as "PosePlan" (frozen) { inner: PosePlan }
 getters {
     fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
@@ -257,7 +257,7 @@ pub(crate) fn plan_calibration_poses(
         .map_err(|e| calibration_error(py, e, f))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyExcitation as "Excitation" (frozen) { inner: FourierTrajectory<f64> }
 getters {
     duration -> f64 = |s| s.inner.duration();

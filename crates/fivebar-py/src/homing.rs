@@ -8,7 +8,7 @@ use crate::control::{one_pair, tuple2};
 use crate::convert::{array2, integer, numbers};
 use crate::errors::{invalid, simple};
 
-crate::pyclass! {
+crate::python_class! {
 PyHomingOutput as "HomingOutput" (frozen) { inner: HomingOutput<f64> }
 getters {
     phase -> &'static str = |s| s.inner.phase.name();
@@ -37,7 +37,7 @@ fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
         .ok_or_else(|| invalid(py, "Homing", "direction", "a pair of -1/+1", x))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyHoming as "Homing" () { inner: Homing<f64>, config: HomingConfig<f64> }
 getters {
     phase -> &'static str = |s| s.inner.phase().name();

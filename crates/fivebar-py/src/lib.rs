@@ -10,7 +10,7 @@ include!(concat!(env!("OUT_DIR"), "/pydoc.rs"));
 /// declares the struct, with the docstring `pydoc!("Class")`; then `getters { ... }` and the
 /// class's other methods, as [`pymethods_with_getters!`] takes them.
 #[macro_export]
-macro_rules! pyclass {
+macro_rules! python_class {
     ($(#[$meta:meta])* $ty:ident as $class:tt ($($opt:ident),*) { $($field:tt)* }
         getters { $($getters:tt)* } $($rest:tt)*) => {
         #[doc = pydoc!($class)]

@@ -137,7 +137,7 @@ pub(crate) fn _fivebar_from_kwargs<'py>(
         .call(PyTuple::empty(py), Some(kwargs))
 }
 
-/// The rig's class, declared as `pyclass!` declares one: its getters, then one method per
+/// The rig's class, declared as `python_class!` declares one: its getters, then one method per
 /// row of functions of the configuration at `theta_a` (and more pairs, named) through
 /// [`PyFiveBar::at_q`], and of the point `p` in a working mode through [`PyFiveBar::at_p`],
 /// with outputs of the shapes given (a tuple of them for more than one) and, after `as`, a
@@ -158,7 +158,7 @@ macro_rules! rig_methods {
         )* }
         $($rest:tt)*
     ) => {
-        crate::pyclass! {
+        crate::python_class! {
             $(#[$meta])* $ty as $class ($($opt),*) { $($field)* }
             getters { $($getters)* }
             $($settings)*

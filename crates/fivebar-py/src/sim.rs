@@ -21,7 +21,7 @@ use crate::errors::sim_error;
 use crate::rig::PyFiveBar;
 use crate::traj::{path_from_py, path_to_py};
 
-crate::pyclass! {
+crate::python_class! {
 #[derive(Clone, Copy)]
 PyPdGains as "PdGains" (frozen) { gains: PdGains }
 getters {
@@ -41,7 +41,7 @@ getters {
     }
 }
 
-crate::pyclass! {
+crate::python_class! {
 #[derive(Clone, Copy)]
 PyCtGains as "ComputedTorqueGains" (frozen) {
     gains: CtGains,
@@ -127,7 +127,7 @@ fn controller_py<'py>(py: Python<'py>, c: ControllerSpec) -> PyResult<Bound<'py,
     })
 }
 
-crate::pyclass! {
+crate::python_class! {
 #[derive(Clone, Copy)]
 PyScenario as "Scenario" (frozen) { pub(crate) inner: Scenario }
 getters {

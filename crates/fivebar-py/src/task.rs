@@ -53,7 +53,7 @@ fn rows(m: &Matrix2<f64>) -> Rows2 {
     ((m.m11, m.m12), (m.m21, m.m22))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyImpedance as "Impedance" () { inner: Impedance<f64> }
 getters {
     limit -> (f64, f64) = |s| tuple2(s.inner.limit());

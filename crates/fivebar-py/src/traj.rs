@@ -78,7 +78,7 @@ where
     })
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyCircle as "Circle" (frozen) { pub(crate) inner: Circle<f64> }
 getters {
     center -> (f64, f64) = |s| tuple2(&s.inner.center);
@@ -138,7 +138,7 @@ pub(crate) fn point_to_point(
     PointToPoint::new(start?, end?, duration).map_err(|e| simple(py, e, func))
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyPointToPoint as "PointToPoint" (frozen) { pub(crate) inner: PointToPoint<f64> }
 getters {
     start -> (f64, f64) = |s| tuple2(&s.inner.start);
@@ -162,7 +162,7 @@ getters {
     }
 }
 
-crate::pyclass! {
+crate::python_class! {
 PyJointTrajectory as "JointTrajectory" (frozen) {
     pub(crate) inner: JointTrajectory<f64, Path>,
     pub(crate) margin: f64,

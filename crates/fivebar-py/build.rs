@@ -106,8 +106,16 @@ fn clean(text: &str) -> String {
 }
 
 fn main() {
-    println!("cargo:rerun-if-changed={STUB}");
-    let stub = std::fs::read_to_string(STUB).expect("the type stub");
+    // Beside the manifest in the repository; at the top of a source distribution, where
+    // maturin puts the Python sources next to pyproject.toml.
+    let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let path = Path::new(&manifest)
+        .ancestors()
+        .map(|dir| dir.join(STUB))
+        .find(|p| p.exists())
+        .expect("the type stub python/fivebar/_native.pyi");
+    println!("cargo:rerun-if-changed={}", path.display());
+    let stub = std::fs::read_to_string(&path).expect("the type stub is readable");
     let mut arms = String::new();
     for (key, doc) in docstrings(&stub) {
         let mut patterns = vec![match key.split_once('.') {

@@ -3,7 +3,9 @@
 
 use nalgebra::{RealField, Vector2};
 
-use crate::util::{c, check_steps, finite_result, finite2, fraction, positive, to_f64};
+use crate::util::{
+    c, check_steps, finite_result, finite_time, finite2, fraction, positive, to_f64,
+};
 use crate::{
     Assembly, Configuration, Error, FiveBar, JointPath, JointPoint, PathCause, TaskPoint,
     WorkingMode,
@@ -314,9 +316,7 @@ impl<T: RealField + Copy> JointPath<T> for FourierTrajectory<T> {
     }
 
     fn sample(&self, t: T) -> Result<JointPoint<T>, Error> {
-        if !t.is_finite() {
-            return Err(Error::NonFinite { what: "t" });
-        }
+        let t = finite_time(t)?;
         // Between the checked samples huge coefficients can overflow (ω² a in f32).
         let j = self.series.eval(t);
         Ok(JointPoint {

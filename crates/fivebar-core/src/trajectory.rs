@@ -3,8 +3,8 @@
 use nalgebra::{RealField, Vector2};
 
 use crate::util::{
-    c, check_param, check_steps, finite_param, finite_result, finite_value, finite2, fraction,
-    nonnegative, perp, positive, to_f64, unit,
+    c, check_param, check_steps, finite_param, finite_result, finite_time, finite_value, finite2,
+    fraction, nonnegative, perp, positive, to_f64, unit,
 };
 use crate::{Assembly, Error, FiveBar, PathCause, WorkingMode};
 
@@ -54,15 +54,6 @@ pub trait JointPath<T> {
     fn mode(&self) -> WorkingMode;
     /// The assembly mode the path keeps.
     fn assembly(&self) -> Assembly;
-}
-
-/// `Ok(t)` for a finite time `t`, else [`Error::NonFinite`].
-fn finite_time<T: RealField + Copy>(t: T) -> Result<T, Error> {
-    if t.is_finite() {
-        Ok(t)
-    } else {
-        Err(Error::NonFinite { what: "t" })
-    }
 }
 
 /// A trajectory of P over `[0, duration]`. Implement it to add your own paths.
@@ -411,9 +402,7 @@ impl<T: RealField + Copy, Tr: TaskTrajectory<T>> JointTrajectory<T, Tr> {
     /// Errors only for a `t` the check did not cover between its samples and that happens to
     /// fail (choose a `step` well below the path's features).
     pub fn sample(&self, t: T) -> Result<JointPoint<T>, Error> {
-        if !t.is_finite() {
-            return Err(Error::NonFinite { what: "t" });
-        }
+        let t = finite_time(t)?;
         self.rig
             .joint_point(&self.path.sample(t), self.mode)
             .map(|(j, _)| j)

@@ -230,6 +230,16 @@ pub(crate) fn finite2<T: RealField + Copy>(
     }
 }
 
+/// `Ok(t)` for a finite time `t`, else [`Error::NonFinite`] for `"t"`.
+#[inline(always)]
+pub(crate) fn finite_time<T: RealField + Copy>(t: T) -> Result<T, Error> {
+    if t.is_finite() {
+        Ok(t)
+    } else {
+        Err(Error::NonFinite { what: "t" })
+    }
+}
+
 /// The sign of `x` as -1, 0 or +1 (0 at 0, unlike `signum`).
 #[inline(always)]
 pub(crate) fn sign0<T: RealField + Copy>(x: T) -> T {

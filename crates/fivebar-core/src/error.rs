@@ -4,6 +4,8 @@ use core::fmt;
 
 /// Which singularity a configuration is too close to (docs/conventions.md, "Singularities").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(into = "&'static str"))]
 pub enum SingularityKind {
     /// Type I (serial) in the right chain: link 2 stretched or folded on link 1, `sin θ2 = 0`.
     TypeIRight,
@@ -28,6 +30,13 @@ impl SingularityKind {
     }
 }
 
+impl From<SingularityKind> for &'static str {
+    /// The kind's [`SingularityKind::name`].
+    fn from(kind: SingularityKind) -> Self {
+        kind.name()
+    }
+}
+
 impl fmt::Display for SingularityKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -40,6 +49,9 @@ impl fmt::Display for SingularityKind {
 
 /// Why a trajectory was refused before it started (see [`crate::JointTrajectory::new`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+// Tagged by `cause`, its `name`, as `Error::PathRefused` shows it.
+#[cfg_attr(feature = "serde", serde(tag = "cause", rename_all = "snake_case"))]
 #[non_exhaustive]
 pub enum PathCause {
     /// The point lies outside the workspace of the working mode.
@@ -89,6 +101,7 @@ impl PathCause {
 
 /// Everything that can go wrong in `fivebar-core`. Numerical failure is a value, never a panic.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[non_exhaustive]
 pub enum Error {
     /// An input (angle, velocity, point, torque, time) was NaN or infinite.
@@ -231,3 +244,38 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+#[cfg(all(test, feature = "serde"))]
+mod serde_tests {
+    use super::*;
+
+    /// The serde form tags a cause by the name `PathCause::name` gives (two spellings that
+    /// must agree: the derive's `rename_all` and the match), and writes a kind as its name.
+    #[test]
+    fn the_serde_form_names_causes_and_kinds_as_name_does() {
+        let kind = SingularityKind::TypeII;
+        let causes = [
+            PathCause::Unreachable,
+            PathCause::Singular {
+                kind,
+                measure: 0.01,
+                margin: 0.05,
+            },
+            PathCause::AssemblyChange,
+            PathCause::NonFinite,
+            PathCause::ModeChange,
+            PathCause::TorqueLimit {
+                motor: 1,
+                torque: 2.0,
+                allowed: 1.0,
+            },
+        ];
+        for cause in causes {
+            let form = serde_json::to_value(cause).expect("a cause serializes");
+            assert_eq!(form["cause"], cause.name(), "{form}");
+        }
+        for kind in SingularityKind::ALL {
+            assert_eq!(serde_json::to_value(kind).expect("serializes"), kind.name());
+        }
+    }
+}

@@ -24,6 +24,11 @@ pub const MAX_HARMONICS: usize = 5;
 /// `θ0` at rest with zero acceleration. Between the fades the motion is periodic with period
 /// `2π/ω_f`. Unused harmonics have zero coefficients.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound = "T: nalgebra::Scalar + serde::Serialize + serde::de::DeserializeOwned")
+)]
 pub struct FourierSeries<T> {
     /// Base frequency ω_f, rad/s (> 0). Typical: 2π/5 (a 5 s period).
     pub base_frequency: T,
@@ -128,6 +133,11 @@ impl<T: RealField + Copy> FourierSeries<T> {
 
 /// What [`FourierTrajectory::new`] checks the motion against.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound = "T: nalgebra::Scalar + serde::Serialize + serde::de::DeserializeOwned")
+)]
 pub struct ExcitationCheck<T> {
     /// Every singularity measure must stay at or above this (dimensionless; the rig's own
     /// margin is the floor). Default [`ExcitationCheck::DEFAULT_MARGIN`].

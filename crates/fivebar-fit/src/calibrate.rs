@@ -47,6 +47,8 @@ const NQ: usize = 10;
 
 /// One quantity of the calibration model, in the order of the model's parameter vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(into = "&'static str"))]
 pub enum Quantity {
     /// Length of link 1 (A to B), m.
     L1,
@@ -68,6 +70,13 @@ pub enum Quantity {
     FrameY,
     /// Rotation of the outside frame relative to the robot frame, rad.
     FramePhi,
+}
+
+impl From<Quantity> for &'static str {
+    /// The quantity's [`Quantity::name`].
+    fn from(q: Quantity) -> Self {
+        q.name()
+    }
 }
 
 impl Quantity {
@@ -336,6 +345,7 @@ impl PosePlan {
 
 /// Everything that can go wrong in a calibration or a pose plan.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[non_exhaustive]
 pub enum CalibrationError {
     /// Fewer rows than the fit needs: 2N residuals must exceed the fitted quantities.
@@ -381,6 +391,8 @@ pub enum CalibrationError {
     /// deficient (one pose repeated, too few distinct poses, coaxial motors with the frame
     /// and offsets both free). `quantity` carries the largest share of the free direction.
     Unidentifiable {
+        // `name`, as the other variants name a quantity.
+        #[cfg_attr(feature = "serde", serde(rename = "name"))]
         /// The quantity the data cannot pin down.
         quantity: Quantity,
         /// Reciprocal condition number of the scaled Jacobian.

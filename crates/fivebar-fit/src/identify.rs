@@ -118,6 +118,7 @@ pub struct Identification {
 
 /// Why an identification could not be done.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[non_exhaustive]
 pub enum IdentifyError {
     /// Fewer samples than the estimate needs.

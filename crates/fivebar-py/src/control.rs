@@ -2,10 +2,10 @@
 
 use fivebar_core::nalgebra::Vector2;
 use fivebar_core::{
-    AdaptiveComputedTorque, ComputedTorque, ControlOutput, Controller, Encoder, JointPoint,
-    JointState, Pd, TrackingObserver,
+    AdaptiveComputedTorque, BaseVector, ComputedTorque, ControlOutput, Controller, Encoder,
+    JointPoint, JointState, Pd, TrackingObserver,
 };
-use numpy::IntoPyArray;
+use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -72,23 +72,10 @@ getters {
     demanded -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.demanded);
 }
 
-    fn __repr__(&self) -> String {
-        let o = &self.inner;
-        format!(
-            "ControlOutput(torque=[{}, {}], demanded=[{}, {}], saturated=({}, {}), degraded={})",
-            o.torque.x,
-            o.torque.y,
-            o.demanded.x,
-            o.demanded.y,
-            py_bool(o.saturated[0]),
-            py_bool(o.saturated[1]),
-            py_bool(o.degraded)
-        )
-    }
-}
-
-fn py_bool(b: bool) -> &'static str {
-    if b { "True" } else { "False" }
+    repr |s, py| [
+        torque = tuple2(&s.inner.torque), demanded = tuple2(&s.inner.demanded), saturated,
+        degraded,
+    ];
 }
 
 /// Runs one step of any controller.
@@ -308,30 +295,16 @@ getters {
     }
 }
 
+/// The first `k` entries of a base-parameter vector (the set's own).
+fn first(v: &BaseVector<f64>, k: usize) -> &[f64] {
+    v.as_slice().get(..k).unwrap_or_default()
+}
+
 impl PyAdaptiveComputedTorque {
     /// The current estimate of the K base parameters.
     fn estimate(&self) -> Vec<f64> {
-        let k = self.inner.set.k();
-        self.inner
-            .base_parameters()
-            .iter()
-            .take(k)
-            .copied()
-            .collect()
+        first(&self.inner.base_parameters(), self.inner.set.k()).to_vec()
     }
-}
-
-fn base_array<'py>(
-    py: Python<'py>,
-    v: &fivebar_core::BaseVector<f64>,
-    k: usize,
-) -> Bound<'py, PyAny> {
-    v.iter()
-        .take(k)
-        .copied()
-        .collect::<Vec<f64>>()
-        .into_pyarray(py)
-        .into_any()
 }
 
 crate::python_class! {
@@ -347,9 +320,9 @@ getters {
     assembly -> i8 = |s| s.inner.ct.assembly.sign().as_i8();
     dt -> f64 = |s| s.inner.dt;
     base_parameters -> Bound<'py, PyAny> =
-        |s, py| base_array(py, &s.inner.base_parameters(), s.inner.set.k());
+        |s, py| PyArray1::from_slice(py, first(&s.inner.base_parameters(), s.inner.set.k())).into_any();
     prior_parameters -> Bound<'py, PyAny> =
-        |s, py| base_array(py, &s.inner.prior_parameters(), s.inner.set.k());
+        |s, py| PyArray1::from_slice(py, first(&s.inner.prior_parameters(), s.inner.set.k())).into_any();
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.ct.model };
 }
     // The pickle carries the estimate too, which `__setstate__` restores: a learnt law

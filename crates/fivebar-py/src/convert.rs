@@ -670,6 +670,17 @@ pub(crate) fn array2<'py>(py: Python<'py>, v: &Vector2<f64>) -> Bound<'py, PyAny
     PyArray1::from_slice(py, &[v.x, v.y]).into_any()
 }
 
+/// An (N, 2) array from rows.
+pub(crate) fn table<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
+    let flat = PyArray1::from_slice(py, rows.as_flattened());
+    Ok(flat.reshape([rows.len(), 2])?.into_any())
+}
+
+/// The rows of a matrix.
+pub(crate) fn matrix_rows(m: &Matrix2<f64>) -> [[f64; 2]; 2] {
+    [[m.m11, m.m12], [m.m21, m.m22]]
+}
+
 /// A pair as a Python tuple.
 pub(crate) fn tuple2(v: &Vector2<f64>) -> (f64, f64) {
     (v.x, v.y)

@@ -1,11 +1,12 @@
 //! The exception classes and the one place where core errors become Python exceptions.
 
-use fivebar_core::{Error, PathCause};
+use fivebar_core::Error;
 use fivebar_sim::SimError;
 use fivebar_sim::fivebar_fit::{CalibrationError as CalError, ExcitationError, IdentifyError};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// The exception classes (name, base), declared with their docstrings (`pydoc!`) and
 /// registered on the module from this one list.
@@ -57,6 +58,34 @@ fn set(err: &PyErr, py: Python<'_>, name: &str, value: impl for<'py> IntoPyObjec
     let _ = err.value(py).setattr(name, value);
 }
 
+/// Sets the fields of an error's variant as attributes of its exception, read from the
+/// error's serde form, `{variant: {field: value}}` (a unit variant has none): a field that
+/// is itself a variant with fields (a path's cause) adds those, and a `row` is the `index`.
+fn set_fields(err: &PyErr, py: Python<'_>, e: &impl serde::Serialize) {
+    fn set_all(err: &PyErr, py: Python<'_>, fields: &Bound<'_, PyAny>) {
+        let Ok(fields) = fields.cast::<PyDict>() else {
+            return;
+        };
+        for (k, v) in fields {
+            if v.is_instance_of::<PyDict>() {
+                set_all(err, py, &v);
+            } else if let Ok(k) = k.extract::<&str>() {
+                let _ = err
+                    .value(py)
+                    .setattr(if k == "row" { "index" } else { k }, v);
+            }
+        }
+    }
+    if let Ok(form) = pythonize::pythonize(py, e)
+        && let Ok(variant) = form.cast::<PyDict>()
+    {
+        variant
+            .values()
+            .iter()
+            .for_each(|fields| set_all(err, py, &fields));
+    }
+}
+
 /// The one conversion from a core error to a Python exception, with the site in the message
 /// and as attributes (`index`, and the variant's fields).
 pub(crate) fn core_error(py: Python<'_>, e: Error, site: &Site<'_>) -> PyErr {
@@ -85,52 +114,15 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
         _ => FiveBarError::new_err(msg),
     };
     set(&err, py, "index", index);
-    match e {
-        Error::NonFinite { what } => set(&err, py, "what", what),
-        Error::Infeasible { name, value } => {
-            attrs!(err, py; name, value);
+    if let Error::PathRefused { .. } = e {
+        // A cause that is no singularity has none of these.
+        for k in ["kind", "measure", "margin"] {
+            set(&err, py, k, None::<f64>);
         }
-        Error::HomingTimeout { motor, elapsed } => {
-            set(&err, py, "motor", if motor == 0 { "A" } else { "C" });
-            set(&err, py, "elapsed", elapsed);
-        }
-        Error::InvalidParameter {
-            name,
-            expected,
-            value,
-        } => {
-            attrs!(err, py; name, expected, value);
-        }
-        Error::Singular {
-            kind,
-            measure,
-            margin,
-        } => {
-            set(&err, py, "kind", kind.name());
-            attrs!(err, py; measure, margin);
-        }
-        Error::PathRefused { time, cause } => {
-            set(&err, py, "time", time);
-            let (kind, measure, margin) = match cause {
-                PathCause::Singular {
-                    kind,
-                    measure,
-                    margin,
-                } => (Some(kind.name()), Some(measure), Some(margin)),
-                PathCause::TorqueLimit {
-                    motor,
-                    torque,
-                    allowed,
-                } => {
-                    attrs!(err, py; motor, torque, allowed);
-                    (None, None, None)
-                }
-                _ => (None, None, None),
-            };
-            set(&err, py, "cause", cause.name());
-            attrs!(err, py; kind, measure, margin);
-        }
-        _ => {}
+    }
+    set_fields(&err, py, &e);
+    if let Error::HomingTimeout { motor, .. } = e {
+        set(&err, py, "motor", if motor == 0 { "A" } else { "C" });
     }
     err
 }
@@ -236,46 +228,9 @@ pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> Py
         return core_error_msg(py, source, msg, Some(row));
     }
     let err = IdentificationError::new_err(msg);
-    let cause = e.cause();
-    let index = match e {
-        IdentifyError::TooFewSamples { got, need } => {
-            attrs!(err, py; got, need);
-            None
-        }
-        IdentifyError::LengthMismatch {
-            what,
-            len,
-            expected,
-        } => {
-            attrs!(err, py; what, len, expected);
-            None
-        }
-        IdentifyError::NonUniformTime {
-            index,
-            step,
-            expected,
-        } => {
-            attrs!(err, py; step, expected);
-            Some(index)
-        }
-        IdentifyError::NonFinite { what, row } => {
-            set(&err, py, "what", what);
-            Some(row)
-        }
-        IdentifyError::InvalidOption { name, .. } => {
-            set(&err, py, "name", name);
-            None
-        }
-        IdentifyError::NotExcited {
-            name,
-            relative_singular_value,
-        } => {
-            attrs!(err, py; name, relative_singular_value);
-            None
-        }
-        _ => None,
-    };
-    attrs!(err, py; cause, index);
+    set(&err, py, "index", None::<usize>);
+    set(&err, py, "cause", e.cause());
+    set_fields(&err, py, &e);
     err
 }
 
@@ -297,49 +252,9 @@ pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyEr
         _ => {}
     }
     let err = CalibrationError::new_err(msg);
-    let cause = e.cause();
-    let index = match e {
-        CalError::TooFewPoints {
-            given,
-            needed,
-            fitted,
-        } => {
-            attrs!(err, py; given, needed, fitted);
-            None
-        }
-        CalError::LengthMismatch { theta_a, p } => {
-            attrs!(err, py; theta_a, p);
-            None
-        }
-        CalError::NonFinite { what, row } => {
-            set(&err, py, "what", what);
-            Some(row)
-        }
-        CalError::NothingToFit => None,
-        CalError::UnknownQuantity { name } => {
-            set(&err, py, "name", name);
-            None
-        }
-        CalError::Unidentifiable { quantity, rcond } => {
-            set(&err, py, "name", quantity.name());
-            set(&err, py, "rcond", rcond);
-            None
-        }
-        CalError::NotConverged { iterations, rms } => {
-            attrs!(err, py; iterations, rms);
-            None
-        }
-        CalError::WrongMode { row } => Some(row),
-        CalError::NotEnoughPoses {
-            requested,
-            available,
-        } => {
-            attrs!(err, py; requested, available);
-            None
-        }
-        _ => None,
-    };
-    attrs!(err, py; cause, index);
+    set(&err, py, "index", None::<usize>);
+    set(&err, py, "cause", e.cause());
+    set_fields(&err, py, &e);
     err
 }
 

@@ -4,20 +4,21 @@
 
 use std::path::PathBuf;
 
-use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{ExcitationCheck, FourierSeries, FourierTrajectory, JointPath, MAX_HARMONICS};
+use fivebar_core::{FourierTrajectory, JointPath};
 use fivebar_sim::fivebar_fit::{
     Calibration, EXCITATION_DURATION, ExcitationOptions, FitSet, Identification, IdentifyOptions,
     PosePlan, Quantity, calibrate, design_excitation, identify, plan_poses,
 };
 use numpy::IntoPyArray;
-use numpy::ndarray::Array2;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use pythonize::{depythonize, pythonize};
 
 use crate::control::DEFAULT_LIMIT;
 use crate::convert::{
-    Ctx, array2, assembly as parse_assembly, column, integer, mode as parse_mode, mode_tuple, rows2,
+    Ctx, array2, assembly as parse_assembly, column, integer, mode as parse_mode, mode_tuple,
+    rows2, table, tuple2,
 };
 use crate::errors::{calibration_error, core_error_msg, excitation_error, identify_error};
 use crate::rig::PyFiveBar;
@@ -58,22 +59,10 @@ getters {
     };
 }
 
-    fn __repr__(&self) -> String {
-        let i = &self.inner;
-        let params: Vec<String> = i
-            .base_names
-            .iter()
-            .zip(&i.base_parameters)
-            .map(|(n, v)| format!("{n}={v:.6e}"))
-            .collect();
-        format!(
-            "Identification({}, relative_residual={:.3e}, condition={:.3e}, samples_used={})",
-            params.join(", "),
-            i.relative_residual,
-            i.condition,
-            i.samples_used
-        )
-    }
+    repr |s, py| [
+        base_parameters = by_name(py, s.inner.base_names.iter().copied(), &s.inner.base_parameters)?,
+        relative_residual, condition, samples_used,
+    ];
 }
 
 #[doc = pydoc!("identify")]
@@ -120,25 +109,22 @@ pub(crate) fn identify_log(
     .map_err(|e| crate::errors::sim_error(py, e, "identify_log"))
 }
 
-/// A dict name -> value over the fitted quantities.
-fn by_name<'py>(
+/// A dict name -> value (of the fitted quantities, of the base parameters).
+fn by_name<'py, 'a>(
     py: Python<'py>,
-    names: &[Quantity],
+    names: impl IntoIterator<Item = &'a str>,
     values: &[f64],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (q, v) in names.iter().zip(values) {
-        d.set_item(q.name(), v)?;
+    for (name, v) in names.into_iter().zip(values) {
+        d.set_item(name, v)?;
     }
     Ok(d)
 }
 
-/// An (N, 2) array from rows.
-fn table<'py>(py: Python<'py>, rows: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
-    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-    let arr = Array2::from_shape_vec((rows.len(), 2), flat)
-        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-    Ok(arr.into_pyarray(py).into_any())
+/// The names of the fitted quantities.
+fn names(q: &[Quantity]) -> impl Iterator<Item = &'static str> {
+    q.iter().map(|q| q.name())
 }
 
 /// The fit set from Python names (None: the Rust default, everything).
@@ -153,7 +139,7 @@ crate::python_class! {
 PyCalibration as "Calibration" (frozen) { inner: Calibration }
 getters {
     residual_rms -> f64 = |s| s.inner.rms;
-    fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
+    fitted -> Vec<&'static str> = |s| names(&s.inner.fitted).collect();
     condition -> f64 = |s| s.inner.condition;
     iterations -> usize = |s| s.inner.iterations;
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.rig };
@@ -162,23 +148,10 @@ getters {
         let f = s.inner.frame;
         (f.x0, f.y0, f.phi)
     };
-    std -> PyResult<Bound<'py, PyDict>> = |s, py| by_name(py, &s.inner.fitted, &s.inner.std);
+    std -> PyResult<Bound<'py, PyDict>> = |s, py| by_name(py, names(&s.inner.fitted), &s.inner.std);
 }
 
-    fn __repr__(&self) -> String {
-        let c = &self.inner;
-        let f = c.frame;
-        format!(
-            "Calibration(offsets=[{}, {}], frame=({}, {}, {}), residual_rms={:.3e}, fitted={:?})",
-            c.offsets.x,
-            c.offsets.y,
-            f.x0,
-            f.y0,
-            f.phi,
-            c.rms,
-            self.fitted()
-        )
-    }
+    repr |s, py| [offsets = tuple2(&s.inner.offsets), frame, residual_rms, fitted];
 }
 
 #[doc = pydoc!("calibrate")]
@@ -209,25 +182,18 @@ pub(crate) fn py_calibrate(
 crate::python_class! {
 PyPosePlan as "PosePlan" (frozen) { inner: PosePlan }
 getters {
-    fitted -> Vec<&'static str> = |s| s.inner.fitted.iter().map(|q| q.name()).collect();
+    fitted -> Vec<&'static str> = |s| names(&s.inner.fitted).collect();
     condition -> f64 = |s| s.inner.condition;
     theta_a -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.theta_a);
     p -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.p);
     expected_std -> PyResult<Bound<'py, PyDict>> =
-        |s, py| by_name(py, &s.inner.fitted, &s.inner.expected_std);
+        |s, py| by_name(py, names(&s.inner.fitted), &s.inner.expected_std);
 }
+
+    repr |s, py| [poses = s.inner.theta_a.len(), condition, fitted];
 
     fn __len__(&self) -> usize {
         self.inner.theta_a.len()
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "PosePlan({} poses, condition={:.3e}, fitted={:?})",
-            self.inner.theta_a.len(),
-            self.inner.condition,
-            self.fitted()
-        )
     }
 }
 
@@ -266,16 +232,11 @@ getters {
     mode -> (i8, i8) = |s| mode_tuple(s.inner.mode());
     assembly -> i8 = |s| s.inner.assembly().sign().as_i8();
     offset -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.series().offset);
-    sin -> PyResult<Bound<'py, PyAny>> = |s, py| {
-        let rows: Vec<[f64; 2]> = s.inner.series().sin.iter().map(|v| [v.x, v.y]).collect();
-        table(py, &rows)
-    };
-    cos -> PyResult<Bound<'py, PyAny>> = |s, py| {
-        let rows: Vec<[f64; 2]> = s.inner.series().cos.iter().map(|v| [v.x, v.y]).collect();
-        table(py, &rows)
-    };
+    sin -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.series().sin.map(Into::into));
+    cos -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.series().cos.map(Into::into));
     rig -> PyFiveBar = |s| PyFiveBar { inner: *s.inner.rig() };
 }
+    repr |s, py| [duration, base_frequency, fade, mode, assembly];
     #[doc = pydoc!("Excitation", sample)]
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Three<'py>> {
         let traj = &self.inner;
@@ -294,94 +255,31 @@ getters {
         self.inner == other.inner
     }
 
-    // The series, the modes and the check; unpickling checks the path again.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (PyFiveBar, ExcitationParts))> {
-        let s = self.inner.series();
-        let c = self.inner.check();
-        let pair = |v: &Vector2<f64>| (v.x, v.y);
-        let parts = (
-            (
-                s.base_frequency,
-                pair(&s.offset),
-                s.sin.iter().map(pair).collect(),
-                s.cos.iter().map(pair).collect(),
-                s.duration,
-                s.fade,
-            ),
-            mode_tuple(self.inner.mode()),
-            self.inner.assembly().sign().as_i8(),
-            (c.margin, pair(&c.torque_limit), c.torque_share, c.step),
-        );
-        let rebuild = py
-            .import("fivebar._native")?
-            .getattr("_excitation_from_parts")?;
-        Ok((rebuild, (self.rig(), parts)))
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "Excitation(duration={}, base_frequency={}, fade={}, mode={:?}, assembly={})",
-            self.duration(),
-            self.base_frequency(),
-            self.fade(),
-            self.mode(),
-            self.assembly()
-        )
+    // The series, the check and the modes; unpickling checks the path again.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let t = &self.inner;
+        let parts = (pythonize(py, t.series()), pythonize(py, &t.check()));
+        let parts = (parts.0?, parts.1?, mode_tuple(t.mode()), t.assembly().sign().as_i8());
+        let rebuild = py.import("fivebar._native")?.getattr("_excitation_from_parts")?;
+        Ok((rebuild, (self.rig(), parts).into_pyobject(py)?.into_any()))
     }
 }
 
-/// What pickles an [`PyExcitation`]: the series (base frequency, offset, sine and cosine
-/// coefficients, duration, fade), the working and assembly modes and the check (margin,
-/// torque limit, torque share, step).
-type ExcitationParts = (
-    (f64, (f64, f64), Vec<(f64, f64)>, Vec<(f64, f64)>, f64, f64),
-    (i8, i8),
-    i8,
-    (f64, (f64, f64), f64, f64),
-);
+type Any<'py> = Bound<'py, PyAny>;
 
 #[doc = pydoc!("_excitation_from_parts")]
 #[pyfunction]
-pub(crate) fn _excitation_from_parts(
-    py: Python<'_>,
-    rig: PyRef<'_, PyFiveBar>,
-    parts: ExcitationParts,
+pub(crate) fn _excitation_from_parts<'py>(
+    py: Python<'py>,
+    rig: PyRef<'py, PyFiveBar>,
+    parts: (Any<'py>, Any<'py>, Any<'py>, Any<'py>),
 ) -> PyResult<PyExcitation> {
-    let ((base_frequency, offset, sin, cos, duration, fade), m, asm, check) = parts;
-    let coefficients =
-        |v: Vec<(f64, f64)>, name: &str| -> PyResult<[Vector2<f64>; MAX_HARMONICS]> {
-            let mut out = [Vector2::zeros(); MAX_HARMONICS];
-            if v.len() != MAX_HARMONICS {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "{name} must have {MAX_HARMONICS} rows, got {}",
-                    v.len()
-                )));
-            }
-            for (o, (a, b)) in out.iter_mut().zip(v) {
-                *o = Vector2::new(a, b);
-            }
-            Ok(out)
-        };
-    let series = FourierSeries {
-        base_frequency,
-        offset: Vector2::new(offset.0, offset.1),
-        sin: coefficients(sin, "sin")?,
-        cos: coefficients(cos, "cos")?,
-        duration,
-        fade,
-    };
-    let (margin, limit, torque_share, step) = check;
-    let check = ExcitationCheck {
-        margin,
-        torque_limit: Vector2::new(limit.0, limit.1),
-        torque_share,
-        step,
-    };
-    let mode = parse_mode(Some(&pyo3::types::PyTuple::new(py, [m.0, m.1])?.into_any()))?;
-    let (assembly, _) = parse_assembly(Some(&asm.into_pyobject(py)?.into_any()))?;
+    let (series, check, mode, assembly) = parts;
+    let bad = |e: pythonize::PythonizeError| PyValueError::new_err(format!("Excitation: {e}"));
+    let series = depythonize(&series).map_err(bad)?;
+    let check = depythonize(&check).map_err(bad)?;
+    let mode = parse_mode(Some(&mode))?;
+    let (assembly, _) = parse_assembly(Some(&assembly))?;
     let rig = rig.inner;
     py.detach(|| FourierTrajectory::new(rig, series, mode, assembly, check))
         .map(|inner| PyExcitation { inner })

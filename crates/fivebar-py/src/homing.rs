@@ -16,19 +16,9 @@ getters {
     offsets -> Option<Bound<'py, PyAny>> = |s, py| s.inner.offsets.map(|o| array2(py, &o));
 }
 
-    fn __repr__(&self) -> String {
-        let t = &self.inner.torque;
-        let o = match self.inner.offsets {
-            Some(o) => format!("[{}, {}]", o.x, o.y),
-            None => "None".into(),
-        };
-        format!(
-            "HomingOutput(torque=[{}, {}], phase={:?}, offsets={o})",
-            t.x,
-            t.y,
-            self.phase()
-        )
-    }
+    repr |s, py| [
+        torque = tuple2(&s.inner.torque), phase, offsets = s.inner.offsets.as_ref().map(tuple2),
+    ];
 }
 
 fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {

@@ -97,11 +97,7 @@ macro_rules! pymethods_with_getters {
                 &self,
                 $py: Python<'py>,
             ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
-                use pyo3::IntoPyObjectExt;
-                let $s = self;
-                pyo3::types::PyTuple::new($py, [
-                    $(($crate::setting!($s, $k $(($a))? $(= $v)?)).into_bound_py_any($py)?),+
-                ])
+                $crate::settings_tuple!(self, $s, $py; $($k $(($a))? $(= $v)?),+)
             }
         }
         $crate::pymethods_with_getters! {
@@ -127,6 +123,19 @@ macro_rules! pymethods_with_getters {
                 let args = slf.borrow().settings(slf.py())?;
                 let keys = [$(stringify!($k)),+];
                 $crate::convert::repr_call($class, &keys, &args)
+            }
+        }
+    };
+    // `repr |s, py| [k = expr, ...];` (items as in `args`): the repr `Class(k=..., ...)` of
+    // a result, which no constructor call rebuilds.
+    ($ty:ident as $class:tt { $($getters:tt)* }
+        repr |$s:ident, $py:ident| [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?];
+        $($rest:tt)*) => {
+        $crate::pymethods_with_getters! {
+        $ty as $class { $($getters)* } $($rest)*
+            fn __repr__(&self, $py: Python<'_>) -> PyResult<String> {
+                let values = $crate::settings_tuple!(self, $s, $py; $($k $(($a))? $(= $v)?),+)?;
+                $crate::convert::repr_call($class, &[$(stringify!($k)),+], &values)
             }
         }
     };
@@ -176,6 +185,18 @@ macro_rules! pymethods_with_getters {
             $($rest)*
         }
     };
+}
+
+/// The values of a settings list (`args`, `repr`) as a Python tuple.
+#[macro_export]
+macro_rules! settings_tuple {
+    ($me:expr, $s:ident, $py:ident; $($k:ident $(($a:ident))? $(= $v:expr)?),+) => {{
+        use pyo3::IntoPyObjectExt;
+        let $s = $me;
+        pyo3::types::PyTuple::new($py, [
+            $(($crate::setting!($s, $k $(($a))? $(= $v)?)).into_bound_py_any($py)?),+
+        ])
+    }};
 }
 
 /// One constructor argument of a settings list: `k = expr` is `expr`, `k` alone the getter

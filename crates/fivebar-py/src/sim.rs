@@ -362,18 +362,7 @@ pub(crate) fn _simulate<'py>(
     }
     let r = result.map_err(|e| sim_error(py, e, "simulate"))?;
     let series = series_dict(py, r.series)?;
-    let m = r.summary;
-    let summary = PyDict::new(py);
-    summary.set_item("rms_error_mm", m.rms_error_mm)?;
-    summary.set_item("max_error_mm", m.max_error_mm)?;
-    summary.set_item("peak_torque", m.peak_torque)?;
-    summary.set_item("rms_torque", m.rms_torque)?;
-    summary.set_item("saturation_fraction", m.saturation_fraction)?;
-    summary.set_item("degraded_fraction", m.degraded_fraction)?;
-    summary.set_item("max_gap", m.max_gap)?;
-    summary.set_item("window", (m.window.start, m.window.end))?;
-    summary.set_item("scored_steps", m.scored_steps)?;
-    summary.set_item("steps", m.steps)?;
+    let summary = pythonize::pythonize(py, &r.summary)?.cast_into()?;
     Ok((series, summary))
 }
 

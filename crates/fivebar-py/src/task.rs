@@ -1,15 +1,12 @@
 //! Task-space control: `fivebar.Impedance`, a spring and damper at P through J^T.
 
-use fivebar_core::nalgebra::Matrix2;
 use fivebar_core::{Compensation, Impedance, JointState, TaskController, TaskPoint};
-use numpy::IntoPyArray;
-use numpy::ndarray::Array2;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
 use crate::control::{DEFAULT_LIMIT, PyControlOutput, one_pair, pair_or, tuple2};
-use crate::convert::{Gain, assembly as parse_assembly, choices, gain};
+use crate::convert::{Gain, assembly as parse_assembly, choices, gain, matrix_rows, table};
 use crate::errors::simple;
 use crate::rig::PyFiveBar;
 
@@ -41,18 +38,6 @@ fn parse_compensation(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Compensation> 
     )))
 }
 
-fn matrix_array<'py>(py: Python<'py>, m: &Matrix2<f64>) -> PyResult<Bound<'py, PyAny>> {
-    let a = Array2::from_shape_vec((2, 2), vec![m.m11, m.m12, m.m21, m.m22])
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    Ok(a.into_pyarray(py).into_any())
-}
-
-type Rows2 = ((f64, f64), (f64, f64));
-
-fn rows(m: &Matrix2<f64>) -> Rows2 {
-    ((m.m11, m.m12), (m.m21, m.m22))
-}
-
 crate::python_class! {
 PyImpedance as "Impedance" () { inner: Impedance<f64> }
 getters {
@@ -61,12 +46,12 @@ getters {
     compensation -> &'static str = |s| s.inner.compensation.name();
     guard -> f64 = |s| s.inner.guard();
     model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.model };
-    stiffness -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.stiffness());
-    damping -> PyResult<Bound<'py, PyAny>> = |s, py| matrix_array(py, s.inner.damping());
+    stiffness -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &matrix_rows(s.inner.stiffness()));
+    damping -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &matrix_rows(s.inner.damping()));
 }
-    // The gains as nested tuples, which the repr writes as `eval` reads them back.
+    // The gains as rows (nested lists), which the repr writes as `eval` reads them back.
     args |s, py| [
-        model, stiffness = rows(s.inner.stiffness()), damping = rows(s.inner.damping()), limit,
+        model, stiffness = matrix_rows(s.inner.stiffness()), damping = matrix_rows(s.inner.damping()), limit,
         assembly, compensate = s.compensation(), guard,
     ];
     #[new]

@@ -410,3 +410,16 @@ def test_an_integer_out_of_range_reads_as_any_invalid_parameter(call, text):
     with pytest.raises(fivebar.InvalidParameterError) as e:
         call()
     assert str(e.value).startswith(text), str(e.value)
+
+
+def test_a_torque_limit_refusal_carries_the_causes_fields():
+    # A limit no motion can keep: the design's last candidate fails on torque, and the
+    # exception has the cause's own fields, beside the singularity ones left at None.
+    limit = 1e-4
+    with pytest.raises(fivebar.PathRefusedError) as e:
+        fivebar.excitation(fivebar.FiveBar.default(), 4.0, torque_limit=limit)
+    err = e.value
+    assert err.cause == "torque_limit" and err.motor in (0, 1)
+    assert 0 < err.allowed < limit
+    assert abs(err.torque) > err.allowed and err.time >= 0
+    assert (err.kind, err.measure, err.margin, err.index) == (None, None, None, None)

@@ -23,7 +23,7 @@ use crate::{ForceField, HardStops, SimError};
 pub const DIVERGED_GAP: f64 = 1e-3;
 
 /// The figures of a run. All but `max_gap` and `steps` are taken over the scoring window.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Summary {
     /// RMS of the tracking error of P, mm.
     pub rms_error_mm: f64,

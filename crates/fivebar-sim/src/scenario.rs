@@ -491,12 +491,20 @@ pub const MAX_FAULTS: usize = 4;
 /// The time interval over which the summary figures are taken, s. Where it holds no tick
 /// of the run (a run cut shorter than its start), the whole run is scored instead;
 /// [`crate::Summary::window`] tells which.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+// As the pair (start, end).
+#[serde(into = "(f64, f64)")]
 pub struct ScoreWindow {
     /// First scored time, s (inclusive).
     pub start: f64,
     /// Last scored time, s (inclusive).
     pub end: f64,
+}
+
+impl From<ScoreWindow> for (f64, f64) {
+    fn from(w: ScoreWindow) -> Self {
+        (w.start, w.end)
+    }
 }
 
 impl ScoreWindow {

@@ -142,8 +142,10 @@ class PathRefusedError(FiveBarError):
     """A trajectory was refused before it started.
 
     ``time`` is the first offending time (s from the start); ``cause`` is
-    ``"unreachable"``, ``"singular"`` (then ``kind``, ``measure``, ``margin`` are set),
-    ``"assembly_change"`` (the path would cross a type II singularity) or ``"non_finite"``.
+    ``"unreachable"``, ``"singular"`` (then ``kind``, ``measure``, ``margin`` are set;
+    otherwise they are ``None``), ``"assembly_change"`` (the path would cross a type II
+    singularity), ``"mode_change"``, ``"non_finite"`` or ``"torque_limit"`` (then ``motor``,
+    0 for A and 1 for C, needs ``torque`` N m where ``allowed`` is allowed).
     """
 
     time: float

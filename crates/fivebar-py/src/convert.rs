@@ -634,25 +634,37 @@ pub(crate) fn pair_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec
     numbers::<2>(obj, name).map(|[a, b]| Vector2::new(a, b))
 }
 
+/// A pair of -1/+1, the first for `sides[0]` and the second for `sides[1]` (in messages),
+/// refused as the core refuses an invalid parameter.
+pub(crate) fn signs(
+    obj: &Bound<'_, PyAny>,
+    name: &'static str,
+    sides: [&str; 2],
+) -> PyResult<[Sign; 2]> {
+    let [a, b] = numbers::<2>(obj, name)?;
+    let sign = |value: f64, side: &str| {
+        let sign = Sign::from_i8(value as i8).filter(|_| value.abs() == 1.0);
+        sign.ok_or_else(|| {
+            let (expected, v) = ("a pair of -1/+1", Shown(value));
+            let msg = format!("{name} must be {expected}, got {v} for {side}");
+            let e = Error::InvalidParameter {
+                name,
+                expected,
+                value,
+            };
+            crate::errors::core_error_msg(obj.py(), e, msg, None)
+        })
+    };
+    Ok([sign(a, sides[0])?, sign(b, sides[1])?])
+}
+
 /// A working mode given as the pair `(right, left)` of -1/+1 (None: elbows outward).
 pub(crate) fn mode(obj: Option<&Bound<'_, PyAny>>) -> PyResult<WorkingMode> {
     let Some(obj) = obj else {
         return Ok(WorkingMode::OUTWARD);
     };
-    let [r, l] = numbers::<2>(obj, "mode")?;
-    let to = |x: f64, side: &str| {
-        Sign::from_i8(x as i8)
-            .filter(|_| x.abs() == 1.0)
-            .ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "mode must be a pair (right, left) of -1/+1, got {x} for the {side} elbow"
-                ))
-            })
-    };
-    Ok(WorkingMode {
-        right: to(r, "right")?,
-        left: to(l, "left")?,
-    })
+    let [right, left] = signs(obj, "mode", ["the right elbow", "the left elbow"])?;
+    Ok(WorkingMode { right, left })
 }
 
 /// A working mode as the Python pair.

@@ -140,26 +140,6 @@ pub(crate) fn simple(py: Python<'_>, e: Error, func: &str) -> PyErr {
     )
 }
 
-/// An invalid parameter detected by the binding itself (the core has no constructor check
-/// for it), raised like the core's own.
-pub(crate) fn invalid(
-    py: Python<'_>,
-    func: &str,
-    name: &'static str,
-    expected: &'static str,
-    value: f64,
-) -> PyErr {
-    simple(
-        py,
-        Error::InvalidParameter {
-            name,
-            expected,
-            value,
-        },
-        func,
-    )
-}
-
 /// A setting another crate refused (a scenario's, a fit's), raised as the core's invalid
 /// parameters are, with the crate's message.
 fn setting_error(

@@ -1,12 +1,12 @@
 //! `fivebar.Homing`: the homing state machine against hard stops, one step a tick.
 
 use fivebar_core::nalgebra::Vector2;
-use fivebar_core::{Homing, HomingConfig, HomingOutput, Sign};
+use fivebar_core::{Homing, HomingConfig, HomingOutput};
 use pyo3::prelude::*;
 
 use crate::control::{one_pair, tuple2};
-use crate::convert::{array2, integer, numbers};
-use crate::errors::{invalid, simple};
+use crate::convert::{array2, integer, numbers, signs};
+use crate::errors::simple;
 
 crate::python_class! {
 PyHomingOutput as "HomingOutput" (frozen) { inner: HomingOutput<f64> }
@@ -19,12 +19,6 @@ getters {
     repr |s, py| [
         torque = tuple2(&s.inner.torque), phase, offsets = s.inner.offsets.as_ref().map(tuple2),
     ];
-}
-
-fn sign(py: Python<'_>, x: f64) -> PyResult<Sign> {
-    Sign::from_i8(x as i8)
-        .filter(|_| x.abs() == 1.0)
-        .ok_or_else(|| invalid(py, "Homing", "direction", "a pair of -1/+1", x))
 }
 
 crate::python_class! {
@@ -58,11 +52,11 @@ getters {
         compliance: Option<f64>,
     ) -> PyResult<Self> {
         let [a, c] = numbers::<2>(stop_angle, "stop_angle")?;
-        let [da, dc] = numbers::<2>(direction, "direction")?;
+        let direction = signs(direction, "direction", ["motor A", "motor C"])?;
         // None keeps HomingConfig::new's typical value.
         let mut config = HomingConfig::new(
             Vector2::new(a, c),
-            [sign(py, da)?, sign(py, dc)?],
+            direction,
             torque_bound,
         );
         for (slot, v) in [

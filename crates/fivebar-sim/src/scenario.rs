@@ -836,14 +836,22 @@ impl Scenario {
             }
             VelocityEstimate::Difference | VelocityEstimate::Exact => {}
         }
-        if let ControllerSpec::Pd(PdGains { kp, kd, ki }) = self.controller {
-            SimError::setting(PdGains::new(kp, kd, ki))?;
+        // Each law's gains by that law's own check (a new law must say which here).
+        match self.controller {
+            ControllerSpec::Pd(PdGains { kp, kd, ki }) => {
+                SimError::setting(PdGains::new(kp, kd, ki))?;
+            }
+            ControllerSpec::ComputedTorque(g)
+            | ControllerSpec::ComputedTorqueIntegral(g)
+            | ControllerSpec::AdaptiveComputedTorque(g) => {
+                if let Some((law, _)) = self.controller.computed_torque() {
+                    SimError::setting(law.gains(g.natural_frequency, g.damping))?;
+                }
+            }
+            // The law's own constructor checks its gains (symmetric, positive
+            // semi-definite).
+            ControllerSpec::Impedance(_) => {}
         }
-        if let Some((law, g)) = self.controller.computed_torque() {
-            SimError::setting(law.gains(g.natural_frequency, g.damping))?;
-        }
-        // Impedance: the law's own constructor checks its gains (symmetric, positive
-        // semi-definite).
         Ok(())
     }
 }

@@ -244,38 +244,3 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
-
-#[cfg(all(test, feature = "serde"))]
-mod serde_tests {
-    use super::*;
-
-    /// The serde form tags a cause by the name `PathCause::name` gives (two spellings that
-    /// must agree: the derive's `rename_all` and the match), and writes a kind as its name.
-    #[test]
-    fn the_serde_form_names_causes_and_kinds_as_name_does() {
-        let kind = SingularityKind::TypeII;
-        let causes = [
-            PathCause::Unreachable,
-            PathCause::Singular {
-                kind,
-                measure: 0.01,
-                margin: 0.05,
-            },
-            PathCause::AssemblyChange,
-            PathCause::NonFinite,
-            PathCause::ModeChange,
-            PathCause::TorqueLimit {
-                motor: 1,
-                torque: 2.0,
-                allowed: 1.0,
-            },
-        ];
-        for cause in causes {
-            let form = serde_json::to_value(cause).expect("a cause serializes");
-            assert_eq!(form["cause"], cause.name(), "{form}");
-        }
-        for kind in SingularityKind::ALL {
-            assert_eq!(serde_json::to_value(kind).expect("serializes"), kind.name());
-        }
-    }
-}

@@ -7,6 +7,9 @@
 //! `#![no_std]`, no heap, generic over `f32` and `f64`; frames, angles and modes follow the
 //! project's [`conventions`] (origin midway between the motors A = (d/2, 0) and
 //! C = (-d/2, 0), θ1 and θ3 absolute, θ2 and θ4 relative, joint order `[θ1, θ3, θ2, θ4]`).
+//! Features, both off by default: `std` (the platform's float maths) and `serde` (the errors
+//! serialize, each variant as its fields; an excitation's series and check serialize and
+//! deserialize; no allocator needed).
 //!
 //! ```
 //! use fivebar_core::{Assembly, FiveBar, WorkingMode};

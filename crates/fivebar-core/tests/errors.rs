@@ -653,14 +653,10 @@ fn range_checks_accept_exactly_their_ranges() {
     assert!(fraction("x", 0.999_999_94f32).is_ok() && fraction("x", 1.0f32).is_err());
 }
 
-#[test]
-fn names_for_programs_are_distinct_and_read_back() {
-    use fivebar_core::{Compensation, HomingPhase};
-    let kinds = SingularityKind::ALL.map(|k| k.name());
-    // The fields of `Singularity`, in its order (docs/conventions.md, "Singularities").
-    assert_eq!(kinds, ["type1_right", "type1_left", "type2"]);
+/// One path cause of each kind.
+fn every_cause() -> [fivebar_core::PathCause; 6] {
     use fivebar_core::PathCause;
-    let causes = [
+    [
         PathCause::Unreachable,
         PathCause::Singular {
             kind: SingularityKind::TypeII,
@@ -676,7 +672,30 @@ fn names_for_programs_are_distinct_and_read_back() {
             allowed: 0.6,
         },
     ]
-    .map(|c| c.name());
+}
+
+/// The serde form tags a cause by the name `PathCause::name` gives (two spellings that must
+/// agree: the derive's `rename_all` and the match), and writes a kind as its name: the
+/// Python exceptions' `cause` and `kind`.
+#[cfg(feature = "serde")]
+#[test]
+fn the_serde_form_names_causes_and_kinds_as_name_does() {
+    for cause in every_cause() {
+        let form = serde_json::to_value(cause).expect("a cause serializes");
+        assert_eq!(form["cause"], cause.name(), "{form}");
+    }
+    for kind in SingularityKind::ALL {
+        assert_eq!(serde_json::to_value(kind).expect("serializes"), kind.name());
+    }
+}
+
+#[test]
+fn names_for_programs_are_distinct_and_read_back() {
+    use fivebar_core::{Compensation, HomingPhase};
+    let kinds = SingularityKind::ALL.map(|k| k.name());
+    // The fields of `Singularity`, in its order (docs/conventions.md, "Singularities").
+    assert_eq!(kinds, ["type1_right", "type1_left", "type2"]);
+    let causes = every_cause().map(|c| c.name());
     // The documented names (PathCause::name), which the Python module's `cause` carries.
     let documented = [
         "unreachable",

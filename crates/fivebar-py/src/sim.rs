@@ -270,22 +270,10 @@ getters {
         hold: f64,
         controller: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let f = "Scenario.point_to_point";
-        // Checked as its own arguments: a PointToPoint's duration is this move_time.
-        let checked = fivebar_core::positive("move_time", move_time)
-            .and_then(|_| fivebar_core::nonnegative("hold", hold));
-        checked.map_err(|e| crate::errors::simple(py, e, f))?;
-        let p = crate::traj::point_to_point(py, f, start, end, move_time)?;
-        let s = Scenario::point_to_point(
-            controller_spec(controller)?,
-            p.start,
-            p.end,
-            move_time,
-            hold,
-        );
-        s.validate()
-            .map_err(|e| sim_error(py, e, "Scenario.point_to_point"))?;
-        Ok(Self { inner: s })
+        let [start, end] = crate::traj::endpoints(start, end)?;
+        Scenario::point_to_point(controller_spec(controller)?, start, end, move_time, hold)
+            .map(|inner| Self { inner })
+            .map_err(|e| sim_error(py, e, "Scenario.point_to_point"))
     }
 
     #[doc = pydoc!("Scenario", replace)]

@@ -125,17 +125,15 @@ getters {
     }
 }
 
-/// A checked straight move from `start` to `end` in `duration` s.
-pub(crate) fn point_to_point(
-    py: Python<'_>,
-    func: &str,
+/// A move's `start` and `end` points.
+pub(crate) fn endpoints(
     start: &Bound<'_, PyAny>,
     end: &Bound<'_, PyAny>,
-    duration: f64,
-) -> PyResult<PointToPoint<f64>> {
-    let [start, end] =
-        [(start, "start"), (end, "end")].map(|(v, name)| numbers::<2>(v, name).map(Vector2::from));
-    PointToPoint::new(start?, end?, duration).map_err(|e| simple(py, e, func))
+) -> PyResult<[Vector2<f64>; 2]> {
+    Ok([
+        numbers::<2>(start, "start")?.into(),
+        numbers::<2>(end, "end")?.into(),
+    ])
 }
 
 crate::python_class! {
@@ -153,7 +151,10 @@ getters {
         end: &Bound<'_, PyAny>,
         duration: f64,
     ) -> PyResult<Self> {
-        point_to_point(py, "PointToPoint", start, end, duration).map(|inner| Self { inner })
+        let [start, end] = endpoints(start, end)?;
+        PointToPoint::new(start, end, duration)
+            .map(|inner| Self { inner })
+            .map_err(|e| simple(py, e, "PointToPoint"))
     }
 
     #[doc = pydoc!("PointToPoint", sample)]

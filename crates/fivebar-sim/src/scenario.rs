@@ -663,25 +663,29 @@ impl Scenario {
 
     /// A point-to-point move of P from `start` to `end` (m) in `move_time` seconds on the
     /// default rig, followed by `hold` seconds at rest at the end; the whole run is scored.
+    ///
+    /// Errors: [`SimError::InvalidScenario`] naming `move_time` (not > 0) or `hold` (< 0);
+    /// the core's refusal of a point that is NaN or infinite; what [`Scenario::validate`]
+    /// refuses (the controller's gains).
     pub fn point_to_point(
         controller: ControllerSpec,
         start: Vector2<f64>,
         end: Vector2<f64>,
         move_time: f64,
         hold: f64,
-    ) -> Self {
+    ) -> Result<Self, SimError> {
+        // Checked under their own names: the move's `duration` is `move_time`.
+        SimError::setting(fivebar_core::positive("move_time", move_time))?;
+        SimError::setting(fivebar_core::nonnegative("hold", hold))?;
         let mut s = Self::paper(controller);
-        s.trajectory = TrajectorySpec::PointToPoint(PointToPoint {
-            start,
-            end,
-            duration: move_time,
-        });
+        s.trajectory = TrajectorySpec::PointToPoint(PointToPoint::new(start, end, move_time)?);
         s.duration = move_time + hold;
         s.score = ScoreWindow {
             start: 0.0,
             end: s.duration,
         };
-        s
+        s.validate()?;
+        Ok(s)
     }
 
     /// This scenario on another path, run for the path's duration and scored over its

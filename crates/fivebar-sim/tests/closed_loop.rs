@@ -43,7 +43,8 @@ fn point_to_point_move_arrives() {
         Vector2::new(0.05, 0.28),
         0.5,
         0.25,
-    );
+    )
+    .expect("a valid move");
     let r = run(&s, None).expect("run");
     let last = r.series.error.last().copied().unwrap_or(f64::NAN);
     assert!(last < 0.02e-3, "final error {:.4} mm", last * 1e3);
@@ -176,6 +177,44 @@ fn bad_settings_are_refused() {
             ..
         })
     ));
+}
+
+/// A point-to-point scenario refuses its own arguments under their names, and points that
+/// are not finite as the core's `PointToPoint` does.
+#[test]
+fn point_to_point_refuses_its_arguments_by_name() {
+    let (a, b) = (Vector2::new(0.0, 0.22), Vector2::new(0.02, 0.25));
+    let spec = ControllerSpec::COMPUTED_TORQUE;
+    for (name, move_time, hold) in [
+        ("move_time", 0.0, 0.5),
+        ("move_time", f64::NAN, 0.5),
+        ("hold", 0.5, -0.1),
+    ] {
+        match Scenario::point_to_point(spec, a, b, move_time, hold) {
+            Err(SimError::InvalidScenario { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{name}: expected InvalidScenario, got {other:?}"),
+        }
+    }
+    let nan = Vector2::new(f64::NAN, 0.25);
+    let refused = Scenario::point_to_point(spec, a, nan, 0.5, 0.5);
+    let end: Result<Scenario, _> = Err(SimError::Core(fivebar_core::Error::InvalidParameter {
+        name: "end",
+        expected: "a pair of finite values",
+        value: f64::NAN,
+    }));
+    assert_eq!(format!("{refused:?}"), format!("{end:?}"));
+    let pd = ControllerSpec::Pd(PdGains {
+        kp: -1.0,
+        kd: 1.0,
+        ki: 0.0,
+    });
+    let refused = Scenario::point_to_point(pd, a, b, 0.5, 0.5);
+    assert!(
+        matches!(refused, Err(SimError::InvalidScenario { name: "kp", .. })),
+        "{refused:?}"
+    );
+    let s = Scenario::point_to_point(spec, a, b, 0.5, 0.25).expect("a valid move");
+    assert_eq!((s.duration, s.score.start, s.score.end), (0.75, 0.0, 0.75));
 }
 
 /// A circle that leaves the workspace is refused up front with its first bad time, and no

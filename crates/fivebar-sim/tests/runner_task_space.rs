@@ -9,7 +9,7 @@ use nalgebra::Vector2;
 /// P held at (0, 0.25) m for `hold` seconds after a short settle.
 fn hold(controller: ControllerSpec, hold: f64) -> Scenario {
     let p = Vector2::new(0.0, 0.25);
-    Scenario::point_to_point(controller, p, p, 0.25, hold)
+    Scenario::point_to_point(controller, p, p, 0.25, hold).expect("a valid hold")
 }
 
 fn mean_after(v: &[f64], t: &[f64], from: f64) -> f64 {

@@ -537,45 +537,53 @@ pub(crate) fn fmt2(v: &Vector2<f64>) -> String {
     format!("[{}, {}]", Shown(v.x), Shown(v.y))
 }
 
-/// An integer argument of `func` (numpy's too), refusing bools and floats with a TypeError
-/// and values outside `T` with an InvalidParameterError (not the OverflowError a plain
-/// extraction gives).
+/// Refuses with a TypeError what is not an int (numpy's too, through `__index__`): a bool
+/// or a float.
+fn int_like(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
+    if obj.is_instance_of::<PyBool>() || !obj.hasattr("__index__")? {
+        let t = obj.get_type().name()?;
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be an int, got {t}"
+        )));
+    }
+    Ok(())
+}
+
+/// An integer argument of `func`, refusing what is not an int with a TypeError and values
+/// outside `T` with an InvalidParameterError (not the OverflowError a plain extraction
+/// gives).
 pub(crate) fn integer<T: TryFrom<i64>>(
     obj: &Bound<'_, PyAny>,
     func: &str,
     name: &str,
     range: &str,
 ) -> PyResult<T> {
-    if obj.is_instance_of::<PyBool>() || !obj.hasattr("__index__")? {
-        return Err(PyTypeError::new_err(format!(
-            "{name} must be an int, got {}",
-            obj.get_type().name()?
-        )));
-    }
+    int_like(obj, name)?;
     obj.extract::<i64>()
         .ok()
         .and_then(|v| T::try_from(v).ok())
         .ok_or_else(|| crate::errors::out_of_range(obj, func, name, range))
 }
 
-/// An assembly mode given as -1 or +1 (None: the usual -1), with its value for messages.
+/// An assembly mode given as the int -1 or +1 (None: the usual -1), with its value for
+/// messages.
 pub(crate) fn assembly(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Assembly, i8)> {
     let Some(obj) = obj else {
         return Ok((Assembly::Negative, -1));
     };
-    // Any integer (numpy's too, through __index__), but not a bool or a float.
-    if obj.is_instance_of::<PyBool>() || !obj.hasattr("__index__")? {
-        return Err(PyTypeError::new_err(format!(
-            "assembly must be the int -1 or +1, got {}",
-            obj.get_type().name()?
-        )));
-    }
-    let s = obj
-        .extract::<i64>()
-        .ok()
-        .and_then(|v| i8::try_from(v).ok())
-        .and_then(Sign::from_i8)
-        .ok_or_else(|| PyValueError::new_err(format!("assembly must be -1 or +1, got {obj}")))?;
+    int_like(obj, "assembly")?;
+    let sign = obj.extract::<i8>().ok().and_then(Sign::from_i8);
+    let s = sign.ok_or_else(|| {
+        let (name, expected) = ("assembly", "-1 or +1");
+        let value = obj.extract::<f64>().unwrap_or(f64::NAN);
+        let msg = format!("{name} must be {expected}, got {obj}");
+        let e = Error::InvalidParameter {
+            name,
+            expected,
+            value,
+        };
+        crate::errors::core_error_msg(obj.py(), e, msg, None)
+    })?;
     Ok((Assembly::from_sign(s), s.as_i8()))
 }
 

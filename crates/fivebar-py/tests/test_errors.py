@@ -141,8 +141,10 @@ def test_batch_sizes_must_agree(rig):
 
 @pytest.mark.parametrize("assembly", [0, 2, -2, 10**30, np.int64(3)])
 def test_bad_assembly_values(rig, assembly):
-    with pytest.raises(ValueError, match="assembly must be -1 or \\+1"):
+    with pytest.raises(fivebar.InvalidParameterError, match="assembly must be -1 or \\+1") as e:
         rig.forward_kinematics([1.0, 2.0], assembly=assembly)
+    assert (e.value.name, e.value.expected) == ("assembly", "-1 or +1")
+    assert e.value.value == float(assembly)
 
 
 @pytest.mark.parametrize("assembly", ["-1", 1.0, True, (1,)])
@@ -155,6 +157,14 @@ def test_assembly_of_the_wrong_type(rig, assembly):
 def test_bad_modes(rig, mode):
     with pytest.raises(ValueError, match="mode"):
         rig.inverse_kinematics(GOOD_P, mode=mode)
+
+
+@pytest.mark.parametrize("mode, side", [((0, 1), "right"), ((1, 2), "left"), ((-1, 0.5), "left")])
+def test_a_sign_that_is_not_one_is_an_invalid_parameter(rig, mode, side):
+    with pytest.raises(fivebar.InvalidParameterError, match=f"for the {side} elbow") as e:
+        rig.inverse_kinematics(GOOD_P, mode=mode)
+    bad = mode[0] if side == "right" else mode[1]
+    assert (e.value.name, e.value.value) == ("mode", bad) and "-1/+1" in e.value.expected
 
 
 @pytest.mark.parametrize("mode", ["ab", 1, None.__class__, ("a", "b")])

@@ -40,11 +40,11 @@ macro_rules! pymethods_with_getters {
             }
         }
     };
-    // The same from keyword arguments, for constructors that take them (`kwargs via
-    // "rebuild" |s, py| [k = expr, ...];`): `as_dict()` gives them, and pickling calls the
-    // module's function `rebuild(kwargs)`.
+    // The same from keyword arguments, for constructors that take them (`kwargs |s, py|
+    // [k = expr, ...];`): `as_dict()` gives them, and pickling calls the constructor with
+    // them.
     ($ty:ident as $class:tt { $($getters:tt)* }
-        kwargs via $rebuild:literal |$s:ident, $py:ident|
+        kwargs |$s:ident, $py:ident|
             [$($k:ident $(($a:ident))? $(= $v:expr)?),+ $(,)?];
         $($rest:tt)*) => {
         impl $ty {
@@ -67,12 +67,12 @@ macro_rules! pymethods_with_getters {
             fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
                 self.kwargs(py)
             }
-            fn __reduce__<'py>(
-                &self,
-                py: Python<'py>,
-            ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, pyo3::types::PyDict>,))> {
-                let rebuild = py.import("fivebar._native")?.getattr($rebuild)?;
-                Ok((rebuild, (self.kwargs(py)?,)))
+            // `copyreg.__newobj_ex__(cls, (), kwargs)`: the constructor, with its checks.
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+                let py = slf.py();
+                let newobj = py.import("copyreg")?.getattr("__newobj_ex__")?;
+                let args = (slf.get_type(), (), slf.borrow().kwargs(py)?);
+                pyo3::types::PyTuple::new(py, [newobj, args.into_pyobject(py)?.into_any()])
             }
             fn __eq__(slf: &Bound<'_, Self>, other: &Bound<'_, Self>) -> PyResult<bool> {
                 let py = slf.py();
@@ -264,7 +264,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // In the paper's order (its Table 1, Mode 1..4).
     let modes = fivebar_core::WorkingMode::ALL.map(convert::mode_tuple);
     m.add("WORKING_MODES", pyo3::types::PyTuple::new(m.py(), modes)?)?;
-    m.add_function(wrap_pyfunction!(sim::_scenario_from_kwargs, m)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
     m.add_class::<fit::PyIdentification>()?;
     m.add_class::<fit::PyCalibration>()?;
@@ -280,7 +279,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyAdaptiveComputedTorque>()?;
     m.add_class::<homing::PyHoming>()?;
     m.add_class::<homing::PyHomingOutput>()?;
-    m.add_function(wrap_pyfunction!(rig::_fivebar_from_kwargs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 use fivebar_core::nalgebra::{Matrix2, Vector2};
 use fivebar_core::{Configuration, Error, FiveBar, Link, Params, WorkingMode};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::PyDict;
 
 use crate::convert::{
     Ctx, Input, assembly as parse_assembly, mode as parse_mode, numbers, run, single_outputs,
@@ -127,16 +127,6 @@ impl PyFiveBar {
     }
 }
 
-#[doc = pydoc!("_fivebar_from_kwargs")]
-#[pyfunction]
-pub(crate) fn _fivebar_from_kwargs<'py>(
-    py: Python<'py>,
-    kwargs: &Bound<'py, PyDict>,
-) -> PyResult<Bound<'py, PyAny>> {
-    py.get_type::<PyFiveBar>()
-        .call(PyTuple::empty(py), Some(kwargs))
-}
-
 /// The rig's class, declared as `python_class!` declares one: its getters, then one method per
 /// row of functions of the configuration at `theta_a` (and more pairs, named) through
 /// [`PyFiveBar::at_q`], and of the point `p` in a working mode through [`PyFiveBar::at_p`],
@@ -220,7 +210,7 @@ getters {
     a -> (f64, f64) = |s| tuple2(&s.inner.a());
 }
 settings {
-    hashable kwargs via "_fivebar_from_kwargs" |s, py| [
+    hashable kwargs |s, py| [
         l1, l2, l3, l4, d, m, c, J = s.inertia(), rotor, payload, gravity, viscous, coulomb,
         margin,
     ];

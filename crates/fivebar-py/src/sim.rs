@@ -152,7 +152,7 @@ getters {
     velocity -> &'static str = |s| s.inner.velocity.kind();
     observer_bandwidth_hz -> Option<f64> = |s| s.inner.velocity.bandwidth_hz();
 }
-    kwargs via "_scenario_from_kwargs" |s, py| [
+    kwargs |s, py| [
         plant(py), model(py), trajectory(py), mode, path_margin, controller(py), torque_limit,
         control_rate, substeps, solver_iterations, encoder_counts, velocity,
         observer_bandwidth_hz, feedforward_lead, scene_rate, duration, score,
@@ -306,16 +306,6 @@ fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
     FiveBar::new(*p)
         .map(|inner| PyFiveBar { inner })
         .map_err(|e| crate::errors::simple(py, e, "Scenario"))
-}
-
-#[doc = pydoc!("_scenario_from_kwargs")]
-#[pyfunction]
-pub(crate) fn _scenario_from_kwargs<'py>(
-    py: Python<'py>,
-    kwargs: &Bound<'py, PyDict>,
-) -> PyResult<Bound<'py, PyAny>> {
-    py.get_type::<PyScenario>()
-        .call(PyTuple::empty(py), Some(kwargs))
 }
 
 /// Ticks between checks for Ctrl-C during a run (about a quarter second of simulated time).

@@ -134,3 +134,23 @@ def test_settings_differing_in_one_argument_differ():
     stepped = objects()["pd"]
     stepped.step((0.1, 0.2), (0.0, 0.0), (0.0, 0.0))
     assert stepped == pd
+
+
+@pytest.mark.parametrize(
+    "obj, bad",
+    [
+        (fivebar.FiveBar.default(), {"l1": -1.0}),
+        (fivebar.Scenario.circle(), {"torque_limit": float("nan")}),
+    ],
+)
+def test_unpickling_runs_the_constructors_checks(obj, bad):
+    # The pickle rebuilds the object through its constructor: a tampered argument is refused
+    # as the constructor refuses it, not restored as given.
+    rebuild, args = obj.__reduce__()
+    cls, positional, kwargs = args
+    assert cls is type(obj) and positional == () and kwargs == obj.as_dict()
+    assert rebuild(*args) == obj
+    with pytest.raises(fivebar.FiveBarError) as tampered:
+        rebuild(cls, (), {**kwargs, **bad})
+    with pytest.raises(type(tampered.value)):
+        cls(**{**kwargs, **bad})

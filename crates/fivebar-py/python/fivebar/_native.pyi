@@ -61,9 +61,7 @@ __all__ = [
     "SERIES_COLUMNS",
     "SINGULARITY_KINDS",
     "WORKING_MODES",
-    "_scenario_from_kwargs",
     "wrap_angle",
-    "_fivebar_from_kwargs",
     "Identification",
     "Calibration",
     "PosePlan",
@@ -936,12 +934,6 @@ def _read_log(
 
 def _as_logged(name: str, values: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """A record column's values as its log stores them; use :meth:`fivebar.Series.as_logged`."""
-
-def _fivebar_from_kwargs(kwargs: Dict[str, Any]) -> FiveBar:
-    """Rebuilds a rig from its keyword arguments (used by pickle)."""
-
-def _scenario_from_kwargs(kwargs: Dict[str, Any]) -> Scenario:
-    """Rebuilds a scenario from its keyword arguments (used by pickle)."""
 
 # ----------------------------------------------------------------------------- model from data
 

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-use crate::errors::{Site, core_error};
+use crate::errors::{Site, core_error, setting_error};
 
 /// A scalar from a Python int or float (bools are refused: they are almost always a bug).
 fn plain_number(item: &Bound<'_, PyAny>) -> Option<f64> {
@@ -577,12 +577,7 @@ pub(crate) fn assembly(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Assembly, i8
         let (name, expected) = ("assembly", "-1 or +1");
         let value = obj.extract::<f64>().unwrap_or(f64::NAN);
         let msg = format!("{name} must be {expected}, got {obj}");
-        let e = Error::InvalidParameter {
-            name,
-            expected,
-            value,
-        };
-        crate::errors::core_error_msg(obj.py(), e, msg, None)
+        setting_error(obj.py(), name, expected, value, msg)
     })?;
     Ok((Assembly::from_sign(s), s.as_i8()))
 }
@@ -655,12 +650,7 @@ pub(crate) fn signs(
         sign.ok_or_else(|| {
             let (expected, v) = ("a pair of -1/+1", Shown(value));
             let msg = format!("{name} must be {expected}, got {v} for {side}");
-            let e = Error::InvalidParameter {
-                name,
-                expected,
-                value,
-            };
-            crate::errors::core_error_msg(obj.py(), e, msg, None)
+            setting_error(obj.py(), name, expected, value, msg)
         })
     };
     Ok([sign(a, sides[0])?, sign(b, sides[1])?])

@@ -140,9 +140,9 @@ pub(crate) fn simple(py: Python<'_>, e: Error, func: &str) -> PyErr {
     )
 }
 
-/// A setting another crate refused (a scenario's, a fit's), raised as the core's invalid
-/// parameters are, with the crate's message.
-fn setting_error(
+/// A setting refused outside the core (a scenario's, a fit's, the binding's own reading of
+/// an argument), raised as the core's invalid parameters are, with that message.
+pub(crate) fn setting_error(
     py: Python<'_>,
     name: &'static str,
     expected: &'static str,

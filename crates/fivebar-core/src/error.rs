@@ -75,7 +75,8 @@ pub enum PathCause {
     /// The inverse-dynamics torque of a motor exceeds the share of its limit the path may
     /// use (the rest is left for feedback).
     TorqueLimit {
-        /// Which motor: 0 at A (θ1), 1 at C (θ3).
+        /// Which motor: 0 at A (θ1), 1 at C (θ3) ([`motor_name`]).
+        #[cfg_attr(feature = "serde", serde(serialize_with = "serialize_motor"))]
         motor: u8,
         /// The torque the motion needs at that time, N m.
         torque: f64,
@@ -97,6 +98,17 @@ impl PathCause {
             Self::TorqueLimit { .. } => "torque_limit",
         }
     }
+}
+
+/// The name of motor 0 (at A, θ1) or 1 (at C, θ3), as messages and the serde form of an
+/// error's `motor` give it: `"A"` or `"C"`.
+pub fn motor_name(motor: u8) -> &'static str {
+    if motor == 0 { "A" } else { "C" }
+}
+
+#[cfg(feature = "serde")]
+fn serialize_motor<S: serde::Serializer>(motor: &u8, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(motor_name(*motor))
 }
 
 /// Everything that can go wrong in `fivebar-core`. Numerical failure is a value, never a panic.
@@ -150,7 +162,8 @@ pub enum Error {
     /// Homing found no hard stop: the motor approached for longer than the timeout without
     /// stalling (see [`crate::Homing`]).
     HomingTimeout {
-        /// Which motor: 0 for A (θ1), 1 for C (θ3).
+        /// Which motor: 0 for A (θ1), 1 for C (θ3) ([`motor_name`]).
+        #[cfg_attr(feature = "serde", serde(serialize_with = "serialize_motor"))]
         motor: u8,
         /// Seconds it approached.
         elapsed: f64,
@@ -225,7 +238,7 @@ impl fmt::Display for Error {
                     } => write!(
                         f,
                         "motor {} needs {torque:.4} N m, more than the {allowed:.4} N m allowed",
-                        if motor == 0 { 'A' } else { 'C' }
+                        motor_name(motor)
                     ),
                 }
             }
@@ -237,7 +250,7 @@ impl fmt::Display for Error {
             Self::HomingTimeout { motor, elapsed } => write!(
                 f,
                 "homing timed out: motor {} found no hard stop in {elapsed:.2} s",
-                if motor == 0 { "A" } else { "C" }
+                motor_name(motor)
             ),
         }
     }

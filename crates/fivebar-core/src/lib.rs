@@ -115,7 +115,7 @@ pub mod conventions {}
 
 pub use control::{ComputedTorque, ControlOutput, Controller, JointState, Pd};
 pub use dynamics::{ReducedModel, SerialDynamics};
-pub use error::{Error, PathCause, Shown, SingularityKind};
+pub use error::{Error, PathCause, Shown, SingularityKind, motor_name};
 pub use excitation::{ExcitationCheck, FourierSeries, FourierTrajectory, MAX_HARMONICS};
 #[doc(inline)]
 pub use homing::{Homing, HomingConfig, HomingOutput, HomingPhase};

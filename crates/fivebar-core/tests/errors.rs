@@ -687,6 +687,26 @@ fn the_serde_form_names_causes_and_kinds_as_name_does() {
     for kind in SingularityKind::ALL {
         assert_eq!(serde_json::to_value(kind).expect("serializes"), kind.name());
     }
+    // A motor is named as the conventions name it and as the message does: index 0 is
+    // the motor at A (θ1), 1 the one at C (θ3).
+    let homing = fivebar_core::Error::HomingTimeout {
+        motor: 0,
+        elapsed: 1.0,
+    };
+    let refused = fivebar_core::Error::PathRefused {
+        time: 0.5,
+        cause: every_cause()[5],
+    };
+    for (e, motor) in [(homing, "A"), (refused, "C")] {
+        let form = serde_json::to_value(e).expect("an error serializes");
+        let fields = form
+            .as_object()
+            .and_then(|v| v.values().next())
+            .expect("a variant");
+        let named = fields.get("motor").or_else(|| fields["cause"].get("motor"));
+        assert_eq!(named, Some(&serde_json::json!(motor)), "{form}");
+        assert!(e.to_string().contains(&format!("motor {motor} ")), "{e}");
+    }
 }
 
 #[test]

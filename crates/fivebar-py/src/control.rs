@@ -13,7 +13,7 @@ pub(crate) use crate::convert::tuple2;
 use crate::convert::{
     Ctx, Input, array2, assembly as parse_assembly, item_if, pair_or_scalar, run, to_int,
 };
-use crate::errors::simple;
+use crate::errors::OrRaise;
 use crate::rig::PyFiveBar;
 use fivebar_sim::{CtGains, Scenario};
 
@@ -63,6 +63,18 @@ pub(crate) fn one_pair(
     Ok(v.pair(0))
 }
 
+/// The measured state of a control step, one pair each.
+pub(crate) fn measured(
+    theta: &Bound<'_, PyAny>,
+    omega: &Bound<'_, PyAny>,
+) -> PyResult<JointState<f64>> {
+    let (theta, omega) = (
+        one_pair(Some(theta), "theta")?,
+        one_pair(Some(omega), "omega")?,
+    );
+    Ok(JointState { theta, omega })
+}
+
 crate::python_class! {
 PyControlOutput as "ControlOutput" (frozen) { pub(crate) inner: ControlOutput<f64> }
 getters {
@@ -81,7 +93,6 @@ getters {
 /// Runs one step of any controller.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step<C: Controller<f64>>(
-    py: Python<'_>,
     c: &mut C,
     func: &str,
     theta: &Bound<'_, PyAny>,
@@ -90,18 +101,14 @@ pub(crate) fn step<C: Controller<f64>>(
     omega_d: Option<&Bound<'_, PyAny>>,
     alpha_d: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyControlOutput> {
-    let measured = JointState {
-        theta: one_pair(Some(theta), "theta")?,
-        omega: one_pair(Some(omega), "omega")?,
-    };
+    let measured = measured(theta, omega)?;
     let desired = JointPoint {
         theta: one_pair(Some(theta_d), "theta_d")?,
         omega: one_pair(omega_d, "omega_d")?,
         alpha: one_pair(alpha_d, "alpha_d")?,
     };
-    c.step(&measured, &desired)
-        .map(|inner| PyControlOutput { inner })
-        .map_err(|e| simple(py, e, func))
+    let inner = c.step(&measured, &desired).or_raise(func)?;
+    Ok(PyControlOutput { inner })
 }
 
 crate::python_class! {
@@ -118,7 +125,6 @@ getters {
     #[new]
     #[pyo3(signature = (kp, kd, ki = None, limit = None, dt = DEFAULT_DT), text_signature = "(kp, kd, ki=None, limit=None, dt=0.0025)")]
     fn new(
-        py: Python<'_>,
         kp: &Bound<'_, PyAny>,
         kd: &Bound<'_, PyAny>,
         ki: Option<&Bound<'_, PyAny>>,
@@ -129,9 +135,8 @@ getters {
         let kd = pair_or_scalar(kd, "kd")?;
         let ki = pair_or(ki, "ki", 0.0)?;
         let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
-        Pd::with_gains(kp, kd, ki, limit, dt)
-        .map(|inner| Self { inner })
-        .map_err(|e| simple(py, e, "Pd"))
+        let inner = Pd::with_gains(kp, kd, ki, limit, dt).or_raise("Pd")?;
+        Ok(Self { inner })
     }
 }
 
@@ -150,7 +155,6 @@ getters {
     #[new]
     #[pyo3(signature = (model, kp = None, kd = None, limit = None, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, kp=None, kd=None, limit=None, assembly=-1, guard=0.02)")]
     fn new(
-        py: Python<'_>,
         model: PyRef<'_, PyFiveBar>,
         kp: Option<&Bound<'_, PyAny>>,
         kd: Option<&Bound<'_, PyAny>>,
@@ -162,17 +166,17 @@ getters {
         let kp = pair_or(kp, "kp", DEFAULT_KP)?;
         let kd = pair_or(kd, "kd", DEFAULT_KD)?;
         let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
-        ComputedTorque::with_gains(model.inner, parse_assembly(assembly)?.0, kp, kd, limit)
+        let asm = parse_assembly(assembly, f)?.0;
+        let inner = ComputedTorque::with_gains(model.inner, asm, kp, kd, limit)
             .and_then(|c| c.with_guard(guard))
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, f))
+            .or_raise(f)?;
+        Ok(Self { inner })
     }
 
     #[doc = pydoc!("ComputedTorque", critically_damped)]
     #[staticmethod]
     #[pyo3(signature = (model, natural_frequency, damping = 1.0, limit = DEFAULT_LIMIT, assembly = None, guard = DEFAULT_GUARD), text_signature = "(model, natural_frequency, damping=1.0, limit=1.0, assembly=-1, guard=0.02)")]
     fn critically_damped(
-        py: Python<'_>,
         model: PyRef<'_, PyFiveBar>,
         natural_frequency: f64,
         damping: f64,
@@ -180,16 +184,12 @@ getters {
         assembly: Option<&Bound<'_, PyAny>>,
         guard: f64,
     ) -> PyResult<Self> {
-        ComputedTorque::new(
-            model.inner,
-            parse_assembly(assembly)?.0,
-            natural_frequency,
-            damping,
-            limit,
-        )
-        .and_then(|c| c.with_guard(guard))
-        .map(|inner| Self { inner })
-        .map_err(|e| simple(py, e, "ComputedTorque.critically_damped"))
+        let f = "ComputedTorque.critically_damped";
+        let asm = parse_assembly(assembly, f)?.0;
+        let inner = ComputedTorque::new(model.inner, asm, natural_frequency, damping, limit)
+            .and_then(|c| c.with_guard(guard))
+            .or_raise(f)?;
+        Ok(Self { inner })
     }
 }
 
@@ -202,14 +202,12 @@ getters {
     hashable args |s, py| [counts_per_rev];
     #[new]
     #[pyo3(signature = (counts_per_rev = None))]
-    fn new(py: Python<'_>, counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(counts_per_rev: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let n = match counts_per_rev {
             Some(n) => crate::convert::integer(n, "Encoder", "counts_per_rev", "an integer in [1, 2^32)")?,
             None => Encoder::default().counts_per_rev,
         };
-        Encoder::new(n)
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, "Encoder"))
+        Ok(Self { inner: Encoder::new(n).or_raise("Encoder")? })
     }
 
     #[doc = pydoc!("Encoder", counts)]
@@ -260,10 +258,9 @@ getters {
 }
     #[new]
     #[pyo3(signature = (dt = DEFAULT_DT, bandwidth_hz = fivebar_sim::VelocityEstimate::OBSERVER_BANDWIDTH_HZ), text_signature = "(dt=0.0025, bandwidth_hz=100.0)")]
-    fn new(py: Python<'_>, dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
-        TrackingObserver::new(dt, bandwidth_hz)
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, "TrackingObserver"))
+    fn new(dt: f64, bandwidth_hz: f64) -> PyResult<Self> {
+        let inner = TrackingObserver::new(dt, bandwidth_hz).or_raise("TrackingObserver")?;
+        Ok(Self { inner })
     }
 
     #[doc = pydoc!("TrackingObserver", update)]
@@ -273,25 +270,15 @@ getters {
         theta: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let th = one_pair(Some(theta), "theta")?;
-        let s = self
-            .inner
-            .update(th)
-            .map_err(|e| simple(py, e, "TrackingObserver.update"))?;
+        let s = self.inner.update(th).or_raise("TrackingObserver.update")?;
         Ok((array2(py, &s.theta), array2(py, &s.omega)))
     }
 
     #[doc = pydoc!("TrackingObserver", reset_to)]
-    fn reset_to(
-        &mut self,
-        py: Python<'_>,
-        theta: &Bound<'_, PyAny>,
-        omega: &Bound<'_, PyAny>,
-    ) -> PyResult<()> {
+    fn reset_to(&mut self, theta: &Bound<'_, PyAny>, omega: &Bound<'_, PyAny>) -> PyResult<()> {
         let th = one_pair(Some(theta), "theta")?;
         let om = one_pair(Some(omega), "omega")?;
-        self.inner
-            .reset_to(th, om)
-            .map_err(|e| simple(py, e, "TrackingObserver.reset_to"))
+        self.inner.reset_to(th, om).or_raise("TrackingObserver.reset_to")
     }
 }
 
@@ -335,7 +322,6 @@ getters {
         text_signature = "(model, kp=2500.0, kd=100.0, limit=1.0, assembly=-1, dt=0.0025, friction=False)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         model: PyRef<'_, PyFiveBar>,
         kp: Option<&Bound<'_, PyAny>>,
         kd: Option<&Bound<'_, PyAny>>,
@@ -347,21 +333,15 @@ getters {
         let kp = pair_or(kp, "kp", DEFAULT_KP)?;
         let kd = pair_or(kd, "kd", DEFAULT_KD)?;
         let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
-        AdaptiveComputedTorque::with_gains(
-            model.inner,
-            parse_assembly(assembly)?.0,
-            kp,
-            kd,
-            limit,
-            dt,
-            friction,
-        )
-        .map(|inner| Self { inner })
-        .map_err(|e| simple(py, e, "AdaptiveComputedTorque"))
+        let f = "AdaptiveComputedTorque";
+        let asm = parse_assembly(assembly, f)?.0;
+        let rig = model.inner;
+        let inner = AdaptiveComputedTorque::with_gains(rig, asm, kp, kd, limit, dt, friction);
+        Ok(Self { inner: inner.or_raise(f)? })
     }
 
     #[doc = pydoc!("AdaptiveComputedTorque", __setstate__)]
-    fn __setstate__(&mut self, py: Python<'_>, state: Vec<f64>) -> PyResult<()> {
+    fn __setstate__(&mut self, state: Vec<f64>) -> PyResult<()> {
         let k = self.inner.set.k();
         if state.len() != k {
             return Err(PyValueError::new_err(format!(
@@ -373,6 +353,6 @@ getters {
         phi.iter_mut().zip(&state).for_each(|(x, v)| *x = *v);
         self.inner
             .set_base_parameters(&phi)
-            .map_err(|e| simple(py, e, "AdaptiveComputedTorque state"))
+            .or_raise("AdaptiveComputedTorque state")
     }
 }

@@ -537,18 +537,6 @@ pub(crate) fn fmt2(v: &Vector2<f64>) -> String {
     format!("[{}, {}]", Shown(v.x), Shown(v.y))
 }
 
-/// Refuses with a TypeError what is not an int (numpy's too, through `__index__`): a bool
-/// or a float.
-fn int_like(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
-    if obj.is_instance_of::<PyBool>() || !obj.hasattr("__index__")? {
-        let t = obj.get_type().name()?;
-        return Err(PyTypeError::new_err(format!(
-            "{name} must be an int, got {t}"
-        )));
-    }
-    Ok(())
-}
-
 /// An integer argument of `func`, refusing what is not an int with a TypeError and values
 /// outside `T` with an InvalidParameterError (not the OverflowError a plain extraction
 /// gives).
@@ -558,7 +546,13 @@ pub(crate) fn integer<T: TryFrom<i64>>(
     name: &str,
     range: &str,
 ) -> PyResult<T> {
-    int_like(obj, name)?;
+    // numpy's ints too, through `__index__`; a bool or a float is refused.
+    if obj.is_instance_of::<PyBool>() || !obj.hasattr("__index__")? {
+        let t = obj.get_type().name()?;
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be an int, got {t}"
+        )));
+    }
     obj.extract::<i64>()
         .ok()
         .and_then(|v| T::try_from(v).ok())
@@ -566,19 +560,14 @@ pub(crate) fn integer<T: TryFrom<i64>>(
 }
 
 /// An assembly mode given as the int -1 or +1 (None: the usual -1), with its value for
-/// messages.
-pub(crate) fn assembly(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Assembly, i8)> {
+/// messages; refused as `func`'s parameter.
+pub(crate) fn assembly(obj: Option<&Bound<'_, PyAny>>, func: &str) -> PyResult<(Assembly, i8)> {
     let Some(obj) = obj else {
         return Ok((Assembly::Negative, -1));
     };
-    int_like(obj, "assembly")?;
-    let sign = obj.extract::<i8>().ok().and_then(Sign::from_i8);
-    let s = sign.ok_or_else(|| {
-        let (name, expected) = ("assembly", "-1 or +1");
-        let value = obj.extract::<f64>().unwrap_or(f64::NAN);
-        let msg = format!("{name} must be {expected}, got {obj}");
-        setting_error(obj.py(), name, expected, value, msg)
-    })?;
+    let (name, expected) = ("assembly", "-1 or +1");
+    let s = Sign::from_i8(integer(obj, func, name, expected)?);
+    let s = s.ok_or_else(|| crate::errors::out_of_range(obj, func, name, expected))?;
     Ok((Assembly::from_sign(s), s.as_i8()))
 }
 
@@ -638,9 +627,10 @@ pub(crate) fn pair_or_scalar(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec
 }
 
 /// A pair of -1/+1, the first for `sides[0]` and the second for `sides[1]` (in messages),
-/// refused as the core refuses an invalid parameter.
+/// refused as the core refuses `func`'s invalid parameter.
 pub(crate) fn signs(
     obj: &Bound<'_, PyAny>,
+    func: &str,
     name: &'static str,
     sides: [&str; 2],
 ) -> PyResult<[Sign; 2]> {
@@ -649,19 +639,21 @@ pub(crate) fn signs(
         let sign = Sign::from_i8(value as i8).filter(|_| value.abs() == 1.0);
         sign.ok_or_else(|| {
             let (expected, v) = ("a pair of -1/+1", Shown(value));
-            let msg = format!("{name} must be {expected}, got {v} for {side}");
+            let given = format!("{func}: parameter {name} = {obj} is invalid");
+            let msg = format!("{given}: expected {expected}, got {v} for {side}");
             setting_error(obj.py(), name, expected, value, msg)
         })
     };
     Ok([sign(a, sides[0])?, sign(b, sides[1])?])
 }
 
-/// A working mode given as the pair `(right, left)` of -1/+1 (None: elbows outward).
-pub(crate) fn mode(obj: Option<&Bound<'_, PyAny>>) -> PyResult<WorkingMode> {
+/// A working mode given as the pair `(right, left)` of -1/+1 (None: elbows outward), a
+/// parameter of `func`.
+pub(crate) fn mode(obj: Option<&Bound<'_, PyAny>>, func: &str) -> PyResult<WorkingMode> {
     let Some(obj) = obj else {
         return Ok(WorkingMode::OUTWARD);
     };
-    let [right, left] = signs(obj, "mode", ["the right elbow", "the left elbow"])?;
+    let [right, left] = signs(obj, func, "mode", ["the right elbow", "the left elbow"])?;
     Ok(WorkingMode { right, left })
 }
 

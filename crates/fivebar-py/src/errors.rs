@@ -121,23 +121,7 @@ pub(crate) fn core_error_msg(py: Python<'_>, e: Error, msg: String, index: Optio
         }
     }
     set_fields(&err, py, &e);
-    if let Error::HomingTimeout { motor, .. } = e {
-        set(&err, py, "motor", if motor == 0 { "A" } else { "C" });
-    }
     err
-}
-
-/// A core error from a single call with no extra context.
-pub(crate) fn simple(py: Python<'_>, e: Error, func: &str) -> PyErr {
-    core_error(
-        py,
-        e,
-        &Site {
-            func,
-            index: None,
-            input: String::new(),
-        },
-    )
 }
 
 /// A setting refused outside the core (a scenario's, a fit's, the binding's own reading of
@@ -171,86 +155,133 @@ pub(crate) fn out_of_range(obj: &Bound<'_, PyAny>, func: &str, name: &str, range
     err
 }
 
-/// The one conversion from a simulator error: core errors as above, bad settings as
-/// `InvalidParameterError`, the rest as `SimulationError`, each with its fields as attributes.
-pub(crate) fn sim_error(py: Python<'_>, e: SimError, func: &str) -> PyErr {
-    let msg = format!("{func}: {e}");
-    let err = match e {
-        SimError::Core(c) => return simple(py, c, func),
-        SimError::Identify(ie) => return identify_error(py, ie, func),
-        SimError::InvalidScenario {
-            name,
-            expected,
-            value,
-        } => return setting_error(py, name, expected, value, msg),
-        SimError::Log { ref path, .. } => {
-            let err = SimulationError::new_err(msg);
-            set(&err, py, "path", path.clone());
-            err
-        }
-        SimError::PlantDiverged { time, gap } => {
-            let err = SimulationError::new_err(msg);
-            attrs!(err, py; time, gap);
-            err
-        }
-        _ => SimulationError::new_err(msg),
-    };
-    set(&err, py, "index", None::<usize>);
-    err
+/// An error of the Rust crates as its Python exception, raised as `func`'s: each `impl` is
+/// the one conversion of its type.
+pub(crate) trait Raise {
+    fn raise(self, py: Python<'_>, func: &str) -> PyErr;
 }
 
-/// The one conversion from an identification error: the core's refusal of a sample as the
-/// core's class (with `index` the row), the rest as `IdentificationError` with `cause` and
-/// the variant's fields as attributes.
-pub(crate) fn identify_error(py: Python<'_>, e: IdentifyError, func: &str) -> PyErr {
-    let msg = format!("{func}: {e}");
-    if let IdentifyError::Core { row, source } = e {
-        return core_error_msg(py, source, msg, Some(row));
+/// A result of the Rust crates as the binding returns it: `.or_raise(func)`.
+pub(crate) trait OrRaise<T> {
+    fn or_raise(self, func: &str) -> PyResult<T>;
+}
+
+impl<T, E: Raise> OrRaise<T> for Result<T, E> {
+    fn or_raise(self, func: &str) -> PyResult<T> {
+        // The GIL is held (taking it again is a counter's increment), or taken for the error.
+        self.map_err(|e| Python::attach(|py| e.raise(py, func)))
     }
-    let err = IdentificationError::new_err(msg);
-    set(&err, py, "index", None::<usize>);
-    set(&err, py, "cause", e.cause());
-    set_fields(&err, py, &e);
-    err
 }
 
-/// The one conversion from a calibration error: bad arguments as `InvalidParameterError`,
-/// the core's refusals as the core's classes, the rest as `CalibrationError` with `cause`
-/// and the variant's fields as attributes.
-pub(crate) fn calibration_error(py: Python<'_>, e: CalError, func: &str) -> PyErr {
-    let msg = format!("{func}: {e}");
-    match e {
-        CalError::ForwardKinematics { row, source } => {
+/// A core error from a single call with no extra context.
+impl Raise for Error {
+    fn raise(self, py: Python<'_>, func: &str) -> PyErr {
+        let input = String::new();
+        core_error(
+            py,
+            self,
+            &Site {
+                func,
+                index: None,
+                input,
+            },
+        )
+    }
+}
+
+/// A simulator error: core errors as above, bad settings as `InvalidParameterError`, the
+/// rest as `SimulationError`, each with its fields as attributes.
+impl Raise for SimError {
+    fn raise(self, py: Python<'_>, func: &str) -> PyErr {
+        let e = self;
+        let msg = format!("{func}: {e}");
+        let err = match e {
+            SimError::Core(c) => return c.raise(py, func),
+            SimError::Identify(ie) => return ie.raise(py, func),
+            SimError::InvalidScenario {
+                name,
+                expected,
+                value,
+            } => return setting_error(py, name, expected, value, msg),
+            SimError::Log { ref path, .. } => {
+                let err = SimulationError::new_err(msg);
+                set(&err, py, "path", path.clone());
+                err
+            }
+            SimError::PlantDiverged { time, gap } => {
+                let err = SimulationError::new_err(msg);
+                attrs!(err, py; time, gap);
+                err
+            }
+            _ => SimulationError::new_err(msg),
+        };
+        set(&err, py, "index", None::<usize>);
+        err
+    }
+}
+
+/// An identification error: the core's refusal of a sample as the core's class (with
+/// `index` the row), the rest as `IdentificationError` with `cause` and the variant's
+/// fields as attributes.
+impl Raise for IdentifyError {
+    fn raise(self, py: Python<'_>, func: &str) -> PyErr {
+        let e = self;
+        let msg = format!("{func}: {e}");
+        if let IdentifyError::Core { row, source } = e {
             return core_error_msg(py, source, msg, Some(row));
         }
-        CalError::InvalidRig(source) => return core_error_msg(py, source, msg, None),
-        CalError::InvalidArgument {
-            name,
-            expected,
-            value,
-        } => return setting_error(py, name, expected, value, msg),
-        _ => {}
+        let err = IdentificationError::new_err(msg);
+        set(&err, py, "index", None::<usize>);
+        set(&err, py, "cause", e.cause());
+        set_fields(&err, py, &e);
+        err
     }
-    let err = CalibrationError::new_err(msg);
-    set(&err, py, "index", None::<usize>);
-    set(&err, py, "cause", e.cause());
-    set_fields(&err, py, &e);
-    err
 }
 
-/// The one conversion from an excitation design error: bad arguments as
-/// `InvalidParameterError`, a rest point or a last candidate the model refused as the
-/// model's class (for a candidate, `PathRefusedError` with its time and cause).
-pub(crate) fn excitation_error(py: Python<'_>, e: ExcitationError, func: &str) -> PyErr {
-    let msg = format!("{func}: {e}");
-    match e {
-        ExcitationError::InvalidOption {
-            name,
-            expected,
-            value,
-        } => setting_error(py, name, expected, value, msg),
-        ExcitationError::NoRestPoint(source) => core_error_msg(py, source, msg, None),
-        ExcitationError::NoFeasibleTrajectory { last, .. } => core_error_msg(py, last, msg, None),
-        _ => FiveBarError::new_err(msg),
+/// A calibration error: bad arguments as `InvalidParameterError`, the core's refusals as the
+/// core's classes, the rest as `CalibrationError` with `cause` and the variant's fields as
+/// attributes.
+impl Raise for CalError {
+    fn raise(self, py: Python<'_>, func: &str) -> PyErr {
+        let e = self;
+        let msg = format!("{func}: {e}");
+        match e {
+            CalError::ForwardKinematics { row, source } => {
+                return core_error_msg(py, source, msg, Some(row));
+            }
+            CalError::InvalidRig(source) => return core_error_msg(py, source, msg, None),
+            CalError::InvalidArgument {
+                name,
+                expected,
+                value,
+            } => return setting_error(py, name, expected, value, msg),
+            _ => {}
+        }
+        let err = CalibrationError::new_err(msg);
+        set(&err, py, "index", None::<usize>);
+        set(&err, py, "cause", e.cause());
+        set_fields(&err, py, &e);
+        err
+    }
+}
+
+/// An excitation design error: bad arguments as `InvalidParameterError`, a rest point or a
+/// last candidate the model refused as the model's class (for a candidate,
+/// `PathRefusedError` with its time and cause).
+impl Raise for ExcitationError {
+    fn raise(self, py: Python<'_>, func: &str) -> PyErr {
+        let msg = format!("{func}: {self}");
+        match self {
+            ExcitationError::InvalidOption {
+                name,
+                expected,
+                value,
+            } => setting_error(py, name, expected, value, msg),
+            ExcitationError::NoRestPoint(source) => core_error_msg(py, source, msg, None),
+            ExcitationError::NoFeasibleTrajectory { last, .. } => {
+                core_error_msg(py, last, msg, None)
+            }
+            _ => FiveBarError::new_err(msg),
+        }
     }
 }

@@ -20,7 +20,7 @@ use crate::convert::{
     Ctx, array2, assembly as parse_assembly, column, integer, mode as parse_mode, mode_tuple,
     rows2, table, tuple2,
 };
-use crate::errors::{calibration_error, core_error_msg, excitation_error, identify_error};
+use crate::errors::{OrRaise, core_error_msg};
 use crate::rig::PyFiveBar;
 use crate::traj::{Three, sample_at, sample_task};
 
@@ -81,11 +81,12 @@ pub(crate) fn py_identify(
     let t = column(t, "t")?;
     let theta = rows2(theta_a, "theta_a")?;
     let tau = rows2(tau, "tau")?;
-    let (asm, _) = parse_assembly(assembly)?;
+    let (asm, _) = parse_assembly(assembly, "identify")?;
     let rig = model.inner;
-    py.detach(|| identify(&t, &theta, &tau, &rig, asm, friction))
-        .map(|inner| PyIdentification { inner })
-        .map_err(|e| identify_error(py, e, "identify"))
+    let inner = py.detach(|| identify(&t, &theta, &tau, &rig, asm, friction));
+    Ok(PyIdentification {
+        inner: inner.or_raise("identify")?,
+    })
 }
 
 #[doc = pydoc!("identify_log")]
@@ -99,14 +100,15 @@ pub(crate) fn identify_log(
     assembly: Option<&Bound<'_, PyAny>>,
     friction: bool,
 ) -> PyResult<PyIdentification> {
-    let (asm, _) = parse_assembly(assembly)?;
+    let f = "identify_log";
+    let (asm, _) = parse_assembly(assembly, f)?;
     let rig = model.inner;
     let bytes = py.detach(|| std::fs::read(&path))?;
-    py.detach(|| {
-        fivebar_sim::identify_log(&bytes, &rig, asm, friction, &IdentifyOptions::default())
+    let options = IdentifyOptions::default();
+    let inner = py.detach(|| fivebar_sim::identify_log(&bytes, &rig, asm, friction, &options));
+    Ok(PyIdentification {
+        inner: inner.or_raise(f)?,
     })
-    .map(|inner| PyIdentification { inner })
-    .map_err(|e| crate::errors::sim_error(py, e, "identify_log"))
 }
 
 /// A dict name -> value (of the fitted quantities, of the base parameters).
@@ -128,10 +130,10 @@ fn names(q: &[Quantity]) -> impl Iterator<Item = &'static str> {
 }
 
 /// The fit set from Python names (None: the Rust default, everything).
-fn fit_set(py: Python<'_>, fit: Option<Vec<String>>, func: &str) -> PyResult<FitSet> {
+fn fit_set(fit: Option<Vec<String>>, func: &str) -> PyResult<FitSet> {
     match fit {
         None => Ok(FitSet::default()),
-        Some(names) => FitSet::from_names(&names).map_err(|e| calibration_error(py, e, func)),
+        Some(names) => FitSet::from_names(&names).or_raise(func),
     }
 }
 
@@ -170,13 +172,14 @@ pub(crate) fn py_calibrate(
     let f = "calibrate";
     let theta = rows2(theta_a, "theta_a")?;
     let pts = rows2(p, "p")?;
-    let wm = parse_mode(mode)?;
-    let (asm, _) = parse_assembly(assembly)?;
-    let set = fit_set(py, fit, f)?;
+    let wm = parse_mode(mode, f)?;
+    let (asm, _) = parse_assembly(assembly, f)?;
+    let set = fit_set(fit, f)?;
     let rig = model.inner;
-    py.detach(|| calibrate(&theta, &pts, &rig, wm, asm, &set))
-        .map(|inner| PyCalibration { inner })
-        .map_err(|e| calibration_error(py, e, f))
+    let inner = py.detach(|| calibrate(&theta, &pts, &rig, wm, asm, &set));
+    Ok(PyCalibration {
+        inner: inner.or_raise(f)?,
+    })
 }
 
 crate::python_class! {
@@ -214,13 +217,14 @@ pub(crate) fn plan_calibration_poses(
 ) -> PyResult<PyPosePlan> {
     let f = "plan_calibration_poses";
     let n: usize = integer(n, f, "n", "a count >= 0")?;
-    let wm = parse_mode(mode)?;
-    let (asm, _) = parse_assembly(assembly)?;
-    let set = fit_set(py, fit, f)?;
+    let wm = parse_mode(mode, f)?;
+    let (asm, _) = parse_assembly(assembly, f)?;
+    let set = fit_set(fit, f)?;
     let rig = model.inner;
-    py.detach(|| plan_poses(&rig, n, wm, asm, margin, noise, &set))
-        .map(|inner| PyPosePlan { inner })
-        .map_err(|e| calibration_error(py, e, f))
+    let inner = py.detach(|| plan_poses(&rig, n, wm, asm, margin, noise, &set));
+    Ok(PyPosePlan {
+        inner: inner.or_raise(f)?,
+    })
 }
 
 crate::python_class! {
@@ -278,12 +282,14 @@ pub(crate) fn _excitation_from_parts<'py>(
     let bad = |e: pythonize::PythonizeError| PyValueError::new_err(format!("Excitation: {e}"));
     let series = depythonize(&series).map_err(bad)?;
     let check = depythonize(&check).map_err(bad)?;
-    let mode = parse_mode(Some(&mode))?;
-    let (assembly, _) = parse_assembly(Some(&assembly))?;
+    let f = "Excitation";
+    let mode = parse_mode(Some(&mode), f)?;
+    let (assembly, _) = parse_assembly(Some(&assembly), f)?;
     let rig = rig.inner;
-    py.detach(|| FourierTrajectory::new(rig, series, mode, assembly, check))
-        .map(|inner| PyExcitation { inner })
-        .map_err(|e| crate::errors::simple(py, e, "Excitation"))
+    let inner = py.detach(|| FourierTrajectory::new(rig, series, mode, assembly, check));
+    Ok(PyExcitation {
+        inner: inner.or_raise(f)?,
+    })
 }
 
 #[doc = pydoc!("excitation")]
@@ -299,24 +305,17 @@ pub(crate) fn excitation(
     assembly: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyExcitation> {
-    let wm = parse_mode(mode)?;
-    let (asm, _) = parse_assembly(assembly)?;
+    let f = "excitation";
+    let wm = parse_mode(mode, f)?;
+    let (asm, _) = parse_assembly(assembly, f)?;
     let seed: u64 = match seed {
-        Some(s) => integer(s, "excitation", "seed", "an integer >= 0")?,
+        Some(s) => integer(s, f, "seed", "an integer >= 0")?,
         None => 0,
     };
-    let rig = model.inner;
-    py.detach(|| {
-        design_excitation(
-            &rig,
-            duration,
-            torque_limit,
-            wm,
-            asm,
-            seed,
-            &ExcitationOptions::default(),
-        )
+    let (rig, options) = (model.inner, ExcitationOptions::default());
+    let inner =
+        py.detach(|| design_excitation(&rig, duration, torque_limit, wm, asm, seed, &options));
+    Ok(PyExcitation {
+        inner: inner.or_raise(f)?,
     })
-    .map(|inner| PyExcitation { inner })
-    .map_err(|e| excitation_error(py, e, "excitation"))
 }

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 
 use crate::control::{one_pair, tuple2};
 use crate::convert::{array2, integer, numbers, signs};
-use crate::errors::simple;
+use crate::errors::OrRaise;
 
 crate::python_class! {
 PyHomingOutput as "HomingOutput" (frozen) { inner: HomingOutput<f64> }
@@ -38,7 +38,6 @@ getters {
         stall_ticks = None, still_tolerance = None, backoff = None, timeout = None, compliance = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         stop_angle: &Bound<'_, PyAny>,
         direction: &Bound<'_, PyAny>,
         torque_bound: f64,
@@ -52,13 +51,10 @@ getters {
         compliance: Option<f64>,
     ) -> PyResult<Self> {
         let [a, c] = numbers::<2>(stop_angle, "stop_angle")?;
-        let direction = signs(direction, "direction", ["motor A", "motor C"])?;
+        let sides = [0, 1].map(|m| format!("motor {}", fivebar_core::motor_name(m)));
+        let direction = signs(direction, "Homing", "direction", [&sides[0], &sides[1]])?;
         // None keeps HomingConfig::new's typical value.
-        let mut config = HomingConfig::new(
-            Vector2::new(a, c),
-            direction,
-            torque_bound,
-        );
+        let mut config = HomingConfig::new(Vector2::new(a, c), direction, torque_bound);
         for (slot, v) in [
             (&mut config.speed, speed),
             (&mut config.kp, kp),
@@ -75,21 +71,13 @@ getters {
         if let Some(n) = stall_ticks {
             config.stall_ticks = integer(n, "Homing", "stall_ticks", "a count >= 0")?;
         }
-        let inner = Homing::new(config).map_err(|e| simple(py, e, "Homing"))?;
+        let inner = Homing::new(config).or_raise("Homing")?;
         Ok(Self { inner, config })
     }
 
     #[doc = pydoc!("Homing", step)]
-    fn step(
-        &mut self,
-        py: Python<'_>,
-        reading: &Bound<'_, PyAny>,
-        dt: f64,
-    ) -> PyResult<PyHomingOutput> {
+    fn step(&mut self, reading: &Bound<'_, PyAny>, dt: f64) -> PyResult<PyHomingOutput> {
         let r = one_pair(Some(reading), "reading")?;
-        self.inner
-            .step(r, dt)
-            .map(|inner| PyHomingOutput { inner })
-            .map_err(|e| simple(py, e, "Homing.step"))
+        Ok(PyHomingOutput { inner: self.inner.step(r, dt).or_raise("Homing.step")? })
     }
 }

@@ -148,7 +148,6 @@ macro_rules! pymethods_with_getters {
             #[pyo3(signature = (theta, omega, theta_d, omega_d = None, alpha_d = None))]
             fn step(
                 &mut self,
-                py: Python<'_>,
                 theta: &Bound<'_, PyAny>,
                 omega: &Bound<'_, PyAny>,
                 theta_d: &Bound<'_, PyAny>,
@@ -157,7 +156,7 @@ macro_rules! pymethods_with_getters {
             ) -> PyResult<$crate::control::PyControlOutput> {
                 let func = concat!($class, ".step");
                 let c = &mut self.inner;
-                $crate::control::step(py, c, func, theta, omega, theta_d, omega_d, alpha_d)
+                $crate::control::step(c, func, theta, omega, theta_d, omega_d, alpha_d)
             }
 
             #[doc = pydoc!($class, reset)]

@@ -9,7 +9,7 @@ use crate::convert::{
     Ctx, Input, assembly as parse_assembly, mode as parse_mode, numbers, run, single_outputs,
     tuple2, two_numbers,
 };
-use crate::errors::simple;
+use crate::errors::OrRaise;
 
 /// Row-major entries of a 2x2 matrix.
 #[inline]
@@ -54,7 +54,7 @@ impl PyFiveBar {
         F: Fn(&FiveBar<f64>, &Configuration<f64>, [Vector2<f64>; M]) -> Result<[f64; K], Error>
             + Sync,
     {
-        let (asm, a) = parse_assembly(assembly)?;
+        let (asm, a) = parse_assembly(assembly, func)?;
         let rig = &self.inner;
         // One point of plain pairs, the call's commonest form: computed straight. Anything
         // else, and a point that fails (whose message the general path words), goes on below.
@@ -109,7 +109,7 @@ impl PyFiveBar {
     where
         F: Fn(&FiveBar<f64>, Vector2<f64>, WorkingMode) -> Result<[f64; K], Error> + Sync,
     {
-        let wm = parse_mode(mode)?;
+        let wm = parse_mode(mode, func)?;
         let rig = &self.inner;
         // One point as a plain pair: computed straight (as in `at_q`).
         if let Some(p) = two_numbers(p)
@@ -275,7 +275,6 @@ at_p {
         payload = 0.0, gravity = None, viscous = None, coulomb = None, margin = 1e-6))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         l1: f64,
         l2: f64,
         l3: f64,
@@ -310,9 +309,7 @@ at_p {
         params.viscous = pair(viscous, "viscous")?;
         params.coulomb = pair(coulomb, "coulomb")?;
         params.margin = margin;
-        FiveBar::new(params)
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, "FiveBar"))
+        Ok(Self { inner: FiveBar::new(params).or_raise("FiveBar")? })
     }
 
     #[doc = pydoc!("FiveBar", default)]

@@ -17,7 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{choices, integer, mode as parse_mode, mode_tuple, numbers};
-use crate::errors::sim_error;
+use crate::errors::OrRaise;
 use crate::rig::PyFiveBar;
 use crate::traj::{path_from_py, path_to_py};
 
@@ -33,11 +33,10 @@ getters {
     hashable args |s, py| [kp, kd, ki];
     #[new]
     #[pyo3(signature = (kp = None, kd = None, ki = None))]
-    fn new(py: Python<'_>, kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
+    fn new(kp: Option<f64>, kd: Option<f64>, ki: Option<f64>) -> PyResult<Self> {
         let d = PdGains::TUNED;
-        PdGains::new(kp.unwrap_or(d.kp), kd.unwrap_or(d.kd), ki.unwrap_or(d.ki))
-            .map(|gains| Self { gains })
-            .map_err(|e| crate::errors::simple(py, e, "PdGains"))
+        let gains = PdGains::new(kp.unwrap_or(d.kp), kd.unwrap_or(d.kd), ki.unwrap_or(d.ki));
+        Ok(Self { gains: gains.or_raise("PdGains")? })
     }
 }
 
@@ -58,23 +57,15 @@ getters {
     hashable args |s, py| [natural_frequency, damping, law];
     #[new]
     #[pyo3(signature = (natural_frequency = None, damping = None, law = "computed_torque"))]
-    fn new(
-        py: Python<'_>,
-        natural_frequency: Option<f64>,
-        damping: Option<f64>,
-        law: &str,
-    ) -> PyResult<Self> {
+    fn new(natural_frequency: Option<f64>, damping: Option<f64>, law: &str) -> PyResult<Self> {
         let law = CtLaw::from_name(law).ok_or_else(|| {
             let names = choices(CtLaw::ALL.map(CtLaw::name));
             PyValueError::new_err(format!("law must be {names}, got {law:?}"))
         })?;
         let tuned = law.tuned();
-        let gains = law
-            .gains(
-                natural_frequency.unwrap_or(tuned.natural_frequency),
-                damping.unwrap_or(tuned.damping),
-            )
-            .map_err(|e| crate::errors::simple(py, e, "ComputedTorqueGains"))?;
+        let wn = natural_frequency.unwrap_or(tuned.natural_frequency);
+        let gains = law.gains(wn, damping.unwrap_or(tuned.damping));
+        let gains = gains.or_raise("ComputedTorqueGains")?;
         Ok(Self { gains, law })
     }
 }
@@ -145,16 +136,16 @@ getters {
     control_period -> f64 = |s| s.inner.control_period();
     physics_step -> f64 = |s| s.inner.physics_step();
     steps -> usize = |s| s.inner.steps();
-    plant -> PyResult<PyFiveBar> = |s, py| rig(py, &s.inner.plant);
-    model -> PyResult<PyFiveBar> = |s, py| rig(py, &s.inner.model);
+    plant -> PyResult<PyFiveBar> = |s| rig(&s.inner.plant);
+    model -> PyResult<PyFiveBar> = |s| rig(&s.inner.model);
     trajectory -> PyResult<Bound<'py, PyAny>> = |s, py| path_to_py(s.inner.trajectory, py);
     controller -> PyResult<Bound<'py, PyAny>> = |s, py| controller_py(py, s.inner.controller);
     velocity -> &'static str = |s| s.inner.velocity.kind();
     observer_bandwidth_hz -> Option<f64> = |s| s.inner.velocity.bandwidth_hz();
 }
     kwargs |s, py| [
-        plant(py), model(py), trajectory(py), mode, path_margin, controller(py), torque_limit,
-        control_rate, substeps, solver_iterations, encoder_counts, velocity,
+        plant = s.plant()?, model = s.model()?, trajectory(py), mode, path_margin, controller(py),
+        torque_limit, control_rate, substeps, solver_iterations, encoder_counts, velocity,
         observer_bandwidth_hz, feedforward_lead, scene_rate, duration, score,
     ];
     #[new]
@@ -165,7 +156,6 @@ getters {
         score = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         plant: Option<PyRef<'_, PyFiveBar>>,
         model: Option<PyRef<'_, PyFiveBar>>,
         trajectory: Option<&Bound<'_, PyAny>>,
@@ -204,7 +194,7 @@ getters {
             s.score = ScoreWindow { start, end };
         }
         if mode.is_some() {
-            s.mode = parse_mode(mode)?;
+            s.mode = parse_mode(mode, f)?;
         }
         let count = |v, name| integer::<u32>(v, f, name, "an integer in [0, 2^32)");
         // The plain numbers, each left at the paper's value when not given.
@@ -230,7 +220,7 @@ getters {
             let kinds = choices(VelocityEstimate::all(bandwidth).map(|v| v.kind()));
             PyValueError::new_err(format!("velocity must be {kinds}, got {kind:?}"))
         })?;
-        s.validate().map_err(|e| sim_error(py, e, f))?;
+        s.validate().or_raise(f)?;
         Ok(Self { inner: s })
     }
 
@@ -263,7 +253,6 @@ getters {
     #[staticmethod]
     #[pyo3(signature = (start, end, move_time, hold = 0.5, controller = None))]
     fn point_to_point(
-        py: Python<'_>,
         start: &Bound<'_, PyAny>,
         end: &Bound<'_, PyAny>,
         move_time: f64,
@@ -271,9 +260,9 @@ getters {
         controller: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let [start, end] = crate::traj::endpoints(start, end)?;
-        Scenario::point_to_point(controller_spec(controller)?, start, end, move_time, hold)
-            .map(|inner| Self { inner })
-            .map_err(|e| sim_error(py, e, "Scenario.point_to_point"))
+        let c = controller_spec(controller)?;
+        let inner = Scenario::point_to_point(c, start, end, move_time, hold);
+        Ok(Self { inner: inner.or_raise("Scenario.point_to_point")? })
     }
 
     #[doc = pydoc!("Scenario", replace)]
@@ -302,10 +291,9 @@ getters {
     }
 }
 
-fn rig(py: Python<'_>, p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
-    FiveBar::new(*p)
-        .map(|inner| PyFiveBar { inner })
-        .map_err(|e| crate::errors::simple(py, e, "Scenario"))
+fn rig(p: &fivebar_core::Params<f64>) -> PyResult<PyFiveBar> {
+    let inner = FiveBar::new(*p).or_raise("Scenario")?;
+    Ok(PyFiveBar { inner })
 }
 
 /// Ticks between checks for Ctrl-C during a run (about a quarter second of simulated time).
@@ -338,7 +326,7 @@ pub(crate) fn _simulate<'py>(
     if let Some(e) = interrupt {
         return Err(e);
     }
-    let r = result.map_err(|e| sim_error(py, e, "simulate"))?;
+    let r = result.or_raise("simulate")?;
     let series = series_dict(py, r.series)?;
     let summary = pythonize::pythonize(py, &r.summary)?.cast_into()?;
     Ok((series, summary))
@@ -407,9 +395,7 @@ pub(crate) fn _read_log<'py>(
     u32,
 )> {
     let bytes = py.detach(|| std::fs::read(&path))?;
-    let log = py
-        .detach(|| read_log(&bytes))
-        .map_err(|e| sim_error(py, e, "read_run"))?;
+    let log = py.detach(|| read_log(&bytes)).or_raise("read_run")?;
     Ok((
         series_dict(py, log.series)?,
         log.message_counts,

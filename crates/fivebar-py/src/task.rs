@@ -1,13 +1,13 @@
 //! Task-space control: `fivebar.Impedance`, a spring and damper at P through J^T.
 
-use fivebar_core::{Compensation, Impedance, JointState, TaskController, TaskPoint};
+use fivebar_core::{Compensation, Impedance, TaskController, TaskPoint};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
-use crate::control::{DEFAULT_LIMIT, PyControlOutput, one_pair, pair_or, tuple2};
+use crate::control::{DEFAULT_LIMIT, PyControlOutput, measured, one_pair, pair_or, tuple2};
 use crate::convert::{Gain, assembly as parse_assembly, choices, gain, matrix_rows, table};
-use crate::errors::simple;
+use crate::errors::OrRaise;
 use crate::rig::PyFiveBar;
 
 /// `compensate` as given: True (gravity and friction), False (none), or a name.
@@ -59,7 +59,6 @@ getters {
         text_signature = "(model, stiffness, damping, limit=1.0, assembly=-1, compensate=True, guard=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         model: PyRef<'_, PyFiveBar>,
         stiffness: &Bound<'_, PyAny>,
         damping: &Bound<'_, PyAny>,
@@ -72,17 +71,17 @@ getters {
         let k = gain(stiffness, "stiffness")?;
         let d = gain(damping, "damping")?;
         let limit = pair_or(limit, "limit", DEFAULT_LIMIT)?;
-        let (asm, _) = parse_assembly(assembly)?;
+        let (asm, _) = parse_assembly(assembly, f)?;
         let compensation = parse_compensation(compensate)?;
         let rig = model.inner;
         let inner = match (&k, &d) {
             (Gain::Diagonal(k), Gain::Diagonal(d)) => Impedance::new(rig, asm, *k, *d, limit),
             _ => Impedance::with_matrices(rig, asm, k.matrix(), d.matrix(), limit),
         }
-        .map_err(|e| simple(py, e, f))?
+        .or_raise(f)?
         .with_compensation(compensation);
         let inner = match guard {
-            Some(g) => inner.with_guard(g).map_err(|e| simple(py, e, f))?,
+            Some(g) => inner.with_guard(g).or_raise(f)?,
             None => inner,
         };
         Ok(Self { inner })
@@ -93,7 +92,6 @@ getters {
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
-        py: Python<'_>,
         theta: &Bound<'_, PyAny>,
         omega: &Bound<'_, PyAny>,
         p_d: &Bound<'_, PyAny>,
@@ -101,19 +99,15 @@ getters {
         a_d: Option<&Bound<'_, PyAny>>,
         force: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyControlOutput> {
-        let measured = JointState {
-            theta: one_pair(Some(theta), "theta")?,
-            omega: one_pair(Some(omega), "omega")?,
-        };
+        let measured = measured(theta, omega)?;
         let desired = TaskPoint {
             p: one_pair(Some(p_d), "p_d")?,
             v: one_pair(v_d, "v_d")?,
             a: one_pair(a_d, "a_d")?,
         };
         let force = one_pair(force, "force")?;
-        TaskController::step(&mut self.inner, &measured, &desired, force)
-            .map(|inner| PyControlOutput { inner })
-            .map_err(|e| simple(py, e, "Impedance.step"))
+        let inner = TaskController::step(&mut self.inner, &measured, &desired, force);
+        Ok(PyControlOutput { inner: inner.or_raise("Impedance.step")? })
     }
 
     #[doc = pydoc!("Impedance", reset)]

@@ -6,7 +6,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use crate::convert::{Ctx, Input, mode as parse_mode, mode_tuple, numbers, run, tuple2};
-use crate::errors::simple;
+use crate::errors::OrRaise;
 use crate::rig::PyFiveBar;
 
 /// The task-space paths the binding knows: the simulator's own path type.
@@ -94,7 +94,6 @@ getters {
     #[pyo3(signature = (center, diameter, speed, duration, start_phase = None, ramp = Circle::<f64>::PAPER_RAMP),
         text_signature = "(center, diameter, speed, duration, start_phase=None, ramp=0.5)")]
     fn new(
-        py: Python<'_>,
         center: &Bound<'_, PyAny>,
         diameter: f64,
         speed: f64,
@@ -105,18 +104,14 @@ getters {
         // Default: start where the paper's circle does, at the bottom.
         let start_phase = start_phase.unwrap_or(Circle::paper(duration).start_phase);
         let center = Vector2::from(numbers::<2>(center, "center")?);
-        Circle::new(center, diameter, speed, duration, start_phase, ramp)
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, "Circle"))
+        let inner = Circle::new(center, diameter, speed, duration, start_phase, ramp);
+        Ok(Self { inner: inner.or_raise("Circle")? })
     }
 
     #[doc = pydoc!("Circle", paper)]
     #[staticmethod]
-    fn paper(py: Python<'_>, duration: f64) -> PyResult<Self> {
-        Circle::paper(duration)
-            .checked()
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, "Circle.paper"))
+    fn paper(duration: f64) -> PyResult<Self> {
+        Ok(Self { inner: Circle::paper(duration).checked().or_raise("Circle.paper")? })
     }
 
     #[doc = pydoc!("Circle", sample)]
@@ -145,16 +140,9 @@ getters {
 }
     hashable args |s, py| [start, end, duration];
     #[new]
-    fn new(
-        py: Python<'_>,
-        start: &Bound<'_, PyAny>,
-        end: &Bound<'_, PyAny>,
-        duration: f64,
-    ) -> PyResult<Self> {
+    fn new(start: &Bound<'_, PyAny>, end: &Bound<'_, PyAny>, duration: f64) -> PyResult<Self> {
         let [start, end] = endpoints(start, end)?;
-        PointToPoint::new(start, end, duration)
-            .map(|inner| Self { inner })
-            .map_err(|e| simple(py, e, "PointToPoint"))
+        Ok(Self { inner: PointToPoint::new(start, end, duration).or_raise("PointToPoint")? })
     }
 
     #[doc = pydoc!("PointToPoint", sample)]
@@ -189,14 +177,14 @@ getters {
         margin: f64,
         step: f64,
     ) -> PyResult<Self> {
-        let wm = parse_mode(mode)?;
         let f = "JointTrajectory";
+        let wm = parse_mode(mode, f)?;
         let path = path_from_py(path)?;
         let rig = rig.inner;
         // The check walks the whole path: long for long paths, so without the GIL.
         let inner = py
             .detach(|| JointTrajectory::new(rig, path, wm, margin, step))
-            .map_err(|e| simple(py, e, f))?;
+            .or_raise(f)?;
         Ok(Self {
             inner,
             margin,

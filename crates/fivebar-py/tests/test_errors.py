@@ -141,10 +141,13 @@ def test_batch_sizes_must_agree(rig):
 
 @pytest.mark.parametrize("assembly", [0, 2, -2, 10**30, np.int64(3)])
 def test_bad_assembly_values(rig, assembly):
-    with pytest.raises(fivebar.InvalidParameterError, match="assembly must be -1 or \\+1") as e:
+    with pytest.raises(fivebar.InvalidParameterError) as e:
         rig.forward_kinematics([1.0, 2.0], assembly=assembly)
+    # Worded as the core words an invalid parameter, the int itself as the value.
+    text = f"FiveBar.forward_kinematics: parameter assembly = {assembly} is invalid: expected -1 or +1"
+    assert str(e.value) == text
     assert (e.value.name, e.value.expected) == ("assembly", "-1 or +1")
-    assert e.value.value == float(assembly)
+    assert e.value.value == assembly
 
 
 @pytest.mark.parametrize("assembly", ["-1", 1.0, True, (1,)])
@@ -161,8 +164,9 @@ def test_bad_modes(rig, mode):
 
 @pytest.mark.parametrize("mode, side", [((0, 1), "right"), ((1, 2), "left"), ((-1, 0.5), "left")])
 def test_a_sign_that_is_not_one_is_an_invalid_parameter(rig, mode, side):
-    with pytest.raises(fivebar.InvalidParameterError, match=f"for the {side} elbow") as e:
+    with pytest.raises(fivebar.InvalidParameterError, match=f"for the {side} elbow$") as e:
         rig.inverse_kinematics(GOOD_P, mode=mode)
+    assert str(e.value).startswith(f"FiveBar.inverse_kinematics: parameter mode = {mode} is invalid")
     bad = mode[0] if side == "right" else mode[1]
     assert (e.value.name, e.value.value) == ("mode", bad) and "-1/+1" in e.value.expected
 
@@ -429,7 +433,8 @@ def test_a_torque_limit_refusal_carries_the_causes_fields():
     with pytest.raises(fivebar.PathRefusedError) as e:
         fivebar.excitation(fivebar.FiveBar.default(), 4.0, torque_limit=limit)
     err = e.value
-    assert err.cause == "torque_limit" and err.motor in (0, 1)
+    assert err.cause == "torque_limit" and err.motor in ("A", "C")
+    assert f"motor {err.motor} needs" in str(err), str(err)
     assert 0 < err.allowed < limit
     assert abs(err.torque) > err.allowed and err.time >= 0
     assert (err.kind, err.measure, err.margin, err.index) == (None, None, None, None)

@@ -67,8 +67,11 @@ def test_homing_errors():
         fivebar.Homing(STOP, DIRECTION, 0.0)
     with pytest.raises(fivebar.InvalidParameterError, match="speed"):
         fivebar.Homing(STOP, DIRECTION, 0.05, speed=-1.0)
-    with pytest.raises(ValueError, match="direction"):
+    with pytest.raises(fivebar.InvalidParameterError) as e:
         fivebar.Homing(STOP, (1, 0), 0.05)
+    # As the core words an invalid parameter, naming the motor at C (the second).
+    assert str(e.value).startswith("Homing: parameter direction = (1, 0) is invalid: expected")
+    assert str(e.value).endswith("got 0 for motor C") and e.value.name == "direction"
     h = fivebar.Homing(STOP, DIRECTION, 0.05)
     with pytest.raises(fivebar.InvalidParameterError, match="dt"):
         h.step([0.0, 0.0], 0.0)

@@ -143,7 +143,7 @@ class PathRefusedError(FiveBarError):
     ``"unreachable"``, ``"singular"`` (then ``kind``, ``measure``, ``margin`` are set;
     otherwise they are ``None``), ``"assembly_change"`` (the path would cross a type II
     singularity), ``"mode_change"``, ``"non_finite"`` or ``"torque_limit"`` (then ``motor``,
-    0 for A and 1 for C, needs ``torque`` N m where ``allowed`` is allowed).
+    ``"A"`` or ``"C"``, needs ``torque`` N m where ``allowed`` is allowed).
     """
 
     time: float

@@ -10,6 +10,7 @@ use fivebar_sim::fivebar_fit::{
     PosePlan, Quantity, calibrate, design_excitation, identify, plan_poses,
 };
 use numpy::IntoPyArray;
+use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -18,97 +19,81 @@ use pythonize::{depythonize, pythonize};
 use crate::control::DEFAULT_LIMIT;
 use crate::convert::{
     Ctx, array2, assembly as parse_assembly, column, integer, mode as parse_mode, mode_tuple,
-    rows2, table, tuple2,
+    rows2, table,
 };
 use crate::errors::{OrRaise, core_error_msg};
 use crate::rig::PyFiveBar;
 use crate::traj::{Three, sample_at, sample_task};
 
-crate::python_class! {
-PyIdentification as "Identification" (frozen) { inner: Identification }
-getters {
-    base_names -> Vec<&'static str> = |s| s.inner.base_names.clone();
-    relative_residual -> f64 = |s| s.inner.relative_residual;
-    condition -> f64 = |s| s.inner.condition;
-    samples_used -> usize = |s| s.inner.samples_used;
-    friction -> bool = |s| s.inner.base_set.friction();
-    model -> PyResult<PyFiveBar> = |s, py| {
-        s.inner
-            .model
-            .map(|inner| PyFiveBar { inner })
-            .map_err(|e| {
-                core_error_msg(
-                    py,
-                    e,
-                    format!("Identification.model: no rig has these base parameters: {e}"),
-                    None,
-                )
-            })
-    };
-    base_parameters -> Bound<'py, PyAny> = |s, py| {
-        s.inner
-            .base_parameters
-            .clone()
-            .into_pyarray(py)
-            .into_any()
-    };
-    std -> Bound<'py, PyAny> = |s, py| s.inner.std.clone().into_pyarray(py).into_any();
-    residual_std -> Bound<'py, PyAny> = |s, py| {
-        let [a, c] = s.inner.residual_std;
-        vec![a, c].into_pyarray(py).into_any()
-    };
+/// `fivebar._fit.Class(k=v, ...)`: a result as its Python record, which pickles.
+macro_rules! record {
+    ($py:expr, $class:literal { $($k:ident: $v:expr),+ $(,)? }) => {{
+        let fields = PyDict::new($py);
+        $(fields.set_item(stringify!($k), $v)?;)+
+        $py.import("fivebar._fit")?.getattr($class)?.call((), Some(&fields))
+    }};
 }
 
-    repr |s, py| [
-        base_parameters = by_name(py, s.inner.base_names.iter().copied(), &s.inner.base_parameters)?,
-        relative_residual, condition, samples_used,
-    ];
+/// An identification as `fivebar.Identification`; a model that no rig has is the error its
+/// `model` raises.
+fn identification(py: Python<'_>, i: Identification) -> PyResult<Bound<'_, PyAny>> {
+    let model = match i.model {
+        Ok(inner) => PyFiveBar { inner }.into_bound_py_any(py)?,
+        Err(e) => {
+            let msg = format!("Identification.model: no rig has these base parameters: {e}");
+            let err = core_error_msg(py, e, msg, None);
+            err.into_value(py).into_bound_py_any(py)?
+        }
+    };
+    let friction = i.base_set.friction();
+    record!(py, "Identification" {
+        base_names: i.base_names, base_parameters: i.base_parameters.into_pyarray(py),
+        std: i.std.into_pyarray(py), relative_residual: i.relative_residual,
+        residual_std: i.residual_std.to_vec().into_pyarray(py), condition: i.condition,
+        samples_used: i.samples_used, friction: friction, _model: model,
+    })
 }
 
 #[doc = pydoc!("identify")]
 #[pyfunction]
 #[pyo3(name = "identify", signature = (t, theta_a, tau, model, *, assembly = None, friction = true),
     text_signature = "(t, theta_a, tau, model, *, assembly=-1, friction=True)")]
-pub(crate) fn py_identify(
-    py: Python<'_>,
+pub(crate) fn py_identify<'py>(
+    py: Python<'py>,
     t: &Bound<'_, PyAny>,
     theta_a: &Bound<'_, PyAny>,
     tau: &Bound<'_, PyAny>,
     model: PyRef<'_, PyFiveBar>,
     assembly: Option<&Bound<'_, PyAny>>,
     friction: bool,
-) -> PyResult<PyIdentification> {
+) -> PyResult<Bound<'py, PyAny>> {
     let t = column(t, "t")?;
     let theta = rows2(theta_a, "theta_a")?;
     let tau = rows2(tau, "tau")?;
     let (asm, _) = parse_assembly(assembly, "identify")?;
     let rig = model.inner;
     let inner = py.detach(|| identify(&t, &theta, &tau, &rig, asm, friction));
-    Ok(PyIdentification {
-        inner: inner.or_raise("identify")?,
-    })
+    identification(py, inner.or_raise("identify")?)
 }
 
 #[doc = pydoc!("identify_log")]
 #[pyfunction]
 #[pyo3(signature = (path, model, *, assembly = None, friction = true),
     text_signature = "(path, model, *, assembly=-1, friction=True)")]
-pub(crate) fn identify_log(
-    py: Python<'_>,
+pub(crate) fn identify_log<'py>(
+    py: Python<'py>,
     path: PathBuf,
     model: PyRef<'_, PyFiveBar>,
     assembly: Option<&Bound<'_, PyAny>>,
     friction: bool,
-) -> PyResult<PyIdentification> {
+) -> PyResult<Bound<'py, PyAny>> {
     let f = "identify_log";
     let (asm, _) = parse_assembly(assembly, f)?;
     let rig = model.inner;
     let bytes = py.detach(|| std::fs::read(&path))?;
     let options = IdentifyOptions::default();
     let inner = py.detach(|| fivebar_sim::identify_log(&bytes, &rig, asm, friction, &options));
-    Ok(PyIdentification {
-        inner: inner.or_raise(f)?,
-    })
+    identification(py, inner.or_raise(f)?)
 }
 
 /// A dict name -> value (of the fitted quantities, of the base parameters).
@@ -137,38 +122,30 @@ fn fit_set(fit: Option<Vec<String>>, func: &str) -> PyResult<FitSet> {
     }
 }
 
-crate::python_class! {
-PyCalibration as "Calibration" (frozen) { inner: Calibration }
-getters {
-    residual_rms -> f64 = |s| s.inner.rms;
-    fitted -> Vec<&'static str> = |s| names(&s.inner.fitted).collect();
-    condition -> f64 = |s| s.inner.condition;
-    iterations -> usize = |s| s.inner.iterations;
-    model -> PyFiveBar = |s| PyFiveBar { inner: s.inner.rig };
-    offsets -> Bound<'py, PyAny> = |s, py| array2(py, &s.inner.offsets);
-    frame -> (f64, f64, f64) = |s| {
-        let f = s.inner.frame;
-        (f.x0, f.y0, f.phi)
-    };
-    std -> PyResult<Bound<'py, PyDict>> = |s, py| by_name(py, names(&s.inner.fitted), &s.inner.std);
-}
-
-    repr |s, py| [offsets = tuple2(&s.inner.offsets), frame, residual_rms, fitted];
+/// A calibration as `fivebar.Calibration`.
+fn calibration(py: Python<'_>, c: Calibration) -> PyResult<Bound<'_, PyAny>> {
+    let f = c.frame;
+    record!(py, "Calibration" {
+        model: PyFiveBar { inner: c.rig }, offsets: array2(py, &c.offsets),
+        frame: (f.x0, f.y0, f.phi), residual_rms: c.rms,
+        std: by_name(py, names(&c.fitted), &c.std)?, fitted: names(&c.fitted).collect::<Vec<_>>(),
+        condition: c.condition, iterations: c.iterations,
+    })
 }
 
 #[doc = pydoc!("calibrate")]
 #[pyfunction]
 #[pyo3(name = "calibrate", signature = (theta_a, p, model, *, mode = None, assembly = None, fit = None),
     text_signature = "(theta_a, p, model, *, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
-pub(crate) fn py_calibrate(
-    py: Python<'_>,
+pub(crate) fn py_calibrate<'py>(
+    py: Python<'py>,
     theta_a: &Bound<'_, PyAny>,
     p: &Bound<'_, PyAny>,
     model: PyRef<'_, PyFiveBar>,
     mode: Option<&Bound<'_, PyAny>>,
     assembly: Option<&Bound<'_, PyAny>>,
     fit: Option<Vec<String>>,
-) -> PyResult<PyCalibration> {
+) -> PyResult<Bound<'py, PyAny>> {
     let f = "calibrate";
     let theta = rows2(theta_a, "theta_a")?;
     let pts = rows2(p, "p")?;
@@ -177,27 +154,16 @@ pub(crate) fn py_calibrate(
     let set = fit_set(fit, f)?;
     let rig = model.inner;
     let inner = py.detach(|| calibrate(&theta, &pts, &rig, wm, asm, &set));
-    Ok(PyCalibration {
-        inner: inner.or_raise(f)?,
+    calibration(py, inner.or_raise(f)?)
+}
+
+/// A pose plan as `fivebar.PosePlan`.
+fn pose_plan(py: Python<'_>, p: PosePlan) -> PyResult<Bound<'_, PyAny>> {
+    record!(py, "PosePlan" {
+        theta_a: table(py, &p.theta_a)?, p: table(py, &p.p)?,
+        expected_std: by_name(py, names(&p.fitted), &p.expected_std)?,
+        fitted: names(&p.fitted).collect::<Vec<_>>(), condition: p.condition,
     })
-}
-
-crate::python_class! {
-PyPosePlan as "PosePlan" (frozen) { inner: PosePlan }
-getters {
-    fitted -> Vec<&'static str> = |s| names(&s.inner.fitted).collect();
-    condition -> f64 = |s| s.inner.condition;
-    theta_a -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.theta_a);
-    p -> PyResult<Bound<'py, PyAny>> = |s, py| table(py, &s.inner.p);
-    expected_std -> PyResult<Bound<'py, PyDict>> =
-        |s, py| by_name(py, names(&s.inner.fitted), &s.inner.expected_std);
-}
-
-    repr |s, py| [poses = s.inner.theta_a.len(), condition, fitted];
-
-    fn __len__(&self) -> usize {
-        self.inner.theta_a.len()
-    }
 }
 
 #[doc = pydoc!("plan_calibration_poses")]
@@ -205,8 +171,8 @@ getters {
 #[pyo3(signature = (model, n, *, margin, noise, mode = None, assembly = None, fit = None),
     text_signature = "(model, n, *, margin, noise, mode=(1, -1), assembly=-1, fit=('l1', 'l2', 'l3', 'l4', 'd', 'offsets', 'frame'))")]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn plan_calibration_poses(
-    py: Python<'_>,
+pub(crate) fn plan_calibration_poses<'py>(
+    py: Python<'py>,
     model: PyRef<'_, PyFiveBar>,
     n: &Bound<'_, PyAny>,
     margin: f64,
@@ -214,7 +180,7 @@ pub(crate) fn plan_calibration_poses(
     mode: Option<&Bound<'_, PyAny>>,
     assembly: Option<&Bound<'_, PyAny>>,
     fit: Option<Vec<String>>,
-) -> PyResult<PyPosePlan> {
+) -> PyResult<Bound<'py, PyAny>> {
     let f = "plan_calibration_poses";
     let n: usize = integer(n, f, "n", "a count >= 0")?;
     let wm = parse_mode(mode, f)?;
@@ -222,9 +188,7 @@ pub(crate) fn plan_calibration_poses(
     let set = fit_set(fit, f)?;
     let rig = model.inner;
     let inner = py.detach(|| plan_poses(&rig, n, wm, asm, margin, noise, &set));
-    Ok(PyPosePlan {
-        inner: inner.or_raise(f)?,
-    })
+    pose_plan(py, inner.or_raise(f)?)
 }
 
 crate::python_class! {

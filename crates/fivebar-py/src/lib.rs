@@ -264,9 +264,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let modes = fivebar_core::WorkingMode::ALL.map(convert::mode_tuple);
     m.add("WORKING_MODES", pyo3::types::PyTuple::new(m.py(), modes)?)?;
     m.add_function(wrap_pyfunction!(wrap_angle, m)?)?;
-    m.add_class::<fit::PyIdentification>()?;
-    m.add_class::<fit::PyCalibration>()?;
-    m.add_class::<fit::PyPosePlan>()?;
     m.add_function(wrap_pyfunction!(fit::py_identify, m)?)?;
     m.add_function(wrap_pyfunction!(fit::identify_log, m)?)?;
     m.add_function(wrap_pyfunction!(fit::py_calibrate, m)?)?;

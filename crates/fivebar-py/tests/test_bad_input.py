@@ -380,9 +380,9 @@ EXCUSED = {
     "RunLog": "a record of a log made by read_run",
     "ControlOutput": "no constructor: made by the controllers' step",
     "HomingOutput": "no constructor: made by Homing.step",
-    "Identification": "no constructor: made by identify",
-    "Calibration": "no constructor: made by calibrate",
-    "PosePlan": "no constructor: made by plan_calibration_poses",
+    "Identification": "a record of a fit's figures made by identify, not a computation",
+    "Calibration": "a record of a fit's figures made by calibrate, not a computation",
+    "PosePlan": "a record of poses made by plan_calibration_poses, not a computation",
     "Excitation": "no constructor: made by excitation (and by unpickling, checked again)",
 }
 

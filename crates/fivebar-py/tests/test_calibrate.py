@@ -6,6 +6,8 @@ at planned poses, encoder readings = true angles - offsets, and P from the true 
 ``p_robot = R(phi) p_outside + (x0, y0)``.
 """
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -89,6 +91,24 @@ def test_calibrate_recovers_a_perturbed_rig(nominal, true_rig, plan):
     np.testing.assert_allclose(p_model, p @ rot(phi).T + [x0, y0], atol=1e-9)
     print(f"[property] calibrate, exact data: rms {cal.residual_rms:.1e} m, "
           f"{cal.iterations} iterations, condition {cal.condition:.1f}")
+
+
+def test_a_plan_and_a_calibration_pickle_and_are_read_only(nominal, true_rig, plan):
+    cal = fivebar.calibrate(*measure(true_rig, plan.theta_a), model=nominal)
+    for result in (plan, cal):
+        back = pickle.loads(pickle.dumps(result))
+        assert type(back) is type(result)
+        for name in ("theta_a", "p", "offsets"):
+            if hasattr(result, name):
+                np.testing.assert_array_equal(getattr(back, name), getattr(result, name))
+                with pytest.raises(ValueError, match="read-only"):
+                    getattr(result, name)[0] = 0.0
+        for name in ("fitted", "condition", "std", "expected_std", "model", "frame"):
+            if hasattr(result, name):
+                assert getattr(back, name) == getattr(result, name), name
+        with pytest.raises(AttributeError):
+            result.condition = 0.0
+    assert len(pickle.loads(pickle.dumps(plan))) == len(plan)
 
 
 def test_calibrate_with_noise_is_within_its_std(nominal, true_rig, plan):

@@ -6,6 +6,8 @@ taken at the middle of each hold interval (a torque held from t[k] to t[k+1] sta
 that interval). The identified model is then judged on states it never saw.
 """
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -281,3 +283,25 @@ def test_model_raises_when_no_rig_has_the_parameters(truth, run):
     with pytest.raises(fivebar.FiveBarError, match="admits no physically consistent rig") as e:
         ident.model
     assert e.value.name in ("FV1", "FV3", "FS1", "FS3") and e.value.value < 0
+    # A study's worker sends such a result back as it is: the refusal survives the pickle.
+    back = pickle.loads(pickle.dumps(ident))
+    with pytest.raises(type(e.value), match="admits no physically consistent rig") as again:
+        back.model
+    assert (again.value.name, again.value.value) == (e.value.name, e.value.value)
+
+
+def test_an_identification_pickles_and_is_read_only(truth, run):
+    _, (t, theta, tau) = run
+    ident = fivebar.identify(t[:1600], theta[:1600], tau[:1600], truth)
+    back = pickle.loads(pickle.dumps(ident, protocol=pickle.HIGHEST_PROTOCOL))
+    for name in ("base_parameters", "std", "residual_std"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(ident, name))
+    assert (back.base_names, back.condition, back.samples_used, back.friction) == (
+        ident.base_names, ident.condition, ident.samples_used, ident.friction
+    )
+    assert back.model == ident.model and repr(back) == repr(ident)
+    # Immutable: neither an attribute nor an array's entries can be changed.
+    with pytest.raises(AttributeError):
+        ident.condition = 0.0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        ident.base_parameters[0] = 0.0

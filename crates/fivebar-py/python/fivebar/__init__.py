@@ -35,7 +35,6 @@ from ._native import SINGULARITY_KINDS as _SINGULARITY_KINDS
 from ._native import WORKING_MODES as _WORKING_MODES
 from ._native import (
     AdaptiveComputedTorque,
-    Calibration,
     CalibrationError,
     Circle,
     ComputedTorque,
@@ -47,7 +46,6 @@ from ._native import (
     FiveBarError,
     Homing,
     HomingOutput,
-    Identification,
     IdentificationError,
     Impedance,
     ImpossibleGeometryError,
@@ -58,7 +56,6 @@ from ._native import (
     Pd,
     PdGains,
     PointToPoint,
-    PosePlan,
     Scenario,
     SimulationError,
     SingularError,
@@ -72,6 +69,7 @@ from ._native import (
     plan_calibration_poses,
     wrap_angle,
 )
+from ._fit import Calibration, Identification, PosePlan
 from ._run import Run, RunLog, Series, Summary, read_run, simulate
 from ._study import (
     RayExecutor,

@@ -18,6 +18,8 @@ from typing import Any, Dict, Optional, Sequence, Tuple, Union, final
 import numpy as np
 import numpy.typing as npt
 
+from ._fit import Calibration, Identification, PosePlan
+
 __version__: str
 """Version of the library."""
 
@@ -62,9 +64,6 @@ __all__ = [
     "SINGULARITY_KINDS",
     "WORKING_MODES",
     "wrap_angle",
-    "Identification",
-    "Calibration",
-    "PosePlan",
     "identify",
     "identify_log",
     "calibrate",
@@ -937,44 +936,6 @@ def _as_logged(name: str, values: npt.NDArray[np.float64]) -> npt.NDArray[np.flo
 
 # ----------------------------------------------------------------------------- model from data
 
-@final
-class Identification:
-    """The result of :func:`identify`: the base parameters of the closed chain's dynamics
-    (``tau_a = Y_b phi_b``), their spread, and a rig that has them. Immutable."""
-
-    @property
-    def model(self) -> FiveBar:
-        """The model's geometry with a physically consistent set of mass properties and
-        friction having the identified base parameters. Raises the model's error (a
-        :class:`FiveBarError` naming the base parameter) when no such rig exists."""
-    @property
-    def base_names(self) -> list[str]:
-        """Names of the K base parameters, e.g. ``["ZZ1R", "MX2R", ..., "FS3"]``: ``ZZ*R``
-        inertias (kg m^2), ``MX*R`` first moments (kg m, with gravity only), ``FV1, FV3``
-        viscous (N m s/rad) and ``FS1, FS3`` Coulomb friction (N m) when asked for."""
-    @property
-    def base_parameters(self) -> _FloatArray:
-        """The K base parameters, shape (K,), SI units."""
-    @property
-    def std(self) -> _FloatArray:
-        """Their standard deviations, shape (K,) (white-residual lower bounds)."""
-    @property
-    def relative_residual(self) -> float:
-        """``||tau - Y phi|| / ||tau||`` over the rows used (torques filtered)."""
-    @property
-    def residual_std(self) -> _FloatArray:
-        """Residual standard deviation per motor (A, C), N m, shape (2,)."""
-    @property
-    def condition(self) -> float:
-        """Condition number of the column-scaled regressor (>= 1; below ~100 is a
-        well-exciting run)."""
-    @property
-    def samples_used(self) -> int:
-        """Number of sample instants that gave equations (2 rows each)."""
-    @property
-    def friction(self) -> bool:
-        """Whether the friction terms were identified."""
-
 def identify(
     t: _ArrayLike,
     theta_a: _ArrayLike,
@@ -1017,40 +978,6 @@ def identify_log(
     a file that is not such a log, ``OSError`` when it cannot be read.
     """
 
-@final
-class Calibration:
-    """The result of :func:`calibrate`. Immutable."""
-
-    @property
-    def model(self) -> FiveBar:
-        """The rig with the fitted lengths and d (every other parameter the nominal's)."""
-    @property
-    def offsets(self) -> _FloatArray:
-        """Encoder offsets (A, C), rad, shape (2,): true theta_a = reading + offsets (zero
-        when not fitted)."""
-    @property
-    def frame(self) -> Tuple[float, float, float]:
-        """The outside frame ``(x0, y0, phi)`` (m, m, rad):
-        ``p_robot = R(phi) @ p_outside + (x0, y0)`` (the identity when not fitted)."""
-    @property
-    def residual_rms(self) -> float:
-        """Residual RMS per coordinate after the fit, m."""
-    @property
-    def std(self) -> Dict[str, float]:
-        """Standard deviation (m or rad) of each fitted quantity by name: ``"l1"``,
-        ``"l2"``, ``"l3"``, ``"l4"``, ``"d"``, ``"offset_A"``, ``"offset_C"`` (the
-        ``"offsets"`` of ``fit``), ``"frame_x"``, ``"frame_y"``, ``"frame_phi"`` (x0, y0,
-        phi of ``frame``)."""
-    @property
-    def fitted(self) -> list[str]:
-        """Names of the fitted quantities (the keys of :attr:`std`), in the model's order."""
-    @property
-    def condition(self) -> float:
-        """Condition number of the column-scaled Jacobian at the solution."""
-    @property
-    def iterations(self) -> int:
-        """Levenberg-Marquardt iterations used."""
-
 def calibrate(
     theta_a: _ArrayLike,
     p: _ArrayLike,
@@ -1072,28 +999,6 @@ def calibrate(
     the first, an unknown name, poses that cannot identify a quantity, no convergence, a
     row in another mode), the model's errors for a row whose forward kinematics fails.
     """
-
-@final
-class PosePlan:
-    """Calibration poses planned by :func:`plan_calibration_poses`. Immutable."""
-
-    @property
-    def theta_a(self) -> _FloatArray:
-        """Motor angles of each pose on the nominal rig, (N, 2) rad."""
-    @property
-    def p(self) -> _FloatArray:
-        """P at each pose on the nominal rig, (N, 2) m, robot frame."""
-    @property
-    def expected_std(self) -> Dict[str, float]:
-        """Expected standard deviation of each fitted quantity by name (as
-        :attr:`Calibration.std`) for the noise given, from the Jacobian at the nominal."""
-    @property
-    def fitted(self) -> list[str]:
-        """Names of the quantities the plan was made for."""
-    @property
-    def condition(self) -> float:
-        """Condition number of the column-scaled Jacobian of the plan."""
-    def __len__(self) -> int: ...
 
 def plan_calibration_poses(
     model: FiveBar,

@@ -27,7 +27,10 @@ pub const MAX_HARMONICS: usize = 5;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
-    serde(bound = "T: nalgebra::Scalar + serde::Serialize + serde::de::DeserializeOwned")
+    serde(bound(
+        serialize = "T: nalgebra::Scalar + serde::Serialize",
+        deserialize = "T: nalgebra::Scalar + serde::Deserialize<'de>"
+    ))
 )]
 pub struct FourierSeries<T> {
     /// Base frequency ω_f, rad/s (> 0). Typical: 2π/5 (a 5 s period).
@@ -136,7 +139,10 @@ impl<T: RealField + Copy> FourierSeries<T> {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
-    serde(bound = "T: nalgebra::Scalar + serde::Serialize + serde::de::DeserializeOwned")
+    serde(bound(
+        serialize = "T: nalgebra::Scalar + serde::Serialize",
+        deserialize = "T: nalgebra::Scalar + serde::Deserialize<'de>"
+    ))
 )]
 pub struct ExcitationCheck<T> {
     /// Every singularity measure must stay at or above this (dimensionless; the rig's own

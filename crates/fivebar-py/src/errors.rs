@@ -220,6 +220,14 @@ impl Raise for SimError {
     }
 }
 
+/// A fit's refusal of its data: `cause` and the variant's fields as attributes.
+fn with_cause(py: Python<'_>, err: PyErr, cause: &str, e: &impl serde::Serialize) -> PyErr {
+    set(&err, py, "index", None::<usize>);
+    set(&err, py, "cause", cause);
+    set_fields(&err, py, e);
+    err
+}
+
 /// An identification error: the core's refusal of a sample as the core's class (with
 /// `index` the row), the rest as `IdentificationError` with `cause` and the variant's
 /// fields as attributes.
@@ -230,11 +238,7 @@ impl Raise for IdentifyError {
         if let IdentifyError::Core { row, source } = e {
             return core_error_msg(py, source, msg, Some(row));
         }
-        let err = IdentificationError::new_err(msg);
-        set(&err, py, "index", None::<usize>);
-        set(&err, py, "cause", e.cause());
-        set_fields(&err, py, &e);
-        err
+        with_cause(py, IdentificationError::new_err(msg), e.cause(), &e)
     }
 }
 
@@ -257,11 +261,7 @@ impl Raise for CalError {
             } => return setting_error(py, name, expected, value, msg),
             _ => {}
         }
-        let err = CalibrationError::new_err(msg);
-        set(&err, py, "index", None::<usize>);
-        set(&err, py, "cause", e.cause());
-        set_fields(&err, py, &e);
-        err
+        with_cause(py, CalibrationError::new_err(msg), e.cause(), &e)
     }
 }
 

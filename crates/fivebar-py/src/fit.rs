@@ -1,6 +1,7 @@
-//! The model from data: `identify`, `identify_log`, `calibrate`, `plan_calibration_poses`,
-//! `excitation` and their result classes. Conversion and error reporting only: every check and default
-//! is `fivebar_fit`'s (and `fivebar_sim`'s for logs).
+//! The model from data: `identify`, `identify_log`, `calibrate`, `plan_calibration_poses`
+//! (their results filled into the Python records of `fivebar._fit`), and `excitation` with
+//! its class. Conversion and error reporting only: every check and default is
+//! `fivebar_fit`'s (and `fivebar_sim`'s for logs).
 
 use std::path::PathBuf;
 
@@ -45,12 +46,11 @@ fn identification(py: Python<'_>, i: Identification) -> PyResult<Bound<'_, PyAny
             err.into_value(py).into_bound_py_any(py)?
         }
     };
-    let friction = i.base_set.friction();
     record!(py, "Identification" {
         base_names: i.base_names, base_parameters: i.base_parameters.into_pyarray(py),
         std: i.std.into_pyarray(py), relative_residual: i.relative_residual,
         residual_std: i.residual_std.to_vec().into_pyarray(py), condition: i.condition,
-        samples_used: i.samples_used, friction: friction, _model: model,
+        samples_used: i.samples_used, friction: i.base_set.friction(), _model: model,
     })
 }
 
